@@ -31,12 +31,16 @@ from auvctl.controllers import PreconditionError
 from auvctl.dofs import DOFS, POSITIONS, STATE, VELOCITIES
 from auvctl.model import Split, Vehicle, rotation
 from auvctl.scenario.models import Scenario
-from auvctl.sim.engine import prepare_inputs
 
 UNITS = {"u": "m/s", "v": "m/s", "w": "m/s", "r": "rad/s"}
 RANK_TOL = 1e-10  # relative singular-value threshold for the (scaled) Kalman matrix
 ZERO_TOL = 1e-12  # an entry this small (relative) counts as structurally zero
 _rng_seed = 20240331  # fixed: the random probes of C(nu), D(nu) are reproducible
+
+
+def _reference_at_start(scenario: Scenario) -> np.ndarray:
+    """eta_d(0) for x, y, z, psi."""
+    return np.array([float(scenario.reference_signal(p).evaluate(np.zeros(1))[0]) for p in POSITIONS])
 
 
 def _m(A: np.ndarray) -> list:
@@ -204,7 +208,7 @@ def heave_like_invariants(scenario: Scenario, split: Split) -> list[dict[str, An
     V = split.vehicle
     rng = np.random.default_rng(_rng_seed)
     probes = _probe_nu(rng)
-    inputs = prepare_inputs(scenario, split)
+    ref0 = _reference_at_start(scenario)
     x0 = np.array(scenario.initial.vector(), dtype=float)
     out = []
     for i in split.b:
@@ -248,7 +252,7 @@ def heave_like_invariants(scenario: Scenario, split: Split) -> list[dict[str, An
         }
         ref = scenario.reference_signal(pos)
         if ref.is_constant():
-            c = float(inputs.ref[0, i])
+            c = float(ref0[i])
             need = I0 - d_lin * c  # at eta_i = c with nu_i = 0: sum_{j != i} M_ij nu_j = I0 - d_i c
             others = [j for j in range(4) if j != i and abs(Mi[j]) > ZERO_TOL * scale]
             imp: dict[str, Any] = {"reference": c, "required_coupling": need}
@@ -292,8 +296,8 @@ def held_heading(scenario: Scenario, split: Split) -> list[dict[str, Any]]:
     psi_ref = scenario.reference_signal("psi")
     if not psi_ref.is_constant():
         return []
-    inputs = prepare_inputs(scenario, split)
-    psi_d = float(inputs.ref[0, yaw])
+    ref0 = _reference_at_start(scenario)
+    psi_d = float(ref0[yaw])
     rng = np.random.default_rng(_rng_seed + 1)
     probes = _probe_nu(rng)
     probes[:, yaw] = 0.0  # r = 0 while psi is held
@@ -318,7 +322,8 @@ def held_heading(scenario: Scenario, split: Split) -> list[dict[str, Any]]:
         x0 = np.array(scenario.initial.vector(), dtype=float)
         p0 = float(n @ x0[:2])
         drift = float(V.M[j, j] * x0[4 + j] / V.d_lin[j]) if V.d_lin[j] > 0 else float("inf")
-        p_ref = inputs.ref[:, :2] @ n
+        t_grid = np.arange(scenario.steps + 1) * scenario.dt
+        p_ref = np.stack([scenario.reference_signal(q).evaluate(t_grid) for q in ("x", "y")], axis=1) @ n
         gap = np.abs(p_ref - p0)
         comp = f"{n[0]:+.3g} x {n[1]:+.3g} y" if abs(n[0]) > 1e-12 else ("y" if n[1] > 0 else "-y")
         if abs(n[1]) < 1e-12:
@@ -337,7 +342,7 @@ def held_heading(scenario: Scenario, split: Split) -> list[dict[str, Any]]:
                 f"{DOFS[j]} is unactuated and, with psi held at psi_d = {psi_d:g} (r = 0), row {j + 1} of Eq. (1) "
                 f"reduces to M{j + 1}{j + 1} {vel}_dot = -d_{vel}({vel}) {vel}: {vel} decays, and {comp} = "
                 f"{p0:g}{'' if drift == 0 else f' + at most {drift:.3g}'} for ever; the reference's {comp} moves "
-                f"up to {gap.max():.3g} m away from it ({gap[-1]:.3g} m at t = {inputs.t[-1]:g} s)"
+                f"up to {gap.max():.3g} m away from it ({gap[-1]:.3g} m at t = {t_grid[-1]:g} s)"
             ),
         })
     return out

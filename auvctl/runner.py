@@ -18,52 +18,16 @@ from typing import Any
 
 import numpy as np
 
-from auvctl import controllers
-from auvctl.controllers import Controller, PreconditionError
+from auvctl.app.plan import Plan, build
 from auvctl.manifest import EXIT_CODES, make_run_dir, software, utc_iso, utc_stamp, write_json_atomic
-from auvctl.model import ModelError, Split, Vehicle
-from auvctl.scenario import Loaded, Scenario, ScenarioError
+from auvctl.scenario import Loaded, ScenarioError
 from auvctl.sim import Simulation, Trajectory
+from auvctl.sim.compiled import LawError
+from auvctl.vocab import Engine
 
 
 class Interrupted(KeyboardInterrupt):
     """SIGINT or SIGTERM during a run."""
-
-
-@dataclass
-class Plan:
-    """A run ready to start: the validated scenario, its model and its controller."""
-
-    scenario: Scenario
-    vehicle: Vehicle
-    split: Split
-    controller: Controller
-    controller_name: str
-
-
-def build(scenario: Scenario, controller_name: str, file: Path | None = None) -> Plan:
-    """Model and controller for a scenario; raises ScenarioError (exit 2) on any bad input."""
-    try:
-        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
-    except ModelError as exc:
-        raise ScenarioError(str(exc), file=file, field="vehicle") from None
-    try:
-        split = Split.of(vehicle, scenario.actuated)
-    except ModelError as exc:
-        raise ScenarioError(str(exc), file=file, field="actuated") from None
-    try:
-        cls = controllers.get(controller_name)
-    except controllers.UnknownController as exc:
-        raise ScenarioError(str(exc), field="--controller") from None
-    gains = scenario.controllers.get(controller_name, {})
-    try:
-        params = cls.Params.model_validate(gains)
-        controller = cls(params, split)
-    except PreconditionError as exc:
-        raise ScenarioError(f"controller `{controller_name}` cannot run this scenario: {exc}", file=file, field="actuated") from None
-    except ValueError as exc:  # pydantic's ValidationError is a ValueError
-        raise ScenarioError(f"controller `{controller_name}`: {exc}", file=file, field=f"controllers.{controller_name}") from None
-    return Plan(scenario, vehicle, split, controller, controller_name)
 
 
 def model_facts(plan: Plan) -> dict[str, Any]:
@@ -102,20 +66,16 @@ class RunResult:
 
 
 class _Signals:
-    """SIGINT and SIGTERM raise :class:`Interrupted`, except inside :meth:`deferred` (sink
-    writes), where they are held until the write is complete, so no log file is cut mid-record."""
+    """SIGINT and SIGTERM are recorded, never raised where they land: :meth:`check`, called
+    between blocks (after their samples are written), raises :class:`Interrupted`. So no log
+    file is ever cut mid-record and no law is interrupted inside compiled code."""
 
     def __init__(self):
-        self._depth = 0  # nesting of deferred() sections
-        self._pending: str | None = None
+        self.pending: str | None = None
         self._old = {}
 
     def _handler(self, signum, frame):
-        name = signal.Signals(signum).name
-        if self._depth:
-            self._pending = self._pending or name
-            return
-        raise Interrupted(name)
+        self.pending = self.pending or signal.Signals(signum).name
 
     def __enter__(self):
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -130,19 +90,10 @@ class _Signals:
             signal.signal(sig, h)
         return False
 
-    @contextmanager
-    def deferred(self, swallow: bool = False):
-        """Hold signals inside; on leaving the outermost section, raise the one held (or, with
-        ``swallow``, drop it: the run is ending anyway and its status is already known)."""
-        self._depth += 1
-        try:
-            yield
-        finally:
-            self._depth -= 1
-        if self._pending and not self._depth:
-            name, self._pending = self._pending, None
-            if not swallow:
-                raise Interrupted(name)
+    def check(self) -> None:
+        """Raise :class:`Interrupted` if a signal came."""
+        if self.pending:
+            raise Interrupted(self.pending)
 
 
 def _make_sinks(run_dir: Path, opts: SinkOptions) -> list[Any]:
@@ -158,33 +109,18 @@ def _make_sinks(run_dir: Path, opts: SinkOptions) -> list[Any]:
     return sinks
 
 
-ENGINES = ("auto", "reference", "fast")
-
-
-def choose_engine(engine: str, controller_name: str, plan: "Plan | None" = None) -> str:
-    """``auto``: the compiled engine for the built-in controllers, the reference loop otherwise."""
-    if engine not in ENGINES:
-        raise ScenarioError(f"unknown engine {engine!r}; allowed: {', '.join(ENGINES)}", field="--engine")
-    from auvctl.sim import fast
-
-    supported = fast.supports(controller_name) and (plan is None or type(plan.controller) is fast._builtin_class(controller_name))
-    if engine == "fast" and not supported:
-        raise ScenarioError(
-            f"the fast engine runs only the built-in openloop, backstepping and hsmc, not `{controller_name}`; "
-            "use --engine reference (or auto)", field="--engine"
-        )
-    if engine == "reference" or not supported:
-        return "reference"
-    return "fast"
-
-
-def make_simulation(engine: str, plan: "Plan"):
-    """The simulation object for ``engine`` (both have the same interface and numbers)."""
-    if engine == "fast":
-        from auvctl.sim.fast import FastSimulation
-
-        return FastSimulation(plan.scenario, plan.split, plan.controller)
-    return Simulation(plan.scenario, plan.split, plan.controller)
+def make_simulation(engine: Engine | str, plan: Plan) -> Simulation:
+    """The simulation of ``plan`` with its law where ``engine`` says (compiled, or loaded from
+    numba's cache, before anything is written); a law that cannot run so is bad input (exit 2)."""
+    try:
+        engine = Engine(engine)
+    except ValueError:
+        allowed = ", ".join(e.value for e in Engine)
+        raise ScenarioError(f"unknown engine {engine!r}; allowed: {allowed}", field="--engine") from None
+    try:
+        return Simulation(plan.spec, engine)
+    except LawError as exc:
+        raise ScenarioError(str(exc), field="--engine") from None
 
 
 def execute(
@@ -194,12 +130,16 @@ def execute(
     force: bool = False,
     sinks: SinkOptions | None = None,
     metrics_band: float = 0.02,
-    engine: str = "auto",
+    engine: Engine | str = Engine.AUTO,
 ) -> RunResult:
     """Run one scenario with one controller into a run directory (see module docstring)."""
     sc = loaded.scenario
     plan = build(sc, controller_name, loaded.file)
-    engine = choose_engine(engine, controller_name, plan)
+    sim = make_simulation(engine, plan)
+    if sim.notice:
+        import sys
+
+        print(sim.notice, file=sys.stderr)
     opts = sinks or SinkOptions()
     run_id = f"{sc.name}-{controller_name}-{utc_stamp()}"
     run_dir = make_run_dir(out, run_id, force=force)
@@ -215,7 +155,7 @@ def execute(
         "controller": {"name": controller_name, "params": plan.controller.params.model_dump(mode="json")},
         "split": {"actuated": list(plan.split.actuated), "unactuated": list(plan.split.unactuated)},
         "model": model_facts(plan),
-        "engine": engine,
+        "engine": sim.engine.value,
         "steps_planned": sc.steps,
         "samples": 0,
         "t_end": 0.0,
@@ -229,7 +169,6 @@ def execute(
     manifest_path = run_dir / "run.json"
     write_json_atomic(manifest_path, manifest)
 
-    sim = make_simulation(engine, plan)
     sink_list: list[Any] = []
     sink_errors: list[str] = []
     blocks = []
@@ -238,11 +177,10 @@ def execute(
     signals = _Signals()
 
     def deliver(blk):
-        """Hand one block to every sink, with signals held until it is written."""
-        with signals.deferred():
-            for s in sink_list:
-                s.write(blk)
-            blocks.append(blk)
+        """Hand one block to every sink (a signal is acted on once it is written)."""
+        for s in sink_list:
+            s.write(blk)
+        blocks.append(blk)
 
     with signals:
         try:
@@ -262,35 +200,35 @@ def execute(
                 )
                 for s in sink_list:
                     s.open(meta)
+            signals.check()
             for blk in sim.blocks():
                 deliver(blk)
+                signals.check()
             status, message = sim.status, sim.message
         except Interrupted as exc:
-            status, message = "interrupted", f"interrupted by {exc.args[0] if exc.args else 'SIGINT'} at t = {sim.t_now:.6g} s"
+            status, message = "interrupted", f"interrupted by {exc.args[0] if exc.args else 'SIGINT'} at t = {sim.t_end:.6g} s"
         except KeyboardInterrupt:
-            status, message = "interrupted", f"interrupted by SIGINT at t = {sim.t_now:.6g} s"
+            status, message = "interrupted", f"interrupted by SIGINT at t = {sim.t_end:.6g} s"
         except Exception as exc:  # noqa: BLE001 - recorded, with its traceback, in the run directory
             status = "error"
             message = f"{type(exc).__name__}: {exc} (at t = {sim.t_now:.6g} s; traceback in traceback.txt)"
             (run_dir / "traceback.txt").write_text(traceback.format_exc(), encoding="utf-8")
         finally:
-            # Finalising: a signal now would only cut the files or the manifest short, so it is
-            # held and dropped (the run has ended; its status is already known).
-            with signals.deferred(swallow=True):
-                if sim.partial is not None and len(sim.partial) and status != "ok":
-                    try:  # the samples simulated before the interruption or the error
-                        deliver(sim.partial)
-                    except Exception as exc:  # noqa: BLE001 - a failing sink
-                        sink_errors.append(f"while writing the last samples: {exc!r}")
-                for s in sink_list:
-                    try:
-                        s.close(status, message)
-                    except Exception as exc:  # noqa: BLE001
-                        sink_errors.append(f"{type(s).__name__}: {exc}")
-                if sink_errors and status == "ok":
-                    status, message = "error", "a log file could not be finalised: " + "; ".join(sink_errors)
-                traj, status = _finalise(manifest, manifest_path, run_dir, blocks, plan, sim, status, message,
-                                         time.perf_counter() - t0, metrics_band, sink_errors)
+            # Finalising: a signal now is recorded and dropped (the run has ended; its status is known).
+            if sim.partial is not None and len(sim.partial) and status != "ok":
+                try:  # the samples simulated before the interruption or the error
+                    deliver(sim.partial)
+                except Exception as exc:  # noqa: BLE001 - a failing sink
+                    sink_errors.append(f"while writing the last samples: {exc!r}")
+            for s in sink_list:
+                try:
+                    s.close(status, message)
+                except Exception as exc:  # noqa: BLE001
+                    sink_errors.append(f"{type(s).__name__}: {exc}")
+            if sink_errors and status == "ok":
+                status, message = "error", "a log file could not be finalised: " + "; ".join(sink_errors)
+            traj, status = _finalise(manifest, manifest_path, run_dir, blocks, plan, sim, status, message,
+                                     time.perf_counter() - t0, metrics_band, sink_errors)
     return RunResult(run_dir, manifest, traj, EXIT_CODES[status], sink_errors)
 
 

@@ -21,9 +21,8 @@ Each run's scenario is the nominal scenario's document with ``--set``-style assi
 applied (:func:`auvctl.scenario.loading.from_document`), then validated, so a drawn run is as
 valid as a file; a draw that fails validation is recorded as ``invalid`` with the reason.
 
-Execution: chunks of runs, each simulated as one batch by the fast engine
-(:func:`auvctl.sim.fast.simulate_plans`; a controller without a kernel uses the reference
-engine), locally or as tasks on a Dask cluster. The chunk function is the same in both cases
+Execution: chunks of runs, each simulated as one batch (:func:`auvctl.sim.batch.simulate_batch`,
+the compiled loop on threads), locally or as tasks on a Dask cluster. The chunk function is the same in both cases
 and gets everything it needs in its arguments, so the results are identical.
 """
 
@@ -232,13 +231,11 @@ def plan(
 # -- running ----------------------------------------------------------------------------------------
 
 
-def _metric_row(traj, actuated: Sequence[str], band: float, light: dict[str, float]) -> dict[str, float | None]:
-    """Flatten tracking_metrics (when present) to CSV columns; else the engine's light figures."""
-    row: dict[str, float | None] = dict(light)
-    try:
-        from auvctl.metrics import tracking_metrics
-    except ImportError:  # pragma: no cover - the metrics package is part of auvctl now
-        return row
+def _metric_row(traj, actuated: Sequence[str], band: float) -> dict[str, float | None]:
+    """Flatten tracking_metrics to CSV columns."""
+    from auvctl.metrics import tracking_metrics
+
+    row: dict[str, float | None] = {}
     if traj is None or len(traj.t) < 2:
         return row
     m = tracking_metrics(traj, band=band, actuated=actuated)
@@ -278,9 +275,9 @@ def run_chunk(
     identification, status, t_end, message and metrics; never wall times, so they are the same
     wherever they were computed.
     """
-    from auvctl.runner import build
+    from auvctl.app.plan import build
     from auvctl.scenario.loading import from_document
-    from auvctl.sim import fast
+    from auvctl.sim.batch import simulate_batch
 
     rows: list[dict[str, Any]] = []
     plans, where = [], []
@@ -302,32 +299,24 @@ def run_chunk(
         where.append(len(rows) - 1)
     if not plans:
         return rows
-    keep = "trajectories" if metrics == "full" else "metrics"
-    if fast.supports(controller):
-        res = fast.simulate_plans([(p.scenario, p.split, p.controller) for p in plans], keep=keep, threads=threads)
-        results = [
-            (res.status[j], float(res.t_end[j]), int(res.samples[j]), res.message[j],
-             res.trajectories[j] if res.trajectories else None,
-             _light(res.final_abs_error[j], res.max_abs_error[j], res.rms_error[j]))
-            for j in range(len(plans))
-        ]
-    else:  # a controller without a kernel: the reference engine, run by run
-        from auvctl.sim import Simulation
+    actuated = plans[0].split.actuated
 
-        results = []
-        for p in plans:
-            tr = Simulation(p.scenario, p.split, p.controller).run()
-            e = np.abs(tr.error)
-            results.append((tr.status, float(tr.t_end), len(tr.t), tr.message, tr,
-                            _light(e[-1], e.max(axis=0), np.sqrt(np.mean(tr.error**2, axis=0)))))
-    for j, (status, t_end, samples, message, traj, light) in enumerate(results):
-        row = rows[where[j]]
-        row.update(status=status, t_end=t_end, samples=samples, message=message)
+    def measure(traj):
         try:
-            row.update(_metric_row(traj if metrics == "full" else None, plans[j].split.actuated, band, light))
+            return _metric_row(traj, actuated, band) if metrics == "full" else {}
         except Exception as exc:  # noqa: BLE001 - a metric failure must not lose the run
-            row.update(light)
-            row["message"] = (row["message"] + f"; metrics failed: {exc}").strip("; ")
+            return {"metrics_error": f"metrics failed: {exc}"}
+
+    res = simulate_batch([p.spec for p in plans], threads=threads, reduce=measure)
+    for j, i in enumerate(where):
+        row = rows[i]
+        row.update(status=str(res.status[j].value), t_end=float(res.t_end[j]), samples=int(res.samples[j]), message=res.message[j])
+        row.update(_light(res.final_abs_error[j], res.max_abs_error[j], res.rms_error[j]))
+        extra = dict(res.rows[j]) if res.rows else {}
+        err = extra.pop("metrics_error", None)
+        row.update(extra)
+        if err:
+            row["message"] = (row["message"] + "; " + err).strip("; ")
     return rows
 
 

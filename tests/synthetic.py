@@ -20,8 +20,9 @@ def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = T
         sl = slice(s, min(n, s + size))
         inf = {"S": np.stack([np.sin(t[sl]), np.cos(t[sl])], 1)} if info else {}
         blocks.append(Block(start=s, t=t[sl], eta=eta[sl], nu=nu[sl], ref=ref[sl], ref_dot=0 * ref[sl],
-                            ref_ddot=0 * ref[sl], error=eta[sl] - ref[sl], tau_cmd=cmd[sl], tau_dist=dist[sl],
-                            tau=cmd[sl] + dist[sl], info=inf))
+                            ref_ddot=0 * ref[sl], error=eta[sl] - ref[sl], tau_cmd=cmd[sl], tau_act=cmd[sl],
+                            tau_dist=dist[sl], tau=cmd[sl] + dist[sl], current=np.zeros((len(t[sl]), 2)),
+                            info=inf))
     return blocks
 
 

@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 from auvctl.analysis import analyze, controllability, linearisation, numerical_jacobian
 from auvctl.cli import app
 from auvctl.model import Split, Vehicle
-from auvctl.runner import build
+from auvctl.app.plan import build
 from auvctl.scenario import load
 from auvctl.sim import Simulation
 
@@ -94,7 +94,7 @@ def test_heave_invariant_is_conserved_along_an_openloop_run(quadratic):
         sets.append("vehicle.Z_ww=0.0")  # linear heave damping: I is conserved exactly
     sc = load("case1", sets).scenario
     plan = build(sc, "openloop")
-    traj = Simulation(sc, plan.split, plan.controller).run()
+    traj = Simulation(plan.spec).run()
     assert traj.status == "ok"
     I = invariant_along(traj, plan.vehicle)
     w = traj.nu[:, 2]

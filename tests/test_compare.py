@@ -99,7 +99,7 @@ def _traj(n=101, ex=0.0, settle=True, status="ok", cut=None):
         err[cut:] = np.nan
     z = np.zeros((n, 4))
     return Trajectory(start=0, t=t, eta=eta, nu=z, ref=ref, ref_dot=z, ref_ddot=z, error=err, tau_cmd=tau,
-                      tau_dist=z, tau=tau, status=status)
+                      tau_act=tau, tau_dist=z, tau=tau, current=np.zeros((n, 2)), status=status)
 
 
 def test_table_data_marks_settled_over_unsettled_and_skips_diverged():

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from auvctl.app.plan import build
 from auvctl.cli import app
 from auvctl.controllers import PreconditionError
 from auvctl.controllers.backstepping import Backstepping, BacksteppingParams
 from auvctl.model import Split
-from auvctl.runner import build
 from auvctl.scenario import load
 from auvctl.sim import Simulation
 
@@ -18,7 +18,7 @@ from auvctl.sim import Simulation
 def closed_loop(name, *sets):
     sc = load(name, list(sets)).scenario
     plan = build(sc, "backstepping")
-    return plan, Simulation(sc, plan.split, plan.controller).run()
+    return plan, Simulation(plan.spec).run()
 
 
 def test_fully_actuated_lyapunov_function_never_increases_and_errors_vanish():

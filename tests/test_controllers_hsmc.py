@@ -10,19 +10,24 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from auvctl.app.plan import build
 from auvctl.controllers import PreconditionError
-from auvctl.controllers.hsmc import HSMC, HSMCParams, switch
+from auvctl.controllers.hsmc import HSMC, HSMCParams
 from auvctl.model import Split, rotation
-from auvctl.runner import build
 from auvctl.scenario import ScenarioError, load
 from auvctl.sim import Simulation
+
+
+def switch(S, kind, phi):
+    """sw(S) of Eq. (26), written here with numpy (the test's own, not the controller's)."""
+    return {"sign": np.sign(S), "sat": np.clip(S / phi, -1, 1), "tanh": np.tanh(S / phi)}[kind]
 
 
 def closed_loop(name, *sets):
     sc = load(name, ["disturbance={}", *sets]).scenario  # no disturbance; the shipped cases have no noise
     assert sc.noise is None
     plan = build(sc, "hsmc")
-    return plan, Simulation(sc, plan.split, plan.controller).run()
+    return plan, Simulation(plan.spec).run()
 
 
 def surfaces_from_state(plan, traj):

@@ -6,28 +6,36 @@ import json
 
 from typer.testing import CliRunner
 
+import pytest
+
 from auvctl import controllers
 from auvctl.cli import app
+from auvctl.controllers.base import NoInfo
 from auvctl.controllers.openloop import OpenLoop
+from auvctl.jit import law
 
 runner = CliRunner()
 
 
+@law
+def boom_law(t, eta, nu, ref, model, gains):
+    """The open loop, but it raises at t >= 0.5 s, as a buggy user controller would."""
+    if t >= 0.5:
+        raise RuntimeError("controller bug")
+    return ref.tau_ff, NoInfo()
+
+
 class Boom(OpenLoop):
-    """Raises at t >= 0.5 s, as a buggy user controller would."""
-
     name = "boom"
-
-    def compute(self, t, x, ref):
-        if t >= 0.5:
-            raise RuntimeError("controller bug")
-        return super().compute(t, x, ref)
+    law = staticmethod(boom_law)
 
 
-def test_a_controller_that_raises_leaves_a_truthful_manifest(tmp_path, monkeypatch):
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_controller_that_raises_leaves_a_truthful_manifest(tmp_path, monkeypatch, engine):
     monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.test_faults:Boom")
     out = tmp_path / "run"
-    result = runner.invoke(app, ["run", "case1", "-c", "boom", "--out", str(out), "--no-rerun", "--no-mcap", "--set", "duration=2"])
+    result = runner.invoke(app, ["run", "case1", "-c", "boom", "--out", str(out), "--no-rerun", "--no-mcap",
+                                 "--set", "duration=2", "--engine", engine])
     assert result.exit_code == 1
     manifest = json.loads((out / "run.json").read_text())
     assert manifest["status"] == "error" and "controller bug" in manifest["message"]

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from auvctl import controllers
-from auvctl.model import Split, Vehicle
+from auvctl.app.plan import build
+from auvctl.model import Vehicle
 from auvctl.scenario import from_document
-from auvctl.sim import Simulation, rk4_step
+from auvctl.sim import Simulation
 from tests.conftest import scenario_doc
 
 X0 = np.array([0.5, -0.3, -1.0, 0.2, 1.0, -0.5, 0.3, 0.4])
@@ -17,11 +17,8 @@ X0 = np.array([0.5, -0.3, -1.0, 0.2, 1.0, -0.5, 0.3, 0.4])
 
 def _openloop(doc):
     sc = from_document(doc)
-    v = Vehicle.from_params(sc.vehicle.coefficients())
-    split = Split.of(v, sc.actuated)
-    cls = controllers.get("openloop")
-    ctrl = cls(cls.Params.model_validate(sc.controllers.get("openloop", {})), split)
-    return sc, v, Simulation(sc, split, ctrl).run()
+    plan = build(sc, "openloop")
+    return sc, plan.vehicle, Simulation(plan.spec).run()
 
 
 def _constant_force_doc(dt, duration=10.0):
@@ -69,16 +66,15 @@ def test_held_sine_force_agrees_with_dop853_interval_by_interval():
 
 
 def test_rk4_is_fourth_order():
-    """Halving the step shrinks the global error about 16x (2^4)."""
+    """Halving the step shrinks the global error about 16x (2^4), through the simulator itself."""
     v = Vehicle.from_params(from_document(scenario_doc()).vehicle.coefficients())
     tau = np.array([8.0, -3.0, 0.0, 0.0])
     t_end = 4.0
     ref = _dop853(v, X0, tau, t_end)
     errors = []
     for dt in (0.04, 0.02, 0.01):  # RK4 is stable below ~0.15 s here (yaw: N_r / effective inertia ~ 18 1/s)
-        x = X0.copy()
-        for k in range(int(round(t_end / dt))):
-            x = rk4_step(v.dynamics, k * dt, x, tau, dt)
+        _, _, traj = _openloop(_constant_force_doc(dt, duration=t_end))
+        x = np.concatenate([traj.eta[-1], traj.nu[-1]])
         errors.append(np.max(np.abs(x - ref)))
     ratios = [errors[0] / errors[1], errors[1] / errors[2]]
     for r in ratios:

@@ -61,16 +61,25 @@ def test_energy_never_increases_without_force(symmetric_vehicle):
         dT = nu @ v.M @ v.nu_dot(nu, np.zeros(4))
         assert dT == pytest.approx(-(nu @ v.D(nu) @ nu), rel=1e-9)
         assert dT < 0
-    # along an RK4 trajectory from a spinning, drifting start
-    from auvctl.sim import rk4_step
-
-    x = np.array([0, 0, 0, 0, 2.0, -1.0, 0.5, 1.5])
-    T = [v.kinetic_energy(x[4:])]
-    for k in range(3000):
-        x = rk4_step(v.dynamics, k * 0.01, x, np.zeros(4), 0.01)
-        T.append(v.kinetic_energy(x[4:]))
+    # along the simulator's RK4 trajectory from a spinning, drifting start, no force
+    T = _unforced_energy(v, [2.0, -1.0, 0.5, 1.5], steps=3000)
     assert np.all(np.diff(T) <= 1e-12)
     assert T[-1] < 0.5 * T[0]
+
+
+def _unforced_energy(vehicle, nu0, steps, dt=0.01):
+    """Kinetic energy along the simulator's own RK4 step (auvctl.sim.loop.rk4_step), no force."""
+    from auvctl.model.vec import ZERO, vec4
+    from auvctl.sim.loop import rk4_step
+    from auvctl.sim.spec import no_limits
+
+    act = no_limits(vec4([1, 1, 0, 0]))
+    eta, nu, tau_act = ZERO, vec4(nu0), ZERO
+    T = [vehicle.kinetic_energy(np.array(nu))]
+    for _ in range(steps):
+        eta, nu, tau_act = rk4_step(vehicle.plant, act, eta, nu, tau_act, ZERO, ZERO, ZERO, dt)
+        T.append(vehicle.kinetic_energy(np.array(nu)))
+    return np.array(T)
 
 
 def _subsets():
@@ -98,6 +107,32 @@ def test_decomposition_reproduces_equation_1(paper_vehicle, actuated):
         eta_dot = rotation(x[3]) @ nu
         np.testing.assert_allclose(d.J11 @ d.nu1 + d.J12 @ d.nu2, eta_dot[a], atol=1e-12)
         np.testing.assert_allclose(d.J21 @ d.nu1 + d.J22 @ d.nu2, eta_dot[b], atol=1e-12)
+
+
+@pytest.mark.parametrize("actuated", list(_subsets()), ids=lambda a: "+".join(a))
+def test_the_split_is_the_block_inverse_of_M(paper_vehicle, actuated):
+    """Eqs. (8)-(11) by the paper's formulas (Schur complement Mbar, Cbar1, Cbar2) against f, g
+    read off M^-1: the identity the compiled f(X) = M^-1 (-C nu - D nu) rests on."""
+    split = Split.of(paper_vehicle, actuated)
+    a, b = list(split.a), list(split.b)
+    M_inv = np.linalg.inv(paper_vehicle.M)
+    np.testing.assert_allclose(split.g1, M_inv[np.ix_(a, a)], rtol=1e-12, atol=1e-14)
+    if b:
+        np.testing.assert_allclose(split.g2, M_inv[np.ix_(b, a)], rtol=1e-12, atol=1e-14)
+    for _ in range(5):
+        nu = rng.normal(size=4) * 2
+        CD = paper_vehicle.C(nu) + paper_vehicle.D(nu)
+        if b:
+            K = split.M12 @ split.M22_inv
+            Cbar1 = CD[np.ix_(a, a)] - K @ CD[np.ix_(b, a)]  # Eq. (8)
+            Cbar2 = CD[np.ix_(a, b)] - K @ CD[np.ix_(b, b)]  # Eq. (8)
+            f1 = split.g1 @ (-Cbar1 @ nu[a] - Cbar2 @ nu[b])  # Eq. (9)
+            f2 = -split.M22_inv @ (split.M21 @ f1 + CD[np.ix_(b, a)] @ nu[a] + CD[np.ix_(b, b)] @ nu[b])  # Eq. (10)
+        else:
+            f1, f2 = split.g1 @ (-CD @ nu), np.zeros(0)
+        got1, got2 = split.f(nu)
+        np.testing.assert_allclose(got1, f1, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(got2, f2, rtol=1e-10, atol=1e-12)
 
 
 def test_reading_a_blocks(paper_vehicle):

@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from auvctl.dofs import DOFS, POSITIONS, STATE
-from auvctl.runner import build
+from auvctl.app.plan import build
 from auvctl.scenario import ScenarioError, from_document
 from auvctl.sim import Simulation
 from tests.conftest import scenario_doc
@@ -86,7 +86,7 @@ def test_valid_scenarios_run_or_fail_cleanly(doc, name):
     except ScenarioError as exc:  # a controller's precondition or split refusal: our own error
         assert "cannot run" in str(exc) or "controller" in str(exc)
         return
-    traj = Simulation(sc, plan.split, plan.controller).run()
+    traj = Simulation(plan.spec).run()
     assert traj.status in ("ok", "diverged")
     assert len(traj.t) >= 1 and math.isclose(traj.t[0], 0.0)
     for arr in (traj.eta, traj.nu, traj.ref):

@@ -69,6 +69,7 @@ def test_a_diverged_run_leaves_valid_files(tmp_path):
 
 def test_a_failing_sink_is_an_error_and_the_other_files_stay_valid(tmp_path, monkeypatch):
     """The MCAP sink hits a full disk on its second block: status error, exit 1; both files valid."""
+    from auvctl.sim.engine import BLOCK_SIZE
     from auvctl.sinks.mcap_sink import McapSink
 
     real_write = McapSink.write
@@ -85,13 +86,13 @@ def test_a_failing_sink_is_an_error_and_the_other_files_stay_valid(tmp_path, mon
     code, _ = _run(earlier, "--set", "duration=1")
     before = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in earlier.iterdir()}
     calls["n"] = 0
-    code, manifest = _run(tmp_path / "r", "--set", "duration=15")  # two blocks of 1000 samples
+    code, manifest = _run(tmp_path / "r", "--set", f"duration={1.5 * BLOCK_SIZE * 0.01:g}")  # two blocks
     assert code == 1 and manifest["status"] == "error"
     assert "No space left on device" in manifest["message"]
     verify(tmp_path / "r" / "run.rrd")
     mcap_check(tmp_path / "r" / "run.mcap")
     data = read_mcap(tmp_path / "r" / "run.mcap")
-    assert data["message_counts"]["/auv/state"] == 1000  # the first block only
+    assert data["message_counts"]["/auv/state"] == BLOCK_SIZE  # the first block only
     after = {p.name: hashlib.sha256(p.read_bytes()).hexdigest() for p in earlier.iterdir()}
     assert after == before  # earlier runs untouched
 
@@ -116,11 +117,11 @@ def test_same_scenario_and_seed_give_identical_payloads_and_metrics(tmp_path):
 
 @pytest.mark.parametrize(
     "sig,engine",
-    [(signal.SIGINT, "auto"), (signal.SIGTERM, "auto"), (signal.SIGINT, "reference")],
-    ids=["SIGINT", "SIGTERM", "SIGINT-reference-engine"],
+    [(signal.SIGINT, "auto"), (signal.SIGTERM, "auto"), (signal.SIGINT, "python")],
+    ids=["SIGINT", "SIGTERM", "SIGINT-python-engine"],
 )
 def test_an_interrupted_run_leaves_valid_files(tmp_path, sig, engine):
-    """The compiled engine is interrupted while the sinks write; the reference one mid-block."""
+    """The compiled law is interrupted while the sinks write; the Python one inside a block."""
     out = tmp_path / "r"
     cmd = [sys.executable, "-c", "from auvctl.cli import main; main()", "run", "case1", "-c", "hsmc", "--out", str(out),
            "--set", "duration=1000", "--engine", engine]
@@ -135,7 +136,7 @@ def test_an_interrupted_run_leaves_valid_files(tmp_path, sig, engine):
     manifest = json.loads((out / "run.json").read_text())
     assert manifest["status"] == "interrupted" and sig.name in manifest["message"]
     assert 0 < manifest["samples"] < 100001
-    assert manifest["engine"] == ("fast" if engine == "auto" else "reference")
+    assert manifest["engine"] == ("compiled" if engine == "auto" else "python")
     data = _check_files(out, manifest)
     # the files hold every sample up to the last one recorded, and the manifest says which
     assert len(data["t"]) == manifest["samples"]

@@ -26,7 +26,7 @@ def run(
     log_every: Annotated[int, typer.Option("--log-every", min=1, help="log every N-th step")] = 1,
     live: Annotated[bool, typer.Option("--live", help="also stream to a Rerun viewer while running")] = False,
     band: Annotated[float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %, the paper's 5 % = 0.05)")] = 0.02,
-    engine: Annotated[str, typer.Option("--engine", help="auto (compiled for the built-in controllers), reference (the plain numpy loop) or fast")] = "auto",
+    engine: Annotated[str, typer.Option("--engine", help="where the control law runs: auto (compiled when numba can compile it), compiled, or python (the interpreter, for debugging)")] = "auto",
     as_json: Annotated[bool, typer.Option("--json", help="print run.json to stdout instead of the summary")] = False,
 ) -> None:
     """Run SCENARIO with a controller; write run.json, run.rrd and run.mcap into a run directory.

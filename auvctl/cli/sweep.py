@@ -113,7 +113,7 @@ def sweep(
         "grid": [{"spec": g.text(), "path": g.path, "values": list(g.values)} for g in grid_specs],
         "metrics": metrics,
         "band": band,
-        "engine": "fast" if _fast_supports(controller) else "reference",
+        "engine": "compiled",
         "executor": result.executor,
         "counts": {s: sum(1 for r in result.rows if r["status"] == s) for s in sw.STATUSES},
         "nominal_scenario": nominal,
@@ -128,12 +128,6 @@ def sweep(
         typer.echo(sw.dumps(summary))
         return
     _print_summary(console, summary, run_dir, wall, len(specs))
-
-
-def _fast_supports(controller: str) -> bool:
-    from auvctl.sim.fast import supports
-
-    return supports(controller)
 
 
 def _dask_version(executor: dict) -> dict:

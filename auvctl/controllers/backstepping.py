@@ -5,7 +5,7 @@ The split of Eq. (11) gives two second-order subsystems, each in strict feedback
     eta1_dot = J11 nu1,  nu1_dot = f1 + g1 tau          (Eq. 13, the actuated part)
     eta2_dot = J22 nu2,  nu2_dot = f2 + g2 tau          (Eq. 14, the unactuated part)
 
-Each gets the textbook two-step backstepping law (note, section 5)::
+Each gets the textbook two-step backstepping law (docs/reading.md)::
 
     e1 = eta1 - eta1d                                   (Eq. 12)
     alpha1 = J11^-1 (-c1 e1 + eta1d_dot),  e2 = nu1 - alpha1
@@ -15,15 +15,22 @@ Each gets the textbook two-step backstepping law (note, section 5)::
     tau = alpha tau1 + beta tau2                        (Eq. 15, Eq. 18)
 
 The paper writes ``e4 = eta2_dot - eta2d_dot``; with J22 = I that equals ``nu2 - alpha2`` only
-when c3 = 0, so the note's textbook form ``e4 = nu2 - alpha2`` is used (and ``e2`` likewise).
-``alpha1_dot`` and ``alpha2_dot`` are computed analytically: J11^-1 depends on psi, so its
-derivative brings in the yaw rate r (d/dt J^-1 = -J^-1 J_dot J^-1, J_dot from Eq. 2).
-``eta1_dot`` and ``eta2_dot`` are the rows of J(psi) nu (Eq. 1), so J12 nu2 is not dropped.
+when c3 = 0, so the textbook form ``e4 = nu2 - alpha2`` is used (and ``e2`` likewise).
+``alpha1_dot`` and ``alpha2_dot`` are analytic: J11^-1 depends on psi, so its derivative brings
+in the yaw rate r.
+
+In the law every vector has one entry per DOF: e holds e1 on eta1's DOFs and e3 on eta2's, and
+likewise e_vel (e2, e4), alpha (alpha1, alpha2) and the bracket w of Eqs. (16)-(17). That works
+because, for every split the preconditions admit, J(psi) is block diagonal (J12 = J21 = 0) with
+blocks that are rotations or identities, so J11^-1 = J11^T, J22^-1 = J22^T, and on all DOFs at
+once alpha = J^T (-c e + eta_d_dot), d/dt J^-1 = J_dot^T. tau1 = g1^-1 w[a] and tau2 = g2^-1 w[b]
+are the constant matrices W1, W2 applied to w.
 
 Preconditions (checked before any run): the split has as many unactuated DOFs as actuated
 ones (tau1 and tau2 must be summable, Eq. 15), or none (fully actuated, see below); J11 and J22
-are invertible for every heading; g1 and g2 are invertible. In reading B (surge and heave
-actuated) g2 has rank 1, so Eq. (17) is undefined and the controller refuses.
+are invertible for every heading (which leaves J12 = J21 = 0); g1 and g2 are invertible. In
+reading B (surge and heave actuated) g2 has rank 1, so Eq. (17) is undefined and the
+controller refuses.
 
 Fully actuated split: there is no subsystem 2, and Eq. (15) degenerates to ``tau = alpha tau1``
 with Eq. (16) on all four DOFs (eta1 = eta, J11 = J, g1 = M^-1); ``beta``, ``c3`` and ``c4``
@@ -34,41 +41,32 @@ V1_dot = -e1^T c1 e1 - e2^T c2 e2 exactly when alpha = 1.
 from __future__ import annotations
 
 from functools import lru_cache
-
-from typing import Annotated, Union
+from typing import NamedTuple
 
 import numpy as np
 from pydantic import Field
 
-from auvctl.controllers.base import Controller, Gains, PreconditionError, Reference
-from auvctl.model import Split, rotation, rotation_dot
-
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-# One gain per axis, or one scalar for every axis.
-PerAxis = Union[PositiveFloat, list[PositiveFloat]]
-
-# |det| below this (or a condition number above 1/this) counts as singular.
-SINGULAR_TOL = 1e-9
-
-
-def axis_vector(value: float | list[float], labels: tuple[str, ...], name: str, eq: str) -> np.ndarray:
-    """A gain as one value per axis: a scalar is broadcast, a list must match ``labels``."""
-    if isinstance(value, (int, float)):
-        return np.full(len(labels), float(value))
-    if len(value) != len(labels):
-        raise PreconditionError(
-            f"gain {name} has {len(value)} value(s), but {eq} needs one per axis of "
-            f"({', '.join(labels)}): give {len(labels)} values or one scalar"
-        )
-    return np.asarray(value, dtype=float)
-
-
-def matrix_rank(A: np.ndarray) -> int:
-    """Numerical rank: singular values above SINGULAR_TOL times the largest one."""
-    if A.size == 0:
-        return 0
-    s = np.linalg.svd(A, compute_uv=False)
-    return int(np.sum(s > SINGULAR_TOL * s[0])) if s[0] > 0 else 0
+from auvctl.controllers.base import (
+    SINGULAR_TOL,
+    Controller,
+    Diagnostic,
+    Gains,
+    PerAxis,
+    PositiveFloat,
+    PreconditionError,
+    Reference,
+    axis_vector,
+    matrix_rank,
+    per_dof,
+    scalars,
+)
+from auvctl.jit import law as jit_law
+from auvctl.jit import njit
+from auvctl.model import Split, rotation
+from auvctl.model import plant as _plant
+from auvctl.model.plant import Plant
+from auvctl.model.split import f
+from auvctl.model.vec import Mat4, Vec4, dot
 
 
 def singular_headings(split: Split, block: str) -> list[float]:
@@ -105,6 +103,54 @@ class BacksteppingParams(Gains):
     )
 
 
+class BacksteppingGains(NamedTuple):
+    """The law's constants, one entry per DOF (see the module docstring)."""
+
+    c_pos: Vec4  # [1/s] c1 on eta1's DOFs, c3 on eta2's
+    c_vel: Vec4  # [1/s] c2 on nu1's DOFs, c4 on nu2's
+    W1: Mat4  # g1^-1 = Mbar from the actuated rows of w to tau1 (Eq. 16)
+    W2: Mat4  # g2^-1 from the unactuated rows of w to tau2 (Eq. 17); zero when fully actuated
+    alpha: float  # Eq. (15)
+    beta: float  # Eq. (15)
+    mask_a: Vec4  # 1 on the actuated DOFs (subsystem 1)
+    mask_b: Vec4  # 1 on the unactuated DOFs (subsystem 2)
+
+
+class BacksteppingInfo(NamedTuple):
+    """The law's diagnostics, one entry per DOF."""
+
+    e: Vec4  # e1 on eta1's DOFs, e3 on eta2's (Eq. 12)
+    e_vel: Vec4  # e2 = nu1 - alpha1, e4 = nu2 - alpha2
+    alpha: Vec4  # alpha1, alpha2
+    alpha_dot: Vec4  # their time derivatives
+    tau1: Vec4  # Eq. (16), on the actuated DOFs
+    tau2: Vec4  # Eq. (17), on the actuated DOFs
+    V1: float  # 1/2 (e1^T e1 + e2^T e2)
+    V2: float  # 1/2 (e3^T e3 + e4^T e4)
+
+
+@jit_law
+def law(
+    t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: BacksteppingGains
+) -> tuple[Vec4, BacksteppingInfo]:
+    """tau = alpha tau1 + beta tau2 of Eqs. (12)-(18); see the module docstring."""
+    J = _plant.rotation(eta[3])  # Eq. (2): J11 on a, J22 on b, J12 = J21 = 0 for the splits admitted
+    J_dot = _plant.rotation_dot(eta[3], nu[3])  # d/dt J(psi), psi_dot = r
+    e = eta - ref.eta  # e1, e3 (Eq. 12)
+    e_dot = J @ nu - ref.eta_dot  # Eq. (1)
+    v = -g.c_pos * e + ref.eta_dot
+    alpha = J.T @ v  # alpha1 = J11^-1 (-c1 e1 + eta1d_dot), alpha2 likewise (J11^-1 = J11^T)
+    e_vel = nu - alpha  # e2 = nu1 - alpha1, e4 = nu2 - alpha2
+    alpha_dot = J_dot.T @ v + J.T @ (-g.c_pos * e_dot + ref.eta_ddot)  # d/dt J^-1 = J_dot^T
+    w = -g.c_vel * e_vel - J.T @ e - f(model, nu) + alpha_dot  # the brackets of Eqs. (16), (17)
+    tau1 = g.W1 @ w  # Eq. (16)
+    tau2 = g.W2 @ w  # Eq. (17)
+    V1 = 0.5 * dot(g.mask_a, e * e + e_vel * e_vel)
+    V2 = 0.5 * dot(g.mask_b, e * e + e_vel * e_vel)
+    info = BacksteppingInfo(e, e_vel, alpha, alpha_dot, tau1, tau2, V1, V2)
+    return g.alpha * tau1 + g.beta * tau2, info  # Eq. (15), Eq. (18)
+
+
 def check_split(params: BacksteppingParams, split: Split) -> None:
     """Preconditions of Eqs. (15)-(17) for ``split`` (raises PreconditionError, naming the matrix)."""
     na, nb = len(split.a), len(split.b)
@@ -129,7 +175,8 @@ def check_split(params: BacksteppingParams, split: Split) -> None:
                 f"x columns {', '.join(split.actuated)}, has rank {matrix_rank(split.M21)}), so "
                 "tau2 = g2^-1(-c4 e4 - J22^T e3 - f2 + alpha2_dot) of Eq. (17) is undefined"
             )
-    for block, eq, sub in (("J11", "alpha1 = J11^-1(...) of Eq. (16)", "eta1"), ("J22", "alpha2 = J22^-1(...) of Eq. (17)", "eta2")):
+    blocks = (("J11", "alpha1 = J11^-1(...) of Eq. (16)", "eta1"), ("J22", "alpha2 = J22^-1(...) of Eq. (17)", "eta2"))
+    for block, eq, sub in blocks:
         if block == "J22" and not nb:
             continue
         bad = singular_headings(split, block)
@@ -142,6 +189,10 @@ def check_split(params: BacksteppingParams, split: Split) -> None:
             )
     if problems:
         raise PreconditionError("; ".join(problems))
+    # J11, J22 invertible at every heading leaves J block diagonal in the split, which the law uses
+    for psi in (0.3, 1.2, 2.5):
+        _, J12, J21, _ = split.J_blocks(psi)
+        assert not J12.any() and not J21.any(), "J11, J22 regular at every heading implies J12 = J21 = 0"
     axis_vector(params.c1, labels["eta1"], "c1", "alpha1 of Eq. (16)")
     axis_vector(params.c2, labels["nu1"], "c2", "Eq. (16)")
     if nb:
@@ -155,77 +206,61 @@ class Backstepping(Controller):
     name = "backstepping"
     summary = "backstepping per subsystem (Eqs. 16-17), tau = alpha tau1 + beta tau2 (Eq. 15)"
     Params = BacksteppingParams
-
-    def __init__(self, params: BacksteppingParams, split: Split):
-        super().__init__(params, split)
-        lab = split.labels()
-        self.c1 = axis_vector(params.c1, lab["eta1"], "c1", "Eq. (16)")
-        self.c2 = axis_vector(params.c2, lab["nu1"], "c2", "Eq. (16)")
-        if self.two:
-            self.c3 = axis_vector(params.c3, lab["eta2"], "c3", "Eq. (17)")
-            self.c4 = axis_vector(params.c4, lab["nu2"], "c4", "Eq. (17)")
-            self.g2_inv = np.linalg.inv(split.g2)  # Eq. (17)
-        self.g1_inv = split.Mbar  # g1 = Mbar^-1 (Eq. 11)
+    Info = BacksteppingInfo
+    law = staticmethod(law)
 
     @classmethod
     def check(cls, params, split):
+        """Preconditions of Eqs. (15)-(17): see :func:`check_split`."""
         check_split(params, split)
 
-    @classmethod
-    def info_labels(cls, split):
+    def make_gains(self, params, split):
+        """c_pos, c_vel, the constant inverses g1^-1 = Mbar and g2^-1, alpha, beta (see
+        :class:`BacksteppingGains`)."""
         lab = split.labels()
-        out = {
-            "e1": lab["eta1"],
-            "e2": lab["nu1"],
-            "alpha1": lab["nu1"],
-            "alpha1_dot": lab["nu1"],
-            "tau1": split.actuated,
-        }
+        c1 = axis_vector(params.c1, lab["eta1"], "c1", "Eq. (16)")
+        c2 = axis_vector(params.c2, lab["nu1"], "c2", "Eq. (16)")
         if split.b:
-            out.update(e3=lab["eta2"], e4=lab["nu2"], alpha2=lab["nu2"], alpha2_dot=lab["nu2"], tau2=split.actuated)
-        out["V"] = ("V1", "V2") if split.b else ("V1",)
+            c3 = axis_vector(params.c3, lab["eta2"], "c3", "Eq. (17)")
+            c4 = axis_vector(params.c4, lab["nu2"], "c4", "Eq. (17)")
+            W2 = split.embed((np.linalg.inv(split.g2), split.a, split.b))  # Eq. (17)
+        else:
+            c3 = c4 = np.zeros(0)
+            W2 = split.embed()
+        return BacksteppingGains(
+            c_pos=split.scatter(c1, c3),
+            c_vel=split.scatter(c2, c4),
+            W1=split.embed((split.Mbar, split.a, split.a)),  # g1^-1 = Mbar (Eq. 11)
+            W2=W2,
+            alpha=float(params.alpha),
+            beta=float(params.beta),
+            mask_a=split.mask_a,
+            mask_b=split.mask_b,
+        )
+
+    @classmethod
+    def diagnostics(cls, split) -> dict[str, Diagnostic]:
+        """e1, e2, alpha1, alpha1_dot, tau1 (and e3, e4, alpha2, alpha2_dot, tau2) and V."""
+        lab, a, b = split.labels(), split.a, split.b
+        out = {
+            "e1": per_dof("e", a, lab["eta1"]),
+            "e2": per_dof("e_vel", a, lab["nu1"]),
+            "alpha1": per_dof("alpha", a, lab["nu1"]),
+            "alpha1_dot": per_dof("alpha_dot", a, lab["nu1"]),
+            "tau1": per_dof("tau1", a, split.actuated),
+        }
+        if b:
+            out.update(
+                e3=per_dof("e", b, lab["eta2"]),
+                e4=per_dof("e_vel", b, lab["nu2"]),
+                alpha2=per_dof("alpha", b, lab["nu2"]),
+                alpha2_dot=per_dof("alpha_dot", b, lab["nu2"]),
+                tau2=per_dof("tau2", a, split.actuated),
+                V=scalars("V1", "V2"),
+            )
+        else:
+            out["V"] = scalars("V1")
         return out
 
-    @staticmethod
-    def _step(c_pos, c_vel, e, eta_d_dot, eta_d_ddot, e_dot, Jb, Jb_dot, nu_b, f, g_inv):
-        """One backstepping subsystem: returns (tau_i, e_vel, alpha, alpha_dot, V).
 
-        alpha = Jb^-1 (-c_pos e + eta_d_dot); e_vel = nu_b - alpha;
-        alpha_dot = d/dt(Jb^-1) (-c_pos e + eta_d_dot) + Jb^-1 (-c_pos e_dot + eta_d_ddot);
-        tau_i = g^-1 (-c_vel e_vel - Jb^T e - f + alpha_dot)           (Eq. 16 / Eq. 17)
-        """
-        Jb_inv = np.linalg.inv(Jb)
-        v = -c_pos * e + eta_d_dot
-        alpha = Jb_inv @ v  # alpha1 / alpha2 (Eqs. 16-17, note section 5)
-        e_vel = nu_b - alpha  # e2 = nu1 - alpha1 / e4 = nu2 - alpha2 (note section 5)
-        Jb_inv_dot = -Jb_inv @ Jb_dot @ Jb_inv  # d/dt J^-1, through r (Eq. 2)
-        alpha_dot = Jb_inv_dot @ v + Jb_inv @ (-c_pos * e_dot + eta_d_ddot)
-        tau = g_inv @ (-c_vel * e_vel - Jb.T @ e - f + alpha_dot)  # Eq. (16) / (17)
-        V = 0.5 * (e @ e + e_vel @ e_vel)
-        return tau, e_vel, alpha, alpha_dot, V
-
-    def compute(self, t: float, x: np.ndarray, ref: Reference):
-        sp, ia, ib = self.split, self.ia, self.ib
-        d = sp.decompose(x)
-        psi, nu = x[3], x[4:]
-        eta_dot = rotation(psi) @ nu  # Eq. (1): rows give eta1_dot, eta2_dot (J12, J21 kept)
-        J_dot = rotation_dot(psi, nu[3])  # d/dt J(psi), Eq. (2); psi_dot = r
-        e1 = d.eta1 - ref.eta[ia]  # Eq. (12)
-        e1_dot = eta_dot[ia] - ref.eta_dot[ia]
-        tau1, e2, alpha1, alpha1_dot, V1 = self._step(
-            self.c1, self.c2, e1, ref.eta_dot[ia], ref.eta_ddot[ia], e1_dot,
-            d.J11, J_dot[np.ix_(ia, ia)], d.nu1, d.f1, self.g1_inv,
-        )  # Eq. (16)
-        info = {"e1": e1, "e2": e2, "alpha1": alpha1, "alpha1_dot": alpha1_dot, "tau1": tau1}
-        if not self.two:
-            info["V"] = np.array([V1])
-            return self.params.alpha * tau1, info  # Eq. (15) with no subsystem 2
-        e3 = d.eta2 - ref.eta[ib]  # Eq. (12)
-        e3_dot = eta_dot[ib] - ref.eta_dot[ib]
-        tau2, e4, alpha2, alpha2_dot, V2 = self._step(
-            self.c3, self.c4, e3, ref.eta_dot[ib], ref.eta_ddot[ib], e3_dot,
-            d.J22, J_dot[np.ix_(ib, ib)], d.nu2, d.f2, self.g2_inv,
-        )  # Eq. (17)
-        tau = self.params.alpha * tau1 + self.params.beta * tau2  # Eq. (15), Eq. (18)
-        info.update(e3=e3, e4=e4, alpha2=alpha2, alpha2_dot=alpha2_dot, tau2=tau2, V=np.array([V1, V2]))
-        return tau, info
+__all__ = ["Backstepping", "BacksteppingGains", "BacksteppingInfo", "BacksteppingParams", "check_split", "law"]

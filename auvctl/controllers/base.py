@@ -1,25 +1,37 @@
-"""What every controller is: gains (a Pydantic model), preconditions, and ``compute``.
+"""What every controller is: gains (a Pydantic model), preconditions, and a compiled control law.
 
 The interface (after OpenSMC's ``[u, info] = compute(t, x, xref, plant)``)::
 
-    controller = Cls(params, split)        # params: Cls.Params; split: the model's decomposition
-    tau1, info = controller.compute(t, x, ref)
+    controller = Cls(params, split)          # params: Cls.Params; split: the model's decomposition
+    tau, info = Cls.law(t, eta, nu, ref, model, controller.gains)
 
-``x = [eta, nu]`` is the (possibly noisy) measured state, ``ref`` the reference sample at ``t``;
-``tau1`` is the force on the actuated DOFs, in ``split.a`` order; ``info`` maps the names of
-``Cls.info_labels(split)`` to 1-D arrays (diagnostics that go to the logs, e.g. the HSMC's S).
-A controller keeps no state between calls unless it documents it; it never integrates the plant.
+``law`` is a numba-compilable function of 4-vectors (:class:`~auvctl.model.vec.Vec4`, in DOF
+order: surge, sway, heave, yaw). ``eta``, ``nu`` are the measured state, ``ref`` the
+:class:`Reference` at ``t``, ``model`` the :class:`~auvctl.model.plant.Plant` the controller
+believes in, ``gains`` the constants :meth:`Controller.make_gains` computed once from the
+parameters and the split. It returns the force on every DOF (zero on the unactuated ones; the
+simulation applies none there) and ``info``, an instance of ``Cls.Info``: a named tuple of floats
+and Vec4s (diagnostics such as the HSMC's S) that go to the logs under the names and labels of
+:meth:`Controller.diagnostics`. A law keeps no state; it never integrates the plant.
+
+The simulation compiles ``law`` (numba) and calls it from its compiled loop, in single runs,
+batches and sweeps alike. A law numba cannot compile runs on the Python path instead, with a
+one-line notice (:mod:`auvctl.sim.compiled`). :meth:`Controller.compute` calls the same law from
+Python, numpy in and out, for analyses and tests. docs/controllers.md shows how to write one.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
+import typing
+from typing import Annotated, Any, ClassVar, NamedTuple, Union
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict
+from pydantic import BaseModel, ConfigDict, Field
 
+from auvctl.jit import python_function
 from auvctl.model import Split
+from auvctl.model.plant import Plant
+from auvctl.model.vec import ZERO, Vec4, as_array, store_all, vec4, width
 
 
 class Gains(BaseModel):
@@ -32,38 +44,183 @@ class PreconditionError(ValueError):
     """The controller cannot be built for this split (the message names the matrix and equation)."""
 
 
-@dataclass(frozen=True)
-class Reference:
-    """eta_d and its first two time derivatives at one instant (4-vectors, x, y, z, psi)."""
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+# One gain per axis, or one scalar for every axis.
+PerAxis = Union[PositiveFloat, list[PositiveFloat]]
+NonNegativePerAxis = Union[NonNegative, list[NonNegative]]
 
-    eta: np.ndarray
-    eta_dot: np.ndarray
-    eta_ddot: np.ndarray
+# |det| below this (or singular values below this times the largest) counts as singular.
+SINGULAR_TOL = 1e-9
+
+
+def axis_vector(value: float | list[float], labels: tuple[str, ...], name: str, eq: str) -> np.ndarray:
+    """A gain as one value per axis: a scalar is broadcast, a list must match ``labels``.
+
+    Raises
+    ------
+    PreconditionError
+        When a list has the wrong length (the message names the gain, the equation and the axes).
+    """
+    if isinstance(value, (int, float)):
+        return np.full(len(labels), float(value))
+    if len(value) != len(labels):
+        raise PreconditionError(
+            f"gain {name} has {len(value)} value(s), but {eq} needs one per axis of "
+            f"({', '.join(labels)}): give {len(labels)} values or one scalar"
+        )
+    return np.asarray(value, dtype=float)
+
+
+def matrix_rank(A: np.ndarray) -> int:
+    """Numerical rank: singular values above SINGULAR_TOL times the largest one."""
+    if A.size == 0:
+        return 0
+    s = np.linalg.svd(A, compute_uv=False)
+    return int(np.sum(s > SINGULAR_TOL * s[0])) if s[0] > 0 else 0
+
+
+class Reference(NamedTuple):
+    """What a law sees of the world besides the state, at one sample: eta_d, its first two time
+    derivatives (analytic) and the feed-forward force (the open loop's signals, else zero)."""
+
+    eta: Vec4  # eta_d [m, m, m, rad]
+    eta_dot: Vec4  # d/dt eta_d
+    eta_ddot: Vec4  # d^2/dt^2 eta_d
+    tau_ff: Vec4  # feed-forward force per DOF [N, N, N, N m]
+
+
+class NoInfo(NamedTuple):
+    """The diagnostics of a law that has none."""
+
+
+class Diagnostic(NamedTuple):
+    """One logged diagnostic: its column labels and, per column, the Info field and DOF it reads."""
+
+    labels: tuple[str, ...]
+    columns: tuple[tuple[str, int | None], ...]  # (field of Info, DOF index for a Vec4 field or None)
+
+
+def per_dof(field: str, dofs: tuple[int, ...], labels: tuple[str, ...]) -> Diagnostic:
+    """A diagnostic made of a Vec4 field read at the DOFs ``dofs`` (e.g. S1 = sigma at a)."""
+    return Diagnostic(tuple(labels), tuple((field, i) for i in dofs))
+
+
+def scalars(*fields: str) -> Diagnostic:
+    """A diagnostic made of float fields, one column each, labelled by the field names."""
+    return Diagnostic(tuple(fields), tuple((f, None) for f in fields))
 
 
 class Controller:
-    """Base class; subclasses set ``name``, ``Params`` and implement ``compute``."""
+    """Base class; a subclass sets ``name``, ``summary``, ``Params``, ``Info`` and ``law`` and
+    implements :meth:`make_gains` (and :meth:`check`, :meth:`diagnostics` where it has any)."""
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
     Params: ClassVar[type[Gains]] = Gains
+    Info: ClassVar[type[tuple]] = NoInfo
+    law: ClassVar[Any] = None  # (t, eta, nu, ref, model, gains) -> (tau, info); see the module docstring
 
     def __init__(self, params: Gains, split: Split):
+        self.check(params, split)
         self.params = params
         self.split = split
-        self.check(params, split)
-        self.ia = np.array(split.a, dtype=int)  # indices of the actuated DOFs (nu1, eta1)
-        self.ib = np.array(split.b, dtype=int)  # indices of the unactuated DOFs (nu2, eta2)
-        self.two = len(split.b) > 0  # two subsystems (Eq. 11); False when every DOF is actuated
+        self.gains = self.make_gains(params, split)
 
     @classmethod
     def check(cls, params: Gains, split: Split) -> None:
         """Raise :class:`PreconditionError` if the law is undefined for ``split``."""
 
+    def make_gains(self, params: Gains, split: Split) -> tuple:
+        """The law's constants (a named tuple of floats, ints, Vec4 and Mat4), computed once."""
+        raise NotImplementedError
+
     @classmethod
-    def info_labels(cls, split: Split) -> dict[str, tuple[str, ...]]:
-        """Names and column labels of the diagnostics ``compute`` returns."""
+    def diagnostics(cls, split: Split) -> dict[str, Diagnostic]:
+        """Name -> :class:`Diagnostic` for every diagnostic logged (default: each Info field,
+        Vec4 fields labelled by the DOFs)."""
+        from auvctl.dofs import DOFS
+
+        out = {}
+        for name, ann in typing.get_type_hints(cls.Info).items():
+            out[name] = per_dof(name, tuple(range(4)), DOFS) if width(ann) == 4 else scalars(name)
+        return out
+
+    def feedforward(self) -> dict[int, Any]:
+        """DOF index -> signal of a feed-forward force (``ref.tau_ff``); none by default."""
         return {}
 
-    def compute(self, t: float, x: np.ndarray, ref: Reference) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        raise NotImplementedError
+    # -- derived ---------------------------------------------------------------------------------------
+    @classmethod
+    def info_width(cls) -> int:
+        """Floats in one row of the law's Info."""
+        return sum(width(ann) for ann in typing.get_type_hints(cls.Info).values())
+
+    @classmethod
+    def info_columns(cls, split: Split) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
+        """Name -> (labels, indices into a row of Info) for every diagnostic."""
+        offsets, at = {}, 0
+        for name, ann in typing.get_type_hints(cls.Info).items():
+            offsets[name] = at
+            at += width(ann)
+        out = {}
+        for name, diag in cls.diagnostics(split).items():
+            idx = [offsets[f] + (i or 0) for f, i in diag.columns]
+            out[name] = (diag.labels, np.array(idx, dtype=np.int64))
+        return out
+
+    @classmethod
+    def info_labels(cls, split: Split) -> dict[str, tuple[str, ...]]:
+        """Names and column labels of the diagnostics logged."""
+        return {name: labels for name, (labels, _) in cls.info_columns(split).items()}
+
+    def compute(
+        self, t: float, x: np.ndarray, ref: Reference | None = None, model: Plant | None = None
+    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """The law at one state, from Python: tau1 (actuated DOFs, input order) and the diagnostics.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array of 8 floats
+            Measured state [eta, nu].
+        ref : Reference, optional
+            Default: eta_d = 0 with zero derivatives and no feed-forward.
+        model : Plant, optional
+            Default: the split's vehicle.
+
+        Returns
+        -------
+        tau1 : numpy.ndarray
+            The force on the actuated DOFs.
+        info : dict of str to numpy.ndarray
+            Every diagnostic of :meth:`info_labels`.
+        """
+        x = np.asarray(x, dtype=float)
+        ref = ref if ref is not None else Reference(ZERO, ZERO, ZERO, ZERO)
+        model = model if model is not None else self.split.vehicle.plant
+        tau, info = python_function(type(self).law)(float(t), vec4(x[:4]), vec4(x[4:]), ref, model, self.gains)
+        row = np.zeros((1, self.info_width()))
+        store_all(row, 0, 0, tuple(info))
+        cols = self.info_columns(self.split)
+        return as_array(tau)[list(self.split.a)], {name: row[0, idx] for name, (_, idx) in cols.items()}
+
+
+__all__ = [
+    "SINGULAR_TOL",
+    "Controller",
+    "NonNegative",
+    "NonNegativePerAxis",
+    "PerAxis",
+    "PositiveFloat",
+    "axis_vector",
+    "matrix_rank",
+    "Diagnostic",
+    "Gains",
+    "NoInfo",
+    "PreconditionError",
+    "Reference",
+    "per_dof",
+    "scalars",
+]

@@ -22,23 +22,45 @@ S_dot = -k S - delta sw(S) exactly, hence V = 1/2 S^T S has V_dot <= 0 (Eqs. 24,
 ``sw`` is ``sign`` (the paper's sgn), or a boundary layer of width ``boundary_layer``:
 ``sat`` (S / phi clipped to [-1, 1]) or ``tanh`` (tanh(S / phi)).
 
+In the law every vector has one entry per DOF: ``sigma = k e + nu`` holds S1 on the actuated
+DOFs and S2 on the unactuated ones, S sits on the actuated DOFs, and ``S = L sigma`` with L
+holding lambda at [a_j, a_j] and beta at [a_j, b_j] (S_j = lambda_j S1_j + beta_j S2_j pairs the
+j-th actuated with the j-th unactuated DOF). G^-1 is G's inverse placed on the actuated block.
+
 Fully actuated split: there is no S2; the law degenerates to the classical sliding mode
 controller on S = lambda S1 with G = lambda g1 (k2 and beta are not used).
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import NamedTuple
 
 import numpy as np
 from pydantic import Field
 
-from auvctl.controllers.backstepping import PerAxis, PositiveFloat, axis_vector, matrix_rank
-from auvctl.controllers.base import Controller, Gains, PreconditionError, Reference
-from auvctl.model import Split, rotation
+from auvctl.controllers.base import (
+    Controller,
+    Diagnostic,
+    Gains,
+    NonNegativePerAxis,
+    PerAxis,
+    PositiveFloat,
+    PreconditionError,
+    Reference,
+    axis_vector,
+    matrix_rank,
+    per_dof,
+    scalars,
+)
+from auvctl.jit import law as jit_law
+from auvctl.jit import njit
+from auvctl.model import Split
+from auvctl.model.plant import Plant, rotation
+from auvctl.model.split import f
+from auvctl.model.vec import Mat4, Vec4, dot, sat, sign, tanh
+from auvctl.vocab import Switching
 
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-NonNegativePerAxis = Union[NonNegative, list[NonNegative]]
+SWITCH_CODE = {Switching.SIGN: 0, Switching.SAT: 1, Switching.TANH: 2}
 
 
 class HSMCParams(Gains):
@@ -51,29 +73,62 @@ class HSMCParams(Gains):
     beta: PerAxis = Field(0.1, description="beta of S = lambda S1 + beta S2, per component of S (Eq. 22)")
     k: NonNegativePerAxis = Field(1.0, description="reaching gain k of Eq. (26)-(27) [1/s]")
     delta: NonNegativePerAxis = Field(0.1, description="switching gain delta of Eq. (26)-(27) [m/s^2]")
-    switching: Literal["sign", "sat", "tanh"] = Field(
-        "sign", description="sw(S): sign (the paper's sgn), sat or tanh with boundary_layer"
+    switching: Switching = Field(
+        Switching.SIGN, description="sw(S): sign (the paper's sgn), sat or tanh with boundary_layer"
     )
     boundary_layer: PositiveFloat = Field(0.05, description="phi of sat(S/phi), tanh(S/phi); unused for sign")
 
 
-def switch(S: np.ndarray, kind: str, phi: float) -> np.ndarray:
-    """sw(S) of Eq. (26): sgn(S), sat(S/phi) or tanh(S/phi), element-wise."""
-    if kind == "sign":
-        return np.sign(S)
-    if kind == "sat":
-        return np.clip(S / phi, -1.0, 1.0)
-    return np.tanh(S / phi)
+class HSMCGains(NamedTuple):
+    """The law's constants, one entry per DOF (see the module docstring)."""
+
+    k: Vec4  # [1/s] k1 on eta1's DOFs, k2 on eta2's (Eq. 22)
+    L: Mat4  # S = L sigma: lambda at [a_j, a_j], beta at [a_j, b_j] (Eq. 22)
+    G_inv: Mat4  # (lambda g1 + beta g2)^-1 on the actuated block (Eqs. 26, 28)
+    k_s: Vec4  # [1/s] reaching gain k on the actuated DOFs (Eq. 26)
+    delta: Vec4  # switching gain on the actuated DOFs (Eq. 26)
+    switching: int  # SWITCH_CODE of sw
+    phi: float  # boundary layer of sat and tanh
+
+
+class HSMCInfo(NamedTuple):
+    """The law's diagnostics, one entry per DOF."""
+
+    S: Vec4  # S on the actuated DOFs (Eq. 22)
+    sigma: Vec4  # S1 on the actuated DOFs, S2 on the unactuated (Eq. 22)
+    tau_eq: Vec4  # equivalent control (Eq. 26)
+    tau_sw: Vec4  # switching control (Eq. 26)
+    V: float  # 1/2 S^T S (Eq. 24)
+
+
+@njit
+def switch(S: Vec4, kind: int, phi: float) -> Vec4:
+    """sw(S) of Eq. (26): sgn(S), sat(S/phi) or tanh(S/phi), element-wise (``kind``: SWITCH_CODE)."""
+    if kind == 0:
+        return sign(S)
+    if kind == 1:
+        return sat(S / phi)
+    return tanh(S / phi)
+
+
+@jit_law
+def law(t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: HSMCGains) -> tuple[Vec4, HSMCInfo]:
+    """tau = tau_eq + tau_sw of Eqs. (21)-(28); see the module docstring."""
+    e = eta - ref.eta  # e1 on eta1's DOFs, e3 on eta2's (Eq. 21)
+    sigma = g.k * e + nu  # S1 = k1 e1 + e2, S2 = k2 e3 + e4 (Eqs. 21-22)
+    S = g.L @ sigma  # S = lambda S1 + beta S2 (Eq. 22)
+    h = g.k * (rotation(eta[3]) @ nu - ref.eta_dot) + f(model, nu)  # h1, h2: S1_dot = h1 + g1 tau (Eq. 25)
+    tau_eq = -(g.G_inv @ (g.L @ h))  # Eqs. (26), (28)
+    tau_sw = -(g.G_inv @ (g.k_s * S + g.delta * switch(S, g.switching, g.phi)))  # Eqs. (26), (28)
+    return tau_eq + tau_sw, HSMCInfo(S, sigma, tau_eq, tau_sw, 0.5 * dot(S, S))  # Eq. (23); V of Eq. (24)
 
 
 def G_matrix(params: HSMCParams, split: Split) -> np.ndarray:
     """G = lambda g1 + beta g2 of Eq. (26)/(28) (lambda g1 alone when nothing is unactuated)."""
-    na = len(split.a)
     lam = np.diag(axis_vector(params.lam, split.actuated, "lam", "S = lambda S1 + beta S2 (Eq. 22)"))
     if not split.b:
         return lam @ split.g1
     beta = np.diag(axis_vector(params.beta, split.actuated, "beta", "S = lambda S1 + beta S2 (Eq. 22)"))
-    assert split.g2.shape == (na, na)
     return lam @ split.g1 + beta @ split.g2
 
 
@@ -108,58 +163,46 @@ class HSMC(Controller):
     name = "hsmc"
     summary = "hierarchical sliding mode, S = lambda S1 + beta S2, tau = G^-1(...) (Eqs. 22-28)"
     Params = HSMCParams
-
-    def __init__(self, params: HSMCParams, split: Split):
-        super().__init__(params, split)
-        lab = split.labels()
-        self.k1 = axis_vector(params.k1, lab["eta1"], "k1", "Eq. (22)")
-        self.lam = axis_vector(params.lam, split.actuated, "lam", "Eq. (22)")
-        if self.two:
-            self.k2 = axis_vector(params.k2, lab["eta2"], "k2", "Eq. (22)")
-            self.beta = axis_vector(params.beta, split.actuated, "beta", "Eq. (22)")
-        self.k = axis_vector(params.k, split.actuated, "k", "Eq. (26)")
-        self.delta = axis_vector(params.delta, split.actuated, "delta", "Eq. (26)")
-        self.G = G_matrix(params, split)  # Eqs. (26), (28)
-        self.G_inv = np.linalg.inv(self.G)
+    Info = HSMCInfo
+    law = staticmethod(law)
 
     @classmethod
     def check(cls, params, split):
+        """Preconditions of Eqs. (22)-(28): see :func:`check_split`."""
         check_split(params, split)
 
-    @classmethod
-    def info_labels(cls, split):
+    def make_gains(self, params, split):
+        """k, L, G^-1, reaching and switching gains on the DOFs (see :class:`HSMCGains`)."""
         lab = split.labels()
-        out = {"S": split.actuated, "S1": lab["eta1"]}
+        k1 = axis_vector(params.k1, lab["eta1"], "k1", "Eq. (22)")
+        lam = axis_vector(params.lam, split.actuated, "lam", "Eq. (22)")
         if split.b:
-            out["S2"] = lab["eta2"]
-        out.update(tau_eq=split.actuated, tau_sw=split.actuated, V=("V",))
+            k2 = axis_vector(params.k2, lab["eta2"], "k2", "Eq. (22)")
+            beta = axis_vector(params.beta, split.actuated, "beta", "Eq. (22)")
+        else:
+            k2, beta = np.zeros(0), np.zeros((0,))
+        G = G_matrix(params, split)  # Eqs. (26), (28)
+        return HSMCGains(
+            k=split.scatter(k1, k2),
+            L=split.embed((np.diag(lam), split.a, split.a), (np.diag(beta), split.a, split.b)),
+            G_inv=split.embed((np.linalg.inv(G), split.a, split.a)),
+            k_s=split.scatter(axis_vector(params.k, split.actuated, "k", "Eq. (26)")),
+            delta=split.scatter(axis_vector(params.delta, split.actuated, "delta", "Eq. (26)")),
+            switching=SWITCH_CODE[Switching(params.switching)],
+            phi=float(params.boundary_layer),
+        )
+
+    @classmethod
+    def diagnostics(cls, split) -> dict[str, Diagnostic]:
+        """S, S1, S2 (when there is a subsystem 2), tau_eq, tau_sw and V, labelled as in the paper."""
+        lab = split.labels()
+        out = {"S": per_dof("S", split.a, split.actuated), "S1": per_dof("sigma", split.a, lab["eta1"])}
+        if split.b:
+            out["S2"] = per_dof("sigma", split.b, lab["eta2"])
+        out["tau_eq"] = per_dof("tau_eq", split.a, split.actuated)
+        out["tau_sw"] = per_dof("tau_sw", split.a, split.actuated)
+        out["V"] = scalars("V")
         return out
 
-    def surfaces(self, x: np.ndarray, ref: Reference):
-        """S1, S2, S of Eq. (22) at the state x (S2 is empty when nothing is unactuated)."""
-        ia, ib = self.ia, self.ib
-        e1, e2 = x[:4][ia] - ref.eta[ia], x[4:][ia]  # Eq. (21)
-        S1 = self.k1 * e1 + e2  # Eq. (22)
-        if not self.two:
-            return S1, np.zeros(0), self.lam * S1
-        e3, e4 = x[:4][ib] - ref.eta[ib], x[4:][ib]  # Eq. (21)
-        S2 = self.k2 * e3 + e4  # Eq. (22)
-        return S1, S2, self.lam * S1 + self.beta * S2  # Eq. (22)
 
-    def compute(self, t: float, x: np.ndarray, ref: Reference):
-        ia, ib = self.ia, self.ib
-        S1, S2, S = self.surfaces(x, ref)
-        f1, f2 = self.split.f(x[4:])  # Eq. (20)
-        eta_dot = rotation(x[3]) @ x[4:]  # Eq. (1)
-        h1 = self.k1 * (eta_dot[ia] - ref.eta_dot[ia]) + f1  # Eq. (25): S1_dot = h1 + g1 tau
-        drift = self.lam * h1
-        if self.two:
-            h2 = self.k2 * (eta_dot[ib] - ref.eta_dot[ib]) + f2  # Eq. (25): S2_dot = h2 + g2 tau
-            drift = drift + self.beta * h2
-        p = self.params
-        tau_eq = -self.G_inv @ drift  # Eqs. (26), (28): tau_eq1 + tau_eq2 + their cross terms
-        tau_sw = -self.G_inv @ (self.k * S + self.delta * switch(S, p.switching, p.boundary_layer))  # Eq. (26)
-        info = {"S": S, "S1": S1, "tau_eq": tau_eq, "tau_sw": tau_sw, "V": np.array([0.5 * S @ S])}  # Eq. (24)
-        if self.two:
-            info["S2"] = S2
-        return tau_eq + tau_sw, info  # Eq. (23), Eq. (28)
+__all__ = ["HSMC", "HSMCGains", "HSMCInfo", "HSMCParams", "G_matrix", "check_split", "law", "switch"]

@@ -1,20 +1,27 @@
 """Open loop: apply the force signals given in the scenario (zero by default).
 
 For plant checks and identification-style runs: ``[controllers.openloop.force]`` maps actuated
-DOF names to signals, e.g. ``surge = {kind = "step", time = 1.0, final = 5.0}``.
+DOF names to signals, e.g. ``surge = {kind = "step", time = 1.0, final = 5.0}``. The signals are
+evaluated on the time grid with the references and reach the law as ``ref.tau_ff``.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Any, NamedTuple
+
 from pydantic import Field, field_validator
 
-from auvctl.controllers.base import Controller, Gains, PreconditionError
+from auvctl.controllers.base import Controller, Gains, NoInfo, PreconditionError, Reference
 from auvctl.dofs import DOFS
+from auvctl.jit import law as jit_law
+from auvctl.model.plant import Plant
+from auvctl.model.vec import Vec4
 from auvctl.scenario.signals import Signal
 
 
 class OpenLoopParams(Gains):
+    """The force signal of each actuated DOF; a DOF not named gets none."""
+
     force: dict[str, Signal] = Field(default_factory=dict, description="force signal per actuated DOF [N or N m]")
 
     @field_validator("force")
@@ -26,22 +33,41 @@ class OpenLoopParams(Gains):
         return force
 
 
+class OpenLoopGains(NamedTuple):
+    """The open loop has no constants."""
+
+
+@jit_law
+def law(t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: OpenLoopGains) -> tuple[Vec4, NoInfo]:
+    """tau = the scenario's force signals at t (no feedback)."""
+    return ref.tau_ff, NoInfo()
+
+
 class OpenLoop(Controller):
+    """No feedback: the force is the scenario's signals."""
+
     name = "openloop"
     summary = "applies the scenario's force signals (zero by default), no feedback"
     Params = OpenLoopParams
+    Info = NoInfo
+    law = staticmethod(law)
 
     @classmethod
     def check(cls, params, split):
+        """A force may be given for actuated DOFs only."""
         stray = [dof for dof in params.force if dof not in split.actuated]
         if stray:
             raise PreconditionError(
                 f"openloop force given for {stray}, which is not actuated (actuated: {list(split.actuated)})"
             )
 
-    def compute(self, t, x, ref):
-        tau1 = np.zeros(len(self.split.a))
-        for i, dof in enumerate(self.split.actuated):
-            if dof in self.params.force:
-                tau1[i] = float(self.params.force[dof].evaluate(np.array([t]))[0])
-        return tau1, {}
+    def make_gains(self, params, split):
+        """None."""
+        return OpenLoopGains()
+
+    def feedforward(self) -> dict[int, Any]:
+        """The force signals, by DOF index."""
+        return {DOFS.index(dof): signal for dof, signal in self.params.force.items()}
+
+
+__all__ = ["OpenLoop", "OpenLoopGains", "OpenLoopParams", "law"]

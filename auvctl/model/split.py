@@ -6,26 +6,44 @@ input ``tau1`` and ``nu2 = nu[b]`` none (Eq. 6). Eliminating ``nu2_dot`` (Eq. 7)
     Mbar nu1_dot + Cbar1 nu1 + Cbar2 nu2 = tau1                        (Eq. 8)
     nu1_dot = f1(X) + g1 tau1,   nu2_dot = f2(X) + g2 tau1             (Eqs. 9-11)
 
-with Mbar = M11 - M12 M22^-1 M21, g1 = Mbar^-1, g2 = -M22^-1 M21 Mbar^-1. Because M is constant,
-so are Mbar, g1 and g2; only f1 and f2 depend on the state (through C(nu) and D(nu)).
+with Mbar = M11 - M12 M22^-1 M21, g1 = Mbar^-1, g2 = -M22^-1 M21 Mbar^-1. M is constant, so
+Mbar, g1 and g2 are too: :class:`Split` computes them once, by the paper's formulas.
 
-The paper takes a = (surge, sway) (reading A of the note) and writes eta1, eta2 for the
-positions that go with nu1, nu2. Every controller consumes this one decomposition.
+f1 and f2 depend on the state. Eqs. (7)-(11) are the block elimination of Eq. (1), so f1 and f2
+are Eq. (1) solved at tau1 = 0 and read on the actuated and unactuated rows:
+``f = M^-1 (-C(nu) nu - D(nu) nu)``, ``f1 = f[a]``, ``f2 = f[b]`` (the block inverse of M has
+Mbar^-1 = g1 in its [a, a] block and g2 in its [b, a] block; docs/equations.md shows the
+steps, and a test checks Eq. (9) with the Cbar of Eq. (8) against it). :func:`f` is that one
+compiled function, shared by the plant and every control law.
+
+The paper takes a = (surge, sway) (reading A, docs/reading.md) and writes eta1, eta2 for the
+positions that go with nu1, nu2. Control laws work on 4-vectors in DOF order; the split enters
+them as constant matrices built here (:meth:`Split.embed`, :attr:`Split.mask_a`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
 from auvctl.dofs import DOFS, POSITIONS, VELOCITIES
+from auvctl.jit import njit
+from auvctl.model.plant import Plant, kinetics
+from auvctl.model.vec import ZERO, Mat4, Vec4, as_array, mat4, vec4
 from auvctl.model.vehicle import ModelError, Vehicle, rotation
+
+
+@njit
+def f(model: Plant, nu: Vec4) -> Vec4:
+    """f(X) of Eqs. (9)-(11) on every DOF: nu_dot at tau = 0 (Eq. 1); f1 = f[a], f2 = f[b]."""
+    return kinetics(model, nu, ZERO)
 
 
 @dataclass(frozen=True)
 class Decomposition:
-    """Eqs. (6)-(11) evaluated at one state X = [eta, nu]."""
+    """Eqs. (6)-(11) evaluated at one state X = [eta, nu] (numpy arrays, for analyses and tests)."""
 
     eta1: np.ndarray
     eta2: np.ndarray
@@ -56,11 +74,27 @@ class Split:
     Mbar: np.ndarray  # Eq. (8)
     g1: np.ndarray  # Eq. (11): Mbar^-1
     g2: np.ndarray  # Eq. (11): -M22^-1 M21 Mbar^-1
-    B: np.ndarray  # (4, len(a)): full force vector tau = B tau1
+    B: np.ndarray  # (4, len(a)): the force on every DOF is tau = B tau1
 
     @classmethod
-    def of(cls, vehicle: Vehicle, actuated: tuple[str, ...] | list[str]) -> "Split":
-        """Decompose ``vehicle`` for the named actuated DOFs (names from :data:`DOFS`)."""
+    def of(cls, vehicle: Vehicle, actuated: Sequence[str]) -> Split:
+        """Decompose ``vehicle`` for the named actuated DOFs.
+
+        Parameters
+        ----------
+        vehicle : Vehicle
+        actuated : sequence of str
+            Distinct names from :data:`~auvctl.dofs.DOFS`, in input order.
+
+        Returns
+        -------
+        Split
+
+        Raises
+        ------
+        ModelError
+            For unknown or repeated names, or a singular M22 or Mbar.
+        """
         unknown = [n for n in actuated if n not in DOFS]
         if unknown or len(set(actuated)) != len(actuated):
             raise ModelError(f"actuated DOFs must be distinct names from {list(DOFS)}, got {list(actuated)}")
@@ -70,13 +104,13 @@ class Split:
         ia, ib = np.array(a, dtype=int), np.array(b, dtype=int)
         M11, M12 = M[np.ix_(ia, ia)], M[np.ix_(ia, ib)]
         M21, M22 = M[np.ix_(ib, ia)], M[np.ix_(ib, ib)]
-        if len(b):
+        if b:
             M22_inv = _inverse(M22, "M22 (the unactuated block of M, Eq. 7)")
             Mbar = M11 - M12 @ M22_inv @ M21  # Eq. (8)
         else:
             M22_inv = np.zeros((0, 0))
             Mbar = M11
-        g1 = _inverse(Mbar, "Mbar = M11 - M12 M22^-1 M21 (Eq. 8)") if len(a) else np.zeros((0, 0))
+        g1 = _inverse(Mbar, "Mbar = M11 - M12 M22^-1 M21 (Eq. 8)") if a else np.zeros((0, 0))
         g2 = -M22_inv @ M21 @ g1  # Eq. (11)
         B = np.zeros((4, len(a)))
         B[ia, np.arange(len(a))] = 1.0
@@ -84,10 +118,12 @@ class Split:
 
     @property
     def actuated(self) -> tuple[str, ...]:
+        """Names of the actuated DOFs, in input order."""
         return tuple(DOFS[i] for i in self.a)
 
     @property
     def unactuated(self) -> tuple[str, ...]:
+        """Names of the unactuated DOFs."""
         return tuple(DOFS[i] for i in self.b)
 
     def labels(self) -> dict[str, tuple[str, ...]]:
@@ -99,6 +135,34 @@ class Split:
             "nu2": tuple(VELOCITIES[i] for i in self.b),
         }
 
+    # -- the split as constants of DOF-space laws ------------------------------------------------------
+    @property
+    def mask_a(self) -> Vec4:
+        """1 on the actuated DOFs, 0 elsewhere (B B^T as a vector)."""
+        return vec4([1.0 if i in self.a else 0.0 for i in range(4)])
+
+    @property
+    def mask_b(self) -> Vec4:
+        """1 on the unactuated DOFs, 0 elsewhere."""
+        return vec4([1.0 if i in self.b else 0.0 for i in range(4)])
+
+    def scatter(self, on_a: Sequence[float] = (), on_b: Sequence[float] = ()) -> Vec4:
+        """A 4-vector with ``on_a`` at the actuated DOFs (input order) and ``on_b`` at the others."""
+        v = np.zeros(4)
+        v[list(self.a)] = np.asarray(on_a, dtype=float) if len(on_a) else 0.0
+        if self.b:
+            v[list(self.b)] = np.asarray(on_b, dtype=float) if len(on_b) else 0.0
+        return vec4(v)
+
+    def embed(self, *blocks: tuple[np.ndarray, Sequence[int], Sequence[int]]) -> Mat4:
+        """A 4 x 4 matrix, zero but for each ``(block, rows, cols)`` placed at DOF rows and columns."""
+        A = np.zeros((4, 4))
+        for block, rows, cols in blocks:
+            if len(rows) and len(cols):
+                A[np.ix_(list(rows), list(cols))] += np.asarray(block, dtype=float)
+        return mat4(A)
+
+    # -- Eqs. (6)-(11) at a state, numpy in and out --------------------------------------------------
     def J_blocks(self, psi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """J11, J12, J21, J22 of Eq. (6): eta1_dot = J11 nu1 + J12 nu2, eta2_dot = J21 nu1 + J22 nu2."""
         J = rotation(psi)
@@ -106,30 +170,15 @@ class Split:
         return J[np.ix_(ia, ia)], J[np.ix_(ia, ib)], J[np.ix_(ib, ia)], J[np.ix_(ib, ib)]
 
     def f(self, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """f1(X), f2(X) of Eq. (11); they depend on nu only (C and D do)."""
-        CD = self.vehicle.C(nu) + self.vehicle.D(nu)
-        ia, ib = np.array(self.a, dtype=int), np.array(self.b, dtype=int)
-        nu1, nu2 = nu[ia], nu[ib]
-        CD11, CD12 = CD[np.ix_(ia, ia)], CD[np.ix_(ia, ib)]
-        CD21, CD22 = CD[np.ix_(ib, ia)], CD[np.ix_(ib, ib)]
-        if len(self.b):
-            K = self.M12 @ self.M22_inv
-            Cbar1 = CD11 - K @ CD21  # Eq. (8)
-            Cbar2 = CD12 - K @ CD22  # Eq. (8)
-        else:
-            Cbar1, Cbar2 = CD11, CD12
-        f1 = self.g1 @ (-Cbar1 @ nu1 - Cbar2 @ nu2)  # Eq. (9)/(11)
-        if len(self.b):
-            # Eq. (10)/(11); the paper prints "Cbar21", read as C21 + D21 (from Eq. 7).
-            f2 = -self.M22_inv @ (self.M21 @ f1 + CD21 @ nu1 + CD22 @ nu2)
-        else:
-            f2 = np.zeros(0)
-        return f1, f2
+        """f1(X), f2(X) of Eq. (11) at the body velocities ``nu`` (the compiled :func:`f`)."""
+        full = as_array(f(self.vehicle.plant, vec4(nu)))
+        return full[list(self.a)], full[list(self.b)]
 
     def decompose(self, x: np.ndarray) -> Decomposition:
         """All of Eqs. (6)-(11) at the state x = [eta, nu]."""
+        x = np.asarray(x, dtype=float)
         eta, nu = x[:4], x[4:]
-        ia, ib = np.array(self.a, dtype=int), np.array(self.b, dtype=int)
+        ia, ib = list(self.a), list(self.b)
         J11, J12, J21, J22 = self.J_blocks(eta[3])
         f1, f2 = self.f(nu)
         return Decomposition(eta[ia], eta[ib], nu[ia], nu[ib], J11, J12, J21, J22, f1, f2, self.g1, self.g2)
@@ -140,3 +189,6 @@ def _inverse(A: np.ndarray, name: str) -> np.ndarray:
     if not np.isfinite(cond) or cond > 1e12:
         raise ModelError(f"{name} is singular (condition number {cond:.3g}) for this split")
     return np.linalg.inv(A)
+
+
+__all__ = ["Decomposition", "Split", "f"]

@@ -11,7 +11,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from auvctl.dofs import DOFS, POSITIONS, STATE
-from auvctl.model.vehicle import PARAMETERS
+from auvctl.scenario.coefficients import COEFFICIENTS as PARAMETERS
 from auvctl.scenario.errors import FieldError
 from auvctl.scenario.signals import FiniteFloat, Signal
 
@@ -114,6 +114,46 @@ class Limits(Strict):
     max_steps: int = Field(DEFAULT_MAX_STEPS, gt=0, description="duration / dt may not exceed this")
 
 
+class Actuator(Strict):
+    """The actuator chain of one input: command -> saturation -> rate limit -> first-order lag.
+
+    Not in the paper (its plant applies any force at once); absent, the command passes through.
+    """
+
+    max: FiniteFloat | None = Field(None, gt=0, description="[N, N m for yaw] |tau| <= max (saturation)")
+    rate: FiniteFloat | None = Field(None, gt=0, description="[N/s, N m/s] |d tau / dt| <= rate")
+    time_constant: FiniteFloat = Field(
+        0.0, ge=0, description="[s] first-order lag T d(tau)/dt = tau_limited - tau; 0: none"
+    )
+
+
+class Current(Strict):
+    """A horizontal ocean current in the world frame (Fossen 2021, Section 10.3): constant, or a
+    first-order Gauss-Markov speed around ``speed`` (docs/equations.md). Not in the paper."""
+
+    kind: Literal["constant", "gauss-markov"] = "constant"
+    speed: FiniteFloat = Field(..., ge=0, description="[m/s] the current's (nominal) speed")
+    direction: FiniteFloat = Field(0.0, description="[deg] from +x toward +y in the world frame")
+    mu: FiniteFloat = Field(0.01, ge=0, description="[1/s] gauss-markov: V_dot + mu V = w")
+    sigma: FiniteFloat = Field(0.02, ge=0, description="[m/s^2] gauss-markov: standard deviation of w")
+    speed_min: FiniteFloat = Field(0.0, ge=0, description="[m/s] gauss-markov: lower bound of the speed")
+    speed_max: FiniteFloat = Field(0.6, ge=0, description="[m/s] gauss-markov: upper bound of the speed")
+
+    @model_validator(mode="after")
+    def _consistent(self) -> "Current":
+        markov_only = {"mu", "sigma", "speed_min", "speed_max"} & self.model_fields_set
+        if self.kind == "constant" and markov_only:
+            name = sorted(markov_only)[0]
+            raise FieldError(name, f"`{name}` applies to kind = \"gauss-markov\" only (kind is \"constant\")")
+        if self.kind == "gauss-markov" and not self.speed_min <= self.speed <= self.speed_max:
+            raise FieldError(
+                "speed",
+                f"speed ({self.speed:g} m/s) must lie within [speed_min, speed_max] = "
+                f"[{self.speed_min:g}, {self.speed_max:g}] m/s",
+            )
+        return self
+
+
 class Scenario(Strict):
     """One experiment: vehicle, actuation, initial state, references, disturbances, gains."""
 
@@ -131,6 +171,10 @@ class Scenario(Strict):
         default_factory=dict, description="added to the commanded force of an actuated DOF"
     )
     noise: Noise | None = None
+    actuators: dict[DofName, Actuator] = Field(
+        default_factory=dict, description="limits of an actuated input's actuator (none: the paper's plant)"
+    )
+    current: Current | None = Field(None, description="an ocean current (none: the paper's still water)")
     limits: Limits = Field(default_factory=Limits)
     controllers: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="gains per controller name (see `auvctl schema`)"
@@ -154,6 +198,18 @@ class Scenario(Strict):
                 f"duration / dt gives {steps} steps, more than limits.max_steps = {self.limits.max_steps}; "
                 "raise limits.max_steps to run it anyway",
             )
+        for dof, act in self.actuators.items():
+            if dof not in self.actuated:
+                raise FieldError(
+                    f"actuators.{dof}",
+                    f"`{dof}` is not actuated; actuator limits apply to the actuated inputs ({', '.join(self.actuated)})",
+                )
+            if 0 < act.time_constant < self.dt:
+                raise FieldError(
+                    f"actuators.{dof}.time_constant",
+                    f"a lag of {act.time_constant:g} s is shorter than the step dt = {self.dt:g} s, which RK4 cannot "
+                    "resolve; use 0 for no lag, or a smaller dt",
+                )
         stray = [dof for dof in self.disturbance if dof not in self.actuated]
         if stray:
             raise FieldError(

@@ -1,6 +1,16 @@
-"""Simulation: the RK4 loop producing a trajectory of plain arrays."""
+"""Simulation: one compiled closed loop (RK4, control held over each step) over a plain run spec.
 
-from auvctl.sim.engine import Inputs, Simulation, prepare_inputs, rk4_step
-from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
+- :mod:`auvctl.sim.spec`: the run specification (:class:`RunSpec`);
+- :mod:`auvctl.sim.loop`: the compiled loop;
+- :mod:`auvctl.sim.compiled`: a control law compiled (or on the Python path) with its loop;
+- :mod:`auvctl.sim.inputs`: references, forces, noise and current, block by block;
+- :mod:`auvctl.sim.engine`: :class:`Simulation`, one run streamed in blocks;
+- :mod:`auvctl.sim.batch`: many runs on threads;
+- :mod:`auvctl.sim.trajectory`: the labelled arrays it produces.
+"""
 
-__all__ = ["COLUMNS", "Block", "Inputs", "Simulation", "Trajectory", "prepare_inputs", "rk4_step"]
+from auvctl.sim.engine import Simulation
+from auvctl.sim.spec import RunSpec
+from auvctl.sim.trajectory import CHANNELS, COLUMNS, Block, Trajectory
+
+__all__ = ["CHANNELS", "COLUMNS", "Block", "RunSpec", "Simulation", "Trajectory"]

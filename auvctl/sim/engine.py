@@ -1,174 +1,175 @@
-"""The reference simulation loop: fixed-step classical RK4, control held over each step.
+"""One run of a :class:`~auvctl.sim.spec.RunSpec`, block by block, through the compiled loop.
 
-At step k the controller sees the measured state ``x_k + noise_k`` and the reference at ``t_k``;
-its force plus the disturbance at ``t_k`` is held constant while RK4 integrates
-``x_dot = f(t, x, tau)`` (Eq. 1) over ``[t_k, t_k + dt]``. References, disturbances and noise are
-computed up front for the whole time grid (analytic signals, one seeded generator), so a run is
-deterministic. This loop works with any controller written in plain numpy; the compiled engine
-(:mod:`auvctl.sim.fast`) must give the same numbers.
+:class:`Simulation` evaluates each block's inputs (:mod:`auvctl.sim.inputs`), advances the run
+with :func:`~auvctl.sim.loop.run_block` and hands out :class:`~auvctl.sim.trajectory.Block`
+objects: iterate :meth:`Simulation.blocks` to stream (the sinks do), or call
+:meth:`Simulation.run` for the whole :class:`~auvctl.sim.trajectory.Trajectory`. Memory is one
+block of inputs and records at a time, plus what the caller keeps.
+
+After iteration, ``status`` is ``ok`` or ``diverged``, ``t_end`` the time of the last sample
+recorded and ``message`` says why a run stopped early. If the iteration is interrupted (a
+signal, an exception in a law on the Python path), ``partial`` holds the samples of the
+unfinished block that were computed, so no computed sample is lost.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable, Iterator
+from typing import Iterator
 
+import numba
 import numpy as np
 
-from auvctl.controllers import Controller, Reference
-from auvctl.dofs import POSITIONS, STATE
-from auvctl.model import Split
-from auvctl.scenario.models import Scenario
+from auvctl.jit import python_function
+from auvctl.model.vec import ZERO
+from auvctl.sim import compiled, loop
+from auvctl.sim.inputs import InputStream, times
+from auvctl.sim.loop import Carry, Stop
+from auvctl.sim.spec import RunSpec
 from auvctl.sim.trajectory import Block, Trajectory
+from auvctl.vocab import Engine, Status
 
-BLOCK_SIZE = 1000  # samples per block handed to the sinks while the run goes on
-
-
-@dataclass(frozen=True)
-class Inputs:
-    """Everything exogenous, on the time grid ``t[k] = k dt``, k = 0..steps."""
-
-    t: np.ndarray  # (n,)
-    ref: np.ndarray  # (n, 4) eta_d
-    ref_dot: np.ndarray  # (n, 4)
-    ref_ddot: np.ndarray  # (n, 4)
-    dist: np.ndarray  # (n, 4) disturbance, zero on unactuated DOFs
-    noise: np.ndarray  # (n, 8) measurement noise on [eta, nu]
+BLOCK_SIZE = 10_000  # samples per block: about 3 MB of records, a few milliseconds of compiled loop
+PYTHON_BLOCK_SIZE = 100  # on the Python path: about 30 ms a block
 
 
-def prepare_inputs(scenario: Scenario, split: Split) -> Inputs:
-    """Evaluate the scenario's signals (and their analytic derivatives) on the time grid."""
-    n = scenario.steps + 1
-    t = np.arange(n) * scenario.dt
-    ref = np.empty((n, 4))
-    ref_dot = np.empty((n, 4))
-    ref_ddot = np.empty((n, 4))
-    for i, pos in enumerate(POSITIONS):
-        signal = scenario.reference_signal(pos)
-        ref[:, i], ref_dot[:, i], ref_ddot[:, i] = (signal.evaluate(t, k) for k in (0, 1, 2))
-    dist = np.zeros((n, 4))
-    for dof, signal in scenario.disturbance.items():
-        dist[:, split.a[split.actuated.index(dof)]] = signal.evaluate(t, 0)
-    noise = np.zeros((n, 8))
-    if scenario.noise is not None and scenario.noise.std:
-        rng = np.random.default_rng(scenario.noise.seed)
-        draws = rng.standard_normal((n, 8))
-        std = np.array([scenario.noise.std.get(name, 0.0) for name in STATE])
-        noise = draws * std
-    return Inputs(t, ref, ref_dot, ref_ddot, dist, noise)
-
-
-def rk4_step(f: Callable[[float, np.ndarray, np.ndarray], np.ndarray], t: float, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
-    """One classical fourth-order Runge-Kutta step of x_dot = f(t, x, u) with u held."""
-    k1 = f(t, x, u)
-    k2 = f(t + dt / 2, x + dt / 2 * k1, u)
-    k3 = f(t + dt / 2, x + dt / 2 * k2, u)
-    k4 = f(t + dt, x + dt * k3, u)
-    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
-def out_of_bounds(x: np.ndarray, scenario: Scenario) -> str:
-    """Why the state counts as diverged ("" if it does not)."""
-    if not np.all(np.isfinite(x)):
-        return "the state is not finite"
-    lim = scenario.limits
-    pos = np.max(np.abs(x[:3]))
-    if pos > lim.max_position:
-        return f"a position reached {pos:.3g} m, beyond limits.max_position = {lim.max_position:g} m"
-    vel = np.max(np.abs(x[4:]))
-    if vel > lim.max_velocity:
-        return f"a velocity reached {vel:.3g}, beyond limits.max_velocity = {lim.max_velocity:g}"
+def stop_message(stop: int, value: float, t: float, spec: RunSpec) -> str:
+    """Why a run stopped at time ``t`` (:class:`~auvctl.sim.loop.Stop`), in words."""
+    lim = spec.limits
+    if stop == Stop.STATE_NOT_FINITE:
+        return f"the state is not finite at t = {t:.6g} s"
+    if stop == Stop.POSITION:
+        return f"a position reached {value:.3g} m, beyond limits.max_position = {lim.max_position:g} m at t = {t:.6g} s"
+    if stop == Stop.VELOCITY:
+        return f"a velocity reached {value:.3g}, beyond limits.max_velocity = {lim.max_velocity:g} at t = {t:.6g} s"
+    if stop == Stop.FORCE_NOT_FINITE:
+        return f"the controller's force is not finite at t = {t:.6g} s"
+    if stop == Stop.STEP_NOT_FINITE:
+        return f"the state is not finite after the step from t = {t:.6g} s"
     return ""
 
 
-class Simulation:
-    """One run of ``controller`` on ``split.vehicle`` for ``scenario``.
+def _cols(a: np.ndarray, at: int, width: int = 4) -> np.ndarray:
+    return a[:, at : at + width]
 
-    Iterate :meth:`blocks` to stream (sinks), or call :meth:`run` for the whole trajectory.
-    After iteration, ``status`` is ``ok`` or ``diverged`` and ``t_end`` the last time simulated.
+
+class Simulation:
+    """One run of ``spec``; see the module docstring.
+
+    Parameters
+    ----------
+    spec : RunSpec
+    engine : Engine
+        Where the law runs (:mod:`auvctl.sim.compiled`); the loop is always compiled.
+    block_size : int
+        Samples per block.
     """
 
-    def __init__(self, scenario: Scenario, split: Split, controller: Controller, inputs: Inputs | None = None):
-        self.scenario = scenario
-        self.split = split
-        self.controller = controller
-        self.inputs = inputs if inputs is not None else prepare_inputs(scenario, split)
-        self.info_labels = controller.info_labels(split)
-        self.status = "running"
+    def __init__(self, spec: RunSpec, engine: Engine = Engine.AUTO, block_size: int | None = None):
+        self.spec = spec
+        ctrl = spec.controller
+        self.info_columns = ctrl.info_columns(ctrl.split)
+        self.info_labels = {name: labels for name, (labels, _) in self.info_columns.items()}
+        self._info_width = ctrl.info_width()
+        self.prepared = compiled.prepare(ctrl, self._loop_types(), engine)
+        self.engine = self.prepared.engine
+        if block_size is None:  # the Python path takes ~0.3 ms a sample: small blocks keep it responsive
+            block_size = BLOCK_SIZE if self.engine is Engine.COMPILED else PYTHON_BLOCK_SIZE
+        self.block_size = max(1, int(block_size))
+        self.notice = self.prepared.notice
+        self.status = Status.RUNNING
         self.t_end = 0.0  # time of the last sample recorded
-        self.t_now = 0.0  # time of the sample being computed (where an exception would come from)
+        self.t_now = 0.0  # time of the block being computed (where an exception would come from)
         self.message = ""
         self.samples = 0
         self.partial: Block | None = None  # the unfinished block when an exception ended the run
 
-    def _new_block(self, start: int, size: int) -> Block:
-        z4 = lambda: np.zeros((size, 4))  # noqa: E731
-        info = {k: np.zeros((size, len(v))) for k, v in self.info_labels.items()}
-        return Block(start, np.zeros(size), z4(), z4(), z4(), z4(), z4(), z4(), z4(), z4(), z4(), info)
+    def _loop_types(self) -> tuple:
+        sp = self.spec
+        ty = compiled.typeof
+        matrix = numba.typeof(np.zeros((1, 1)))
+        return (
+            ty(sp.plant),
+            ty(sp.model),
+            ty(sp.actuators),
+            ty(sp.limits),
+            numba.types.float64,
+            numba.types.int64,
+            numba.types.int64,
+            ty(self._initial_carry()),
+            matrix,
+            matrix,
+            numba.typeof(np.zeros(1, dtype=np.int64)),
+        )
 
-    def blocks(self, block_size: int = BLOCK_SIZE) -> Iterator[Block]:
-        sc, split, ctrl, inp = self.scenario, self.split, self.controller, self.inputs
-        f = split.vehicle.dynamics
-        dt, n = sc.dt, len(inp.t)
-        B = split.B
-        x = np.array(sc.initial.vector(), dtype=float)
-        pending = out_of_bounds(x, sc)  # a state past the limits: record it, then stop
-        self.status = "running"
-        for k in range(0, n, block_size):
-            size = min(block_size, n - k)
-            blk = self._new_block(k, size)
+    def _initial_carry(self) -> Carry:
+        sp = self.spec
+        pending, value = python_function(loop.out_of_bounds)(sp.eta0, sp.nu0, sp.limits)
+        return Carry(sp.eta0, sp.nu0, ZERO, ZERO, int(pending), float(value))
+
+    def _block(self, k0: int, U: np.ndarray, R: np.ndarray, rows: int) -> Block:
+        U, R = U[:rows], R[:rows]
+        t = times(k0, rows, self.spec.dt)
+        eta, ref = _cols(R, loop.ETA), _cols(U, loop.ETA_D)
+        tau_act, tau_dist = _cols(R, loop.TAU_ACT), _cols(U, loop.TAU_DIST)
+        info = {name: R[:, loop.INFO + idx] for name, (_, idx) in self.info_columns.items()}
+        return Block(
+            start=k0,
+            t=t,
+            eta=eta,
+            nu=_cols(R, loop.NU),
+            ref=ref,
+            ref_dot=_cols(U, loop.ETA_D_DOT),
+            ref_ddot=_cols(U, loop.ETA_D_DDOT),
+            error=eta - ref,  # Eq. (12)/(21): e1, e3
+            tau_cmd=_cols(R, loop.TAU_CMD),
+            tau_act=tau_act,
+            tau_dist=tau_dist,
+            tau=tau_act + tau_dist,
+            current=_cols(U, loop.CURRENT, 2),
+            info=info,
+        )
+
+    def blocks(self) -> Iterator[Block]:
+        """The run's samples, block by block, as they are computed."""
+        sp, p = self.spec, self.prepared
+        n_total, k_last = sp.samples, sp.steps
+        stream = InputStream(sp)
+        carry = self._initial_carry()
+        self.status, self.partial = Status.RUNNING, None
+        for k0 in range(0, n_total, self.block_size):
+            n = min(self.block_size, n_total - k0)
+            self.t_now = k0 * sp.dt
+            U = stream.block(k0, n)
+            R = np.empty((n, loop.RECORD_COLUMNS + self._info_width))  # the loop writes every column of a row
+            done = np.zeros(1, dtype=np.int64)
             try:
-                for j in range(size):
-                    kk = k + j
-                    t = self.t_now = inp.t[kk]
-                    ref = Reference(inp.ref[kk], inp.ref_dot[kk], inp.ref_ddot[kk])
-                    tau1, info = ctrl.compute(t, x + inp.noise[kk], ref)
-                    tau_cmd = B @ tau1
-                    tau = tau_cmd + inp.dist[kk]
-                    blk.t[j] = t
-                    blk.eta[j], blk.nu[j] = x[:4], x[4:]
-                    blk.ref[j], blk.ref_dot[j], blk.ref_ddot[j] = inp.ref[kk], inp.ref_dot[kk], inp.ref_ddot[kk]
-                    blk.error[j] = x[:4] - inp.ref[kk]  # Eq. (12)/(21): e1, e3
-                    blk.tau_cmd[j], blk.tau_dist[j], blk.tau[j] = tau_cmd, inp.dist[kk], tau
-                    for name, value in info.items():
-                        blk.info[name][j] = value
-                    self.t_end, self.samples = t, kk + 1
-                    if pending:
-                        self.message = f"{pending} at t = {t:.6g} s"
-                    elif not np.all(np.isfinite(tau)):
-                        self.message = f"the controller's force is not finite at t = {t:.6g} s"
-                    elif kk < n - 1:
-                        x_next = rk4_step(f, t, x, tau, dt)
-                        if np.all(np.isfinite(x_next)):
-                            pending, x = out_of_bounds(x_next, sc), x_next
-                            continue
-                        self.message = f"the state is not finite after the step from t = {t:.6g} s"
-                    else:
-                        continue
-                    self.status = "diverged"
-                    yield _truncate(blk, j + 1)
-                    return
+                stop, rows, carry = p.entry(
+                    p.law, sp.controller.gains, sp.plant, sp.model, sp.actuators, sp.limits,
+                    sp.dt, k0, k_last, carry, U, R, done,
+                )  # fmt: skip
             except BaseException:
-                # interrupted or failed mid-block: keep the samples recorded so far for the sinks
-                self.partial = _truncate(blk, self.samples - k)
+                # failed inside the block (a law that raised): keep the samples it computed
+                self.t_now = (k0 + int(done[0])) * sp.dt  # the sample that failed
+                if done[0]:
+                    self.partial = self._block(k0, U, R, int(done[0]))
+                    self.t_end, self.samples = float(self.partial.t[-1]), k0 + int(done[0])
                 raise
+            blk = self._block(k0, U, R, rows)
+            self.t_end, self.samples = float(blk.t[-1]), k0 + rows
+            if stop != Stop.NONE:
+                self.status = Status.DIVERGED
+                self.message = stop_message(stop, carry.pending_value, self.t_end, sp)
+                yield blk
+                return
             yield blk
-        self.status = "ok"
+        self.status = Status.OK
 
-    def run(self, block_size: int = BLOCK_SIZE) -> Trajectory:
-        blocks = list(self.blocks(block_size))
+    def run(self) -> Trajectory:
+        """The whole run as one trajectory."""
+        blocks = list(self.blocks())
         return Trajectory.concat(
             blocks, status=self.status, t_end=self.t_end, message=self.message, info_labels=self.info_labels
         )
 
 
-def _truncate(blk: Block, filled: int) -> Block:
-    from dataclasses import fields
-
-    kw = {f.name: getattr(blk, f.name) for f in fields(blk)}
-    for name, value in kw.items():
-        if isinstance(value, np.ndarray):
-            kw[name] = value[:filled]
-    kw["info"] = {k: v[:filled] for k, v in blk.info.items()}
-    kw["start"] = blk.start
-    return Block(**kw)
+__all__ = ["BLOCK_SIZE", "Simulation", "stop_message"]

@@ -1,33 +1,53 @@
 """The simulator's output: labelled, preallocated plain arrays.
 
-A trajectory has ``n`` samples at times ``t[k] = t0 + k dt``. Sample ``k`` holds the true state
-at ``t[k]``, the reference and its derivatives at ``t[k]``, and the control computed from that
-sample and held over ``[t[k], t[k+1])`` (the last sample's control is computed for the record,
-and never applied).
+A trajectory has ``n`` samples at times ``t[k] = k dt``. Sample ``k`` holds the true state at
+``t[k]``, the reference and its derivatives at ``t[k]``, and the forces computed from that
+sample and held over ``[t[k], t[k+1])`` (the last sample's command is computed for the
+record, and never applied).
 
-Column labels follow :mod:`auvctl.dofs`; they become the channel names of every log file.
+:data:`CHANNELS` is the one definition of the arrays, their column labels and units; every
+sink, reader and metric takes the names from here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import NamedTuple
 
 import numpy as np
 
 from auvctl.dofs import DOFS, POSITIONS, VELOCITIES
+from auvctl.vocab import Status
 
-# Array name -> column labels. Every array is float64 of shape (n, len(labels)), except t (n,).
-COLUMNS: dict[str, tuple[str, ...]] = {
-    "eta": POSITIONS,  # true position and heading [m, m, m, rad]
-    "nu": VELOCITIES,  # true body velocities [m/s, m/s, m/s, rad/s]
-    "ref": POSITIONS,  # eta_d
-    "ref_dot": POSITIONS,  # d/dt eta_d (analytic)
-    "ref_ddot": POSITIONS,  # d^2/dt^2 eta_d (analytic)
-    "error": POSITIONS,  # eta - eta_d (Eq. 12/21: e1, e3)
-    "tau_cmd": DOFS,  # commanded force/moment per DOF, zero on unactuated DOFs [N, N, N, N m]
-    "tau_dist": DOFS,  # disturbance on the actuated inputs, zero elsewhere
-    "tau": DOFS,  # applied = commanded + disturbance
+
+class Channel(NamedTuple):
+    """One array of a trajectory: its column labels, their units, and what it holds."""
+
+    labels: tuple[str, ...]
+    units: tuple[str, ...]
+    description: str
+
+
+_POS_UNITS = ("m", "m", "m", "rad")
+_VEL_UNITS = ("m/s", "m/s", "m/s", "rad/s")
+_FORCE_UNITS = ("N", "N", "N", "N m")
+
+CHANNELS: dict[str, Channel] = {
+    "eta": Channel(POSITIONS, _POS_UNITS, "true position and heading, world frame (z up)"),
+    "nu": Channel(VELOCITIES, _VEL_UNITS, "true body velocity over ground"),
+    "ref": Channel(POSITIONS, _POS_UNITS, "reference eta_d"),
+    "ref_dot": Channel(POSITIONS, ("m/s", "m/s", "m/s", "rad/s"), "d/dt eta_d (analytic)"),
+    "ref_ddot": Channel(POSITIONS, ("m/s^2", "m/s^2", "m/s^2", "rad/s^2"), "d^2/dt^2 eta_d (analytic)"),
+    "error": Channel(POSITIONS, _POS_UNITS, "eta - eta_d (Eq. 12/21: e1, e3)"),
+    "tau_cmd": Channel(DOFS, _FORCE_UNITS, "the controller's command, zero on unactuated DOFs"),
+    "tau_act": Channel(DOFS, _FORCE_UNITS, "the actuator output (the command when no actuator limits are set)"),
+    "tau_dist": Channel(DOFS, _FORCE_UNITS, "the disturbance on the actuated inputs (Section 4)"),
+    "tau": Channel(DOFS, _FORCE_UNITS, "the applied force: actuator output + disturbance"),
+    "current": Channel(("x", "y"), ("m/s", "m/s"), "ocean current velocity, world frame"),
 }
+
+# Array name -> column labels (every array is float64 of shape (n, len(labels)); t is (n,)).
+COLUMNS: dict[str, tuple[str, ...]] = {name: ch.labels for name, ch in CHANNELS.items()}
 
 
 @dataclass
@@ -47,12 +67,22 @@ class Block:
     ref_ddot: np.ndarray
     error: np.ndarray
     tau_cmd: np.ndarray
+    tau_act: np.ndarray
     tau_dist: np.ndarray
     tau: np.ndarray
+    current: np.ndarray
     info: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def head(self, n: int) -> Block:
+        """The first ``n`` samples (views, not copies)."""
+        kw = {f.name: getattr(self, f.name) for f in fields(Block)}
+        for name in ("t", *COLUMNS):
+            kw[name] = kw[name][:n]
+        kw["info"] = {k: v[:n] for k, v in self.info.items()}
+        return Block(**kw)
 
 
 @dataclass
@@ -63,17 +93,23 @@ class Trajectory(Block):
     the scenario's limits at ``t_end``), ``interrupted`` or ``error``.
     """
 
-    status: str = "ok"
+    status: Status = Status.OK
     t_end: float = 0.0
     message: str = ""
     info_labels: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @classmethod
-    def concat(cls, blocks: list[Block], **kw) -> "Trajectory":
+    def concat(cls, blocks: list[Block], **kw) -> Trajectory:
         """Join blocks (in order) into one trajectory."""
         if not blocks:
             raise ValueError("no blocks to join")
+        if len(blocks) == 1:  # nothing to join: the block's arrays are the run's
+            b = blocks[0]
+            return cls(start=b.start, info=dict(b.info), **{name: getattr(b, name) for name in ("t", *COLUMNS)}, **kw)
         arrays = {name: np.concatenate([getattr(b, name) for b in blocks]) for name in ("t", *COLUMNS)}
         keys = blocks[0].info.keys()
         info = {k: np.concatenate([b.info[k] for b in blocks]) for k in keys}
         return cls(start=blocks[0].start, info=info, **arrays, **kw)
+
+
+__all__ = ["CHANNELS", "COLUMNS", "Block", "Channel", "Trajectory"]

@@ -1,0 +1,140 @@
+"""numba, configured once: where compiled code is cached, and the options every compiled function uses.
+
+Every compiled module of auvctl imports :func:`njit` from here, so this runs before any
+function is compiled.
+
+**Cache.** numba checks a cached function against its own source file only; a change to a
+function it calls in another file (the plant, say, called by a control law) would go unseen.
+So the cache lives in a directory named after a digest of every compiled source file of the
+package: ``$XDG_CACHE_HOME/auvctl/numba/<digest>`` (``~/.cache/...`` by default; under
+``$NUMBA_CACHE_DIR`` if that is set). Any change to the package, an upgrade included, starts a
+fresh cache; a user's own controller module is checked by numba as usual, and since its cache
+sits under the same digest, it is rebuilt when auvctl's plant changes under it. When no cache
+directory can be written (a read-only home, say), a private temporary directory is used, and
+if even that fails, compiled code is not cached: :data:`CACHE_NOTE` says which, and runs still
+work, only slower to start.
+
+**Options.** ``cache=True``, ``nogil=True`` (batches run on threads) and no ``fastmath``:
+IEEE arithmetic, so NaN and infinity are detected, and results do not depend on the machine's
+fused multiply-add.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+import numba
+import numba.core.registry
+
+PACKAGE = Path(__file__).resolve().parent
+# The folders whose code numba compiles (their digest names the cache directory).
+COMPILED_SOURCES = ("model", "controllers", "sim")
+
+CACHE_NOTE = ""  # set when the cache could not be placed where it normally lives
+
+
+def source_digest() -> str:
+    """A short digest of every compiled source file of the package (and of numba's version)."""
+    h = hashlib.sha256(numba.__version__.encode())
+    for folder in COMPILED_SOURCES:
+        for path in sorted((PACKAGE / folder).glob("*.py")):
+            h.update(path.name.encode())
+            h.update(path.read_bytes())
+    h.update((PACKAGE / "jit.py").read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _writable(directory: Path) -> bool:
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=directory, prefix=".probe-"):
+            pass
+    except OSError:
+        return False
+    return True
+
+
+def cache_directory() -> Path | None:
+    """Where numba's cache goes (see the module docstring); None when nowhere can be written."""
+    global CACHE_NOTE
+    digest = source_digest()
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    preferred = Path(user) / "auvctl" / digest if user else Path(xdg) / "auvctl" / "numba" / digest
+    if _writable(preferred):
+        return preferred
+    fallback = Path(tempfile.gettempdir()) / f"auvctl-numba-{os.getuid() if hasattr(os, 'getuid') else 'user'}" / digest
+    if _writable(fallback):
+        CACHE_NOTE = f"note: cannot write numba's cache in {preferred}; using {fallback}"
+        return fallback
+    CACHE_NOTE = f"note: no writable directory for numba's cache ({preferred}, {fallback}): compiling without a cache"
+    return None
+
+
+_CACHE_DIR = cache_directory()
+if _CACHE_DIR is not None:
+    numba.config.CACHE_DIR = str(_CACHE_DIR)
+
+
+class InterpretedFromPython(numba.core.registry.CPUDispatcher):
+    """A compiled function that Python calls run in the interpreter (its plain Python function).
+
+    Compiled code calls the compiled version as usual; numba builds no Python wrapper for it,
+    which saves compile time, and a call from Python (an analysis, a test, the Python path of a
+    law) runs the same source as plain Python instead of crashing for want of a wrapper.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.py_func(*args, **kwargs)
+
+
+def _jit(fn: Callable[..., Any] | None, defaults: dict[str, Any], options: dict[str, Any]) -> Any:
+    opts = {"cache": _CACHE_DIR is not None, "nogil": True, **defaults, **options}
+    if fn is None:
+        return lambda f: _jit(f, defaults, options)
+    compiled = numba.njit(fn, **opts)
+    if opts.get("no_cpython_wrapper") and isinstance(compiled, numba.core.registry.CPUDispatcher):
+        compiled.__class__ = InterpretedFromPython
+    return compiled
+
+
+def njit(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
+    """Compile a function that compiled code calls (the physics, the vector algebra).
+
+    ``numba.njit`` with auvctl's options (cache, nogil, IEEE arithmetic) and no wrappers for
+    Python: called from Python, the function runs as the plain Python it is written in (the
+    same code, executed by the interpreter), which keeps compile times short.
+    """
+    return _jit(fn, {"no_cfunc_wrapper": True, "no_cpython_wrapper": True}, options)
+
+
+def law(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
+    """Compile a control law: like :func:`njit`, and callable from the compiled loop as a
+    function pointer (the loop's cache entry then does not depend on where the law lives)."""
+    return _jit(fn, {"no_cpython_wrapper": True}, options)
+
+
+def entry(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
+    """Compile a function Python calls into (the simulation loop): with its Python wrapper."""
+    return _jit(fn, {"no_cfunc_wrapper": True}, options)
+
+
+def python_function(fn: Any) -> Callable[..., Any]:
+    """The plain Python function behind a compiled one (itself when numba's JIT is disabled)."""
+    return getattr(fn, "py_func", fn)
+
+
+__all__ = [
+    "CACHE_NOTE",
+    "COMPILED_SOURCES",
+    "cache_directory",
+    "entry",
+    "law",
+    "njit",
+    "python_function",
+    "source_digest",
+]

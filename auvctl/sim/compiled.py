@@ -1,0 +1,177 @@
+"""Getting a control law ready to run: compiled by numba, or on the Python path.
+
+:func:`prepare` returns, for a controller and the types of its arguments, the loop
+:func:`~auvctl.sim.loop.run_block` specialised for that law (compiled, or loaded from numba's
+cache, once per law and process) and the law to hand it:
+
+- ``Engine.COMPILED``: the law compiled by numba (its own cache entry, in its own module);
+- ``Engine.PYTHON``: the same law function executed by the interpreter, called from the
+  compiled loop at every sample (numba's ``objmode``): 100-1000 times slower, for stepping
+  through a law in a debugger, and for laws numba cannot compile;
+- ``Engine.AUTO``: compiled if numba can compile the law, else the Python path with a one-line
+  notice saying so.
+
+The loop takes the law as an argument of function type (a pointer with a fixed signature), so
+its cache entry does not depend on where the law lives in memory, and one loop is compiled per
+law signature, not per process.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numba
+from numba import types
+from numba.core.errors import NumbaError
+
+from auvctl.controllers.base import Controller, Reference
+from auvctl.jit import CACHE_NOTE, njit, python_function
+from auvctl.model.vec import ZERO, vec4
+from auvctl.sim import loop
+from auvctl.vocab import Engine
+
+
+class LawError(ValueError):
+    """A law that cannot run as asked (``--engine compiled`` for a law numba cannot compile)."""
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A law ready for :func:`~auvctl.sim.loop.run_block`."""
+
+    law: Any  # what the loop is called with
+    engine: Engine  # COMPILED or PYTHON
+    entry: Callable[..., Any]  # run_block specialised for this law
+    notice: str  # a line for the user ("" when there is nothing to say)
+
+
+_lock = threading.Lock()
+_prepared: dict[tuple, Prepared] = {}
+
+
+_types: dict[Any, Any] = {}
+
+
+def _shape(value: Any) -> Any:
+    """What numba's type of a value depends on: its class and, for tuples, its items' shapes."""
+    if isinstance(value, tuple):
+        return (type(value), tuple(_shape(v) for v in value))
+    return type(value)
+
+
+def typeof(value: Any) -> Any:
+    """``numba.typeof`` of a value made of named tuples and numbers, memoised by its shape
+    (numba's own is slow on nested tuples: a batch asks thousands of times)."""
+    key = _shape(value)
+    found = _types.get(key)
+    if found is None:
+        found = _types[key] = numba.typeof(value)
+    return found
+
+
+def law_argument_types(controller: Controller) -> tuple:
+    """numba types of a law's arguments (t, eta, nu, ref, model, gains) for ``controller``."""
+    vec = typeof(ZERO)
+    ref = typeof(Reference(ZERO, ZERO, ZERO, ZERO))
+    return (types.float64, vec, vec, ref, typeof(controller.split.vehicle.plant), typeof(controller.gains))
+
+
+def prepare(controller: Controller, loop_types: tuple, engine: Engine = Engine.AUTO) -> Prepared:
+    """The law of ``controller`` and the loop for it (see the module docstring).
+
+    Parameters
+    ----------
+    controller : Controller
+        A built controller (its ``gains`` and ``split`` give the law's argument types).
+    loop_types : tuple
+        numba types of :func:`~auvctl.sim.loop.run_block`'s arguments after ``law, gains``.
+    engine : Engine
+        ``AUTO``, ``COMPILED`` or ``PYTHON``.
+
+    Raises
+    ------
+    LawError
+        ``COMPILED`` was asked and numba cannot compile the law (the message has numba's reason).
+    """
+    law = type(controller).law
+    argtys = law_argument_types(controller)
+    key = (python_function(law), argtys, tuple(loop_types), Engine(engine))
+    with _lock:
+        if key not in _prepared:
+            _prepared[key] = _prepare(controller, law, argtys, tuple(loop_types), Engine(engine))
+        return _prepared[key]
+
+
+def _prepare(controller: Controller, law: Any, argtys: tuple, loop_types: tuple, engine: Engine) -> Prepared:
+    notice = CACHE_NOTE
+    if engine is not Engine.PYTHON:
+        compiled = law if hasattr(law, "compile") else njit(law)
+        try:
+            compiled.compile(argtys)
+            sig = compiled.overloads[argtys].signature
+            return Prepared(compiled, Engine.COMPILED, _entry(sig, argtys, loop_types), notice)
+        except NumbaError as exc:
+            if engine is Engine.COMPILED:
+                raise LawError(
+                    f"controller `{controller.name}`: numba cannot compile its law ({_first_line(exc)}); "
+                    "use --engine python (or auto)"
+                ) from None
+            notice = (
+                f"note: numba cannot compile the law of controller `{controller.name}` ({_first_line(exc)}); "
+                "running it on the Python path, 100-1000x slower"
+            )
+    adapter, sig = _python_adapter(controller, argtys)
+    return Prepared(adapter, Engine.PYTHON, _entry(sig, argtys, loop_types), notice)
+
+
+def _entry(law_sig: Any, argtys: tuple, loop_types: tuple) -> Callable[..., Any]:
+    """run_block compiled for a law of signature ``law_sig`` (from numba's cache when it can)."""
+    sig = (types.FunctionType(law_sig), argtys[5], *loop_types)
+    loop.run_block.compile(sig)
+    return loop.run_block.overloads[sig].entry_point
+
+
+def _python_adapter(controller: Controller, argtys: tuple) -> tuple[Any, Any]:
+    """A compiled shim that calls the law's Python function through ``objmode``.
+
+    The law's outputs are normalised to (Vec4, Info of floats and Vec4s), whatever sequences
+    the Python code returned; the types come from one call at rest.
+    """
+    cls = type(controller)
+    py_law = python_function(cls.law)
+    info_cls = cls.Info
+
+    def normalised(t, eta, nu, ref, model, gains):
+        tau, info = py_law(t, eta, nu, ref, model, gains)
+        fields = [vec4(v) if _is_vector(v) else float(v) for v in info]
+        return vec4(tau), info_cls(*fields)
+
+    example = normalised(0.0, ZERO, ZERO, Reference(ZERO, ZERO, ZERO, ZERO), controller.split.vehicle.plant, controller.gains)
+    out_type = numba.typeof(example)
+
+    @numba.njit  # objmode takes the GIL: no nogil here
+    def python_law(t, eta, nu, ref, model, gains):
+        with numba.objmode(out=out_type):
+            out = normalised(t, eta, nu, ref, model, gains)
+        return out
+
+    python_law.compile(argtys)
+    return python_law, python_law.overloads[argtys].signature
+
+
+def _is_vector(value: Any) -> bool:
+    try:
+        return len(value) == 4
+    except TypeError:
+        return False
+
+
+def _first_line(exc: BaseException) -> str:
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    useful = [ln for ln in lines if not ln.startswith(("Failed in", "During:", "File "))]
+    return (useful or lines or [type(exc).__name__])[0][:200]
+
+
+__all__ = ["LawError", "Prepared", "law_argument_types", "prepare", "typeof"]

@@ -1,0 +1,155 @@
+"""The exogenous inputs of a run, block by block: references, forces, noise, current.
+
+Signals are analytic functions of time, evaluated on each block's times with their first two
+derivatives. Noise and a Gauss-Markov current are random streams drawn block after block from
+generators seeded once per run, so a run is the same whatever its block size: numpy's
+``Generator`` gives the same numbers drawn in one call or in pieces.
+
+The current (Fossen 2021, Section 10.3 and the first-order Gauss-Markov process of its chapter
+on environmental forces) has a fixed direction beta in the world frame and a speed V:
+
+- ``constant``: V = ``speed``;
+- ``gauss-markov``: the deviation x = V - ``speed`` follows x_dot + mu x = w, w white with
+  standard deviation ``sigma``, integrated by Euler's method on the time grid as Fossen does,
+  x[k+1] = x[k] + dt (w[k] - mu x[k]); V is kept within [``speed_min``, ``speed_max``] (the
+  clamp acts on the state). Applied to the deviation, the process fluctuates around the
+  scenario's ``speed`` instead of decaying to 0 (mu = 0 is Fossen's random walk from ``speed``).
+
+The current's generator is its own, seeded from the noise seed and a fixed tag, so adding a
+current never changes a run's measurement noise.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from auvctl.sim import loop
+from auvctl.sim.spec import CurrentSpec, RunSpec
+
+CURRENT_STREAM = 0x63757272  # "curr": the current's generator is default_rng([seed, CURRENT_STREAM])
+
+
+def times(k0: int, n: int, dt: float) -> np.ndarray:
+    """t_k = k dt for k = k0 .. k0 + n - 1 (each a product, so blocks agree with the whole run)."""
+    return np.arange(k0, k0 + n, dtype=np.float64) * dt
+
+
+class CurrentProcess:
+    """V_c on the time grid, block after block (see the module docstring)."""
+
+    def __init__(self, spec: CurrentSpec, dt: float):
+        self.spec = spec
+        self.dt = dt
+        self.direction = np.array([np.cos(spec.direction), np.sin(spec.direction)])
+        self.rng = np.random.default_rng([spec.seed, CURRENT_STREAM]) if spec.gauss_markov else None
+        self.x = 0.0  # deviation from the nominal speed at the next sample
+
+    def speeds(self, n: int) -> np.ndarray:
+        """The speed V at the next ``n`` samples [m/s]."""
+        s = self.spec
+        if self.rng is None:
+            return np.full(n, s.speed)
+        w = s.sigma * self.rng.standard_normal(n)
+        out = np.empty(n)
+        x, a, lo, hi = self.x, 1.0 - self.dt * s.mu, s.speed_min - s.speed, s.speed_max - s.speed
+        for k in range(n):
+            out[k] = x
+            x = min(max(a * x + self.dt * w[k], lo), hi)
+        self.x = x
+        return s.speed + out
+
+    def block(self, n: int) -> np.ndarray:
+        """V_c = V (cos beta, sin beta) at the next ``n`` samples, shape (n, 2)."""
+        return self.speeds(n)[:, None] * self.direction[None, :]
+
+
+class _SignalCache:
+    """Evaluated signals shared between runs with the same signals and time grid (sweeps)."""
+
+    def __init__(self, size: int = 16):
+        self._items: OrderedDict[Any, np.ndarray] = OrderedDict()
+        self._lock = threading.Lock()
+        self._size = size
+
+    def get(self, key: Any, make: Any) -> np.ndarray:
+        with self._lock:
+            if key in self._items:
+                self._items.move_to_end(key)
+                return self._items[key]
+        value = make()
+        value.setflags(write=False)
+        with self._lock:
+            self._items[key] = value
+            while len(self._items) > self._size:
+                self._items.popitem(last=False)
+        return value
+
+
+_signals = _SignalCache()
+
+
+def _stack(signals: dict[int, Any], t: np.ndarray, order: int) -> np.ndarray:
+    out = np.zeros((len(t), 4))
+    for i, signal in signals.items():
+        out[:, i] = signal.evaluate(t, order)
+    return out
+
+
+class InputStream:
+    """The inputs of one run, handed out block by block in order."""
+
+    def __init__(self, spec: RunSpec):
+        self.spec = spec
+        self.reference = dict(enumerate(spec.reference))
+        self.feedforward = spec.controller.feedforward()
+        self.noise_rng = np.random.default_rng(spec.noise.seed) if spec.noise and any(spec.noise.std) else None
+        self.noise_std = np.asarray(spec.noise.std) if self.noise_rng is not None else None
+        self.current = CurrentProcess(spec.current, spec.dt) if spec.current is not None else None
+
+    def _signal_key(self, k0: int, n: int) -> Any:
+        sp = self.spec
+        signals = (tuple(self.reference.items()), tuple(sorted(self.feedforward.items())), tuple(sorted(sp.disturbance.items())))
+        key = (signals, sp.dt, k0, n)
+        try:
+            hash(key)
+        except TypeError:  # a signal that cannot be hashed: evaluated every time
+            return None
+        return key
+
+    def _evaluate(self, k0: int, n: int) -> np.ndarray:
+        """The columns made of signals (references, feed-forward, disturbance); zeros elsewhere."""
+        sp = self.spec
+        t = times(k0, n, sp.dt)
+        U = np.zeros((n, loop.INPUT_COLUMNS))
+        for col, order in ((loop.ETA_D, 0), (loop.ETA_D_DOT, 1), (loop.ETA_D_DDOT, 2)):
+            U[:, col : col + 4] = _stack(self.reference, t, order)
+        if self.feedforward:
+            U[:, loop.TAU_FF : loop.TAU_FF + 4] = _stack(self.feedforward, t, 0)
+        if sp.disturbance:
+            U[:, loop.TAU_DIST : loop.TAU_DIST + 4] = _stack(sp.disturbance, t, 0)
+        return U
+
+    def block(self, k0: int, n: int) -> np.ndarray:
+        """The inputs of samples k0 .. k0 + n - 1 as one array, columns as :mod:`auvctl.sim.loop`
+        lays them out (call with consecutive blocks). Without noise and current, runs with the
+        same signals share one read-only array."""
+        key = self._signal_key(k0, n)
+        random = self.noise_rng is not None or self.current is not None
+        if key is None:
+            U = self._evaluate(k0, n)
+        elif random:
+            U = _signals.get(key, lambda: self._evaluate(k0, n)).copy()
+        else:
+            return _signals.get(key, lambda: self._evaluate(k0, n))
+        if self.noise_rng is not None:
+            U[:, loop.NOISE : loop.NOISE + 8] = self.noise_rng.standard_normal((n, 8)) * self.noise_std
+        if self.current is not None:
+            U[:, loop.CURRENT : loop.CURRENT + 2] = self.current.block(n)
+        return U
+
+
+__all__ = ["CURRENT_STREAM", "CurrentProcess", "InputStream", "times"]

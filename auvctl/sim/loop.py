@@ -1,0 +1,212 @@
+"""The closed loop, compiled: fixed-step classical RK4 with the control held over each step.
+
+One function, :func:`run_block`, advances one run through a block of samples; the single run,
+the batch and the Python path (a law executed by the interpreter) all go through it. It is
+compiled once per control law (the law is an argument of function type, so numba caches the
+loop per law's signature; see :mod:`auvctl.sim.compiled`).
+
+At sample k (time t_k = k dt):
+
+1. the law sees the measured state ``x_k + noise_k`` and the reference at t_k, and commands
+   ``tau_cmd`` (zero on the unactuated DOFs: no force is applied where there is no actuator);
+2. the actuator chain makes ``tau_lim`` out of it at the sample: saturation ``|tau| <= max``,
+   then the rate limit ``|tau_lim,k - tau_lim,k-1| <= rate dt`` (the command moves at most
+   ``rate dt`` from the previous sample's ``tau_lim``; at k = 0 from 0: actuators start at rest);
+3. without a lag the actuator output is ``tau_act = tau_lim``; with a lag of time constant T it
+   is a state, ``T d(tau_act)/dt = tau_lim - tau_act``;
+4. ``tau_lim``, the disturbance ``Delta_k`` and the current ``V_c,k`` are held over
+   [t_k, t_k+1) while RK4 integrates (eta, nu, tau_act) with the plant of
+   :func:`auvctl.model.plant.x_dot` (applied force ``tau_act + Delta_k``).
+
+Sample k records the true state, the command and the actuator output at t_k; the last
+sample's command is computed for the record and never applied. The run diverges (and stops
+after recording the offending sample) when the state is not finite or leaves the limits, when
+the command is not finite, or when a step gives a non-finite state: the codes of
+:class:`Stop`, in that order of checking, the same for every engine.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from auvctl.controllers.base import Reference
+from auvctl.jit import entry, njit
+from auvctl.model.plant import Actuators, Plant, x_dot
+from auvctl.model.vec import Vec4, all_finite, clip, store_all
+
+
+class Stop(IntEnum):
+    """Why :func:`run_block` stopped before the end of its block (``NONE``: it did not)."""
+
+    NONE = 0
+    STATE_NOT_FINITE = 1  # the state at a sample is not finite
+    POSITION = 2  # a position beyond limits.max_position
+    VELOCITY = 3  # a velocity beyond limits.max_velocity
+    FORCE_NOT_FINITE = 4  # the controller's command is not finite
+    STEP_NOT_FINITE = 5  # a step gave a non-finite state
+
+
+class Limits(NamedTuple):
+    """Bounds past which a run counts as diverged."""
+
+    max_position: float  # [m] |x|, |y|, |z|
+    max_velocity: float  # [m/s, rad/s] |u|, |v|, |w|, |r|
+
+
+class Carry(NamedTuple):
+    """A run's state between blocks."""
+
+    eta: Vec4  # true position and heading
+    nu: Vec4  # true body velocity over ground
+    tau_act: Vec4  # actuator output
+    tau_lim: Vec4  # the last saturated, rate-limited command
+    pending: int  # a Stop found after the last step (the next sample is recorded, then the run stops)
+    pending_value: float  # the number that Stop is about
+
+
+# A block's inputs are one array U, a row per sample, with these columns:
+ETA_D = 0  # eta_d, the reference (4)
+ETA_D_DOT = 4  # d/dt eta_d (4)
+ETA_D_DDOT = 8  # d^2/dt^2 eta_d (4)
+TAU_FF = 12  # feed-forward force (the open loop's signals) (4)
+TAU_DIST = 16  # disturbance on the actuated inputs, Section 4 (4)
+NOISE = 20  # measurement noise on eta (4), then on nu (4)
+CURRENT = 28  # ocean current V_c in the world frame, x and y [m/s] (2)
+INPUT_COLUMNS = 30
+
+# What the loop records is one array R, a row per sample, with these columns:
+ETA = 0  # true position and heading (4)
+NU = 4  # true body velocity over ground (4)
+TAU_CMD = 8  # the controller's command (4)
+TAU_ACT = 12  # the actuator output (4)
+INFO = 16  # the law's diagnostics, as many columns as its Info has numbers
+RECORD_COLUMNS = 16  # before the diagnostics
+
+
+@njit
+def out_of_bounds(eta: Vec4, nu: Vec4, limits: Limits) -> tuple[int, float]:
+    """The Stop a state calls for (``Stop.NONE`` within bounds) and the number it is about."""
+    if not (all_finite(eta) and all_finite(nu)):
+        return 1, math.nan
+    pos = max(abs(eta[0]), abs(eta[1]), abs(eta[2]))
+    if pos > limits.max_position:
+        return 2, pos
+    vel = max(max(abs(nu[0]), abs(nu[1])), max(abs(nu[2]), abs(nu[3])))
+    if vel > limits.max_velocity:
+        return 3, vel
+    return 0, 0.0
+
+
+@njit
+def rk4_step(
+    p: Plant, act: Actuators, eta: Vec4, nu: Vec4, tau_act: Vec4, tau_lim: Vec4, dist: Vec4, current: Vec4, dt: float
+) -> tuple[Vec4, Vec4, Vec4]:
+    """One classical fourth-order Runge-Kutta step of the plant, inputs held over the step."""
+    h = dt / 2
+    e1, n1, a1 = x_dot(p, act, eta, nu, tau_act, tau_lim, dist, current)
+    e2, n2, a2 = x_dot(p, act, eta + h * e1, nu + h * n1, tau_act + h * a1, tau_lim, dist, current)
+    e3, n3, a3 = x_dot(p, act, eta + h * e2, nu + h * n2, tau_act + h * a2, tau_lim, dist, current)
+    e4, n4, a4 = x_dot(p, act, eta + dt * e3, nu + dt * n3, tau_act + dt * a3, tau_lim, dist, current)
+    w = dt / 6
+    return (
+        eta + w * (e1 + 2.0 * e2 + 2.0 * e3 + e4),
+        nu + w * (n1 + 2.0 * n2 + 2.0 * n3 + n4),
+        tau_act + w * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
+    )
+
+
+@njit(inline="always")
+def _row(a: np.ndarray, j: int, at: int) -> Vec4:
+    return Vec4(a[j, at], a[j, at + 1], a[j, at + 2], a[j, at + 3])
+
+
+@njit(inline="always")
+def _put(a: np.ndarray, j: int, at: int, v: Vec4) -> None:
+    a[j, at] = v[0]
+    a[j, at + 1] = v[1]
+    a[j, at + 2] = v[2]
+    a[j, at + 3] = v[3]
+
+
+@entry
+def run_block(
+    law: Any,
+    gains: Any,
+    plant: Plant,
+    model: Plant,
+    act: Actuators,
+    limits: Limits,
+    dt: float,
+    k0: int,
+    k_last: int,
+    carry: Carry,
+    U: np.ndarray,
+    R: np.ndarray,
+    done: np.ndarray,
+) -> tuple[int, int, Carry]:
+    """Advance one run through samples k0 .. k0 + n - 1 (n = rows of the block's inputs ``U``).
+
+    Writes the samples into ``R`` (columns ETA .. INFO) and the count so far into ``done[0]``
+    (read after an exception inside a law). Returns ``(stop, rows, carry)``: the :class:`Stop`
+    (``NONE`` unless the run diverged in this block), the rows written, and the state to
+    continue from. ``k_last`` is the run's last sample (no step is taken after it); a block
+    never goes past it.
+    """
+    eta, nu, tau_act, tau_lim_prev, pending, pending_value = carry
+    step = act.rate * dt
+    n = U.shape[0]
+    for j in range(n):
+        k = k0 + j
+        ref = Reference(_row(U, j, ETA_D), _row(U, j, ETA_D_DOT), _row(U, j, ETA_D_DDOT), _row(U, j, TAU_FF))
+        tau_law, info = law(k * dt, eta + _row(U, j, NOISE), nu + _row(U, j, NOISE + 4), ref, model, gains)
+        tau_cmd = act.mask * tau_law  # no force where there is no actuator
+        # saturation, then the rate limit relative to the previous sample (see the module docstring)
+        tau_lim = clip(clip(tau_cmd, -act.max, act.max), tau_lim_prev - step, tau_lim_prev + step)
+        tau_act = act.lagged * tau_act + (1.0 - act.lagged) * tau_lim  # no lag: the output is tau_lim
+        _put(R, j, ETA, eta)
+        _put(R, j, NU, nu)
+        _put(R, j, TAU_CMD, tau_cmd)
+        _put(R, j, TAU_ACT, tau_act)
+        store_all(R, j, INFO, info)
+        done[0] = j + 1
+        if pending != 0:
+            return pending, j + 1, Carry(eta, nu, tau_act, tau_lim, pending, pending_value)
+        if not all_finite(tau_cmd):
+            return 4, j + 1, Carry(eta, nu, tau_act, tau_lim, 4, math.nan)
+        if k == k_last:
+            break
+        V_c = Vec4(U[j, CURRENT], U[j, CURRENT + 1], 0.0, 0.0)
+        eta_n, nu_n, act_n = rk4_step(plant, act, eta, nu, tau_act, tau_lim, _row(U, j, TAU_DIST), V_c, dt)
+        if not (all_finite(eta_n) and all_finite(nu_n) and all_finite(act_n)):
+            return 5, j + 1, Carry(eta, nu, tau_act, tau_lim, 5, math.nan)
+        pending, pending_value = out_of_bounds(eta_n, nu_n, limits)
+        eta, nu, tau_act, tau_lim_prev = eta_n, nu_n, act_n, tau_lim
+    return 0, n, Carry(eta, nu, tau_act, tau_lim_prev, pending, pending_value)
+
+
+__all__ = [
+    "CURRENT",
+    "ETA",
+    "ETA_D",
+    "ETA_D_DDOT",
+    "ETA_D_DOT",
+    "INFO",
+    "INPUT_COLUMNS",
+    "NOISE",
+    "NU",
+    "RECORD_COLUMNS",
+    "TAU_ACT",
+    "TAU_CMD",
+    "TAU_DIST",
+    "TAU_FF",
+    "Carry",
+    "Limits",
+    "Stop",
+    "out_of_bounds",
+    "rk4_step",
+    "run_block",
+]

@@ -1,0 +1,83 @@
+"""A run, as the simulation sees it: a plain, frozen specification.
+
+Built from a validated scenario by the app layer (:func:`auvctl.app.plan.plan_run`), so the
+simulation never sees the scenario's Pydantic models: only numbers, compiled-model constants,
+the controller object and the signals (anything with ``evaluate(t, order)``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from auvctl.controllers.base import Controller
+from auvctl.model.plant import Actuators, Plant
+from auvctl.model.vec import Vec4
+from auvctl.sim.loop import Limits
+
+
+class Signal(Protocol):
+    """A function of time with analytic derivatives (the scenario's signals are)."""
+
+    def evaluate(self, t: np.ndarray, order: int = 0) -> np.ndarray:
+        """The ``order``-th time derivative at the times ``t``."""
+        ...
+
+
+@dataclass(frozen=True)
+class NoiseSpec:
+    """Gaussian measurement noise on [eta, nu] (what the controller sees, not the plant)."""
+
+    std: tuple[float, ...]  # 8 standard deviations, in the order x, y, z, psi, u, v, w, r
+    seed: int
+
+
+@dataclass(frozen=True)
+class CurrentSpec:
+    """A horizontal ocean current in the world frame (see :class:`~auvctl.sim.inputs.CurrentProcess`)."""
+
+    speed: float  # [m/s] nominal (constant) speed
+    direction: float  # [rad] from +x toward +y
+    gauss_markov: bool = False
+    mu: float = 0.0  # [1/s]
+    sigma: float = 0.0  # [m/s^2] standard deviation of the white noise w
+    speed_min: float = 0.0  # [m/s]
+    speed_max: float = np.inf  # [m/s]
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Everything one run needs, and nothing of where it came from."""
+
+    name: str  # the scenario's name
+    controller: Controller  # built, with its gains; controller.split is the model's split
+    plant: Plant  # the vehicle simulated
+    model: Plant  # the vehicle the controller's law is built on
+    dt: float  # [s]
+    steps: int  # RK4 steps; the run has steps + 1 samples
+    eta0: Vec4
+    nu0: Vec4
+    reference: tuple[Signal, Signal, Signal, Signal]  # eta_d for x, y, z, psi
+    actuators: Actuators  # the actuator chain on each DOF (no limits: see no_limits)
+    disturbance: dict[int, Signal] = field(default_factory=dict)  # DOF index -> Delta on that input
+    noise: NoiseSpec | None = None
+    current: CurrentSpec | None = None
+    limits: Limits = Limits(1e4, 1e3)
+
+    @property
+    def samples(self) -> int:
+        """steps + 1."""
+        return self.steps + 1
+
+
+def no_limits(mask: Vec4) -> Actuators:
+    """The actuator chain of the paper: the command passes through on the DOFs of ``mask``."""
+    from auvctl.model.vec import INF, ZERO
+
+    return Actuators(mask=mask, max=INF, rate=INF, lagged=ZERO, inv_T=ZERO)
+
+
+__all__ = ["CurrentSpec", "NoiseSpec", "RunSpec", "Signal", "no_limits"]

@@ -1,0 +1,53 @@
+"""The project's vocabularies, as ``StrEnum``s: what a run's status, an engine, a switching
+function may be. Each member's value is the word written in files and typed on the command line."""
+
+from __future__ import annotations
+
+from enum import StrEnum
+
+
+class Status(StrEnum):
+    """How a run ended (``running`` while it goes on); ``invalid`` is a sweep row that never ran."""
+
+    RUNNING = "running"
+    OK = "ok"
+    DIVERGED = "diverged"
+    INTERRUPTED = "interrupted"
+    ERROR = "error"
+    INVALID = "invalid"
+
+    @property
+    def exit_code(self) -> int:
+        """The process exit code of a command whose run ended so (docs/errors.md)."""
+        return EXIT_CODES[self]
+
+
+EXIT_CODES = {
+    Status.OK: 0,
+    Status.ERROR: 1,
+    Status.INVALID: 2,
+    Status.DIVERGED: 3,
+    Status.INTERRUPTED: 130,
+    Status.RUNNING: 1,
+}
+
+
+class Engine(StrEnum):
+    """Where a control law runs: ``compiled`` (numba, in the compiled loop), ``python`` (the same
+    law executed by the interpreter, called from the compiled loop: for debugging, and for laws
+    numba cannot compile), or ``auto`` (compiled when the law compiles)."""
+
+    AUTO = "auto"
+    COMPILED = "compiled"
+    PYTHON = "python"
+
+
+class Switching(StrEnum):
+    """sw(S) of the HSMC's Eq. (26): the paper's sgn, or a boundary layer of width phi."""
+
+    SIGN = "sign"
+    SAT = "sat"
+    TANH = "tanh"
+
+
+__all__ = ["EXIT_CODES", "Engine", "Status", "Switching"]
