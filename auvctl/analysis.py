@@ -217,9 +217,7 @@ def heave_like_invariants(scenario: Scenario, split: Split) -> list[dict[str, An
         c_row_zero = all(np.abs(V.C(nu)[i]).max() <= ZERO_TOL * scale * (1 + np.abs(nu).max()) for nu in probes)
         D_off = [np.delete(V.D(nu)[i], i) for nu in probes]
         d_diag_only = all(np.abs(d).max(initial=0.0) <= ZERO_TOL * scale for d in D_off)
-        J_identity = all(
-            np.allclose(rotation(p)[i], np.eye(4)[i], atol=0) for p in np.linspace(-np.pi, np.pi, 13)
-        )
+        J_identity = all(np.allclose(rotation(p)[i], np.eye(4)[i], atol=0) for p in np.linspace(-np.pi, np.pi, 13))
         if not (c_row_zero and d_diag_only and J_identity):
             reasons = []
             if not c_row_zero:
@@ -232,9 +230,7 @@ def heave_like_invariants(scenario: Scenario, split: Split) -> list[dict[str, An
             continue
         Mi = V.M[i]
         d_lin, d_quad = float(V.d_lin[i]), float(V.d_quad[i])
-        terms = " + ".join(
-            f"M{i + 1}{j + 1} {VELOCITIES[j]}" for j in range(4) if abs(Mi[j]) > ZERO_TOL * scale
-        )
+        terms = " + ".join(f"M{i + 1}{j + 1} {VELOCITIES[j]}" for j in range(4) if abs(Mi[j]) > ZERO_TOL * scale)
         quantity = f"{terms} + d_{vel} {pos}"
         I0 = float(Mi @ x0[4:] + d_lin * x0[i])
         entry: dict[str, Any] = {
@@ -243,11 +239,15 @@ def heave_like_invariants(scenario: Scenario, split: Split) -> list[dict[str, An
             "equation": f"d/dt({terms}) = -d_{vel}({vel}) {vel}   (row {i + 1} of Eq. 1: no input, "
             f"no restoring force, row {i + 1} of C(nu) identically zero)",
             "quantity": quantity,
-            "coefficients": {**{VELOCITIES[j]: float(Mi[j]) for j in range(4) if abs(Mi[j]) > ZERO_TOL * scale}, pos: d_lin},
+            "coefficients": {
+                **{VELOCITIES[j]: float(Mi[j]) for j in range(4) if abs(Mi[j]) > ZERO_TOL * scale},
+                pos: d_lin,
+            },
             "d_lin": d_lin,
             "d_quad": d_quad,
-            "conserved": "exactly" if d_quad == 0 else
-            f"up to the quadratic damping: d/dt I = -{d_quad:.3g} |{vel}| {vel}",
+            "conserved": "exactly"
+            if d_quad == 0
+            else f"up to the quadratic damping: d/dt I = -{d_quad:.3g} |{vel}| {vel}",
             "initial_value": I0,
         }
         ref = scenario.reference_signal(pos)
@@ -329,22 +329,24 @@ def held_heading(scenario: Scenario, split: Split) -> list[dict[str, Any]]:
         if abs(n[1]) < 1e-12:
             comp = "x" if n[0] > 0 else "-x"
         vel = VELOCITIES[j]
-        out.append({
-            "dof": DOFS[j],
-            "psi_d": psi_d,
-            "world_component": comp,
-            "direction": n.tolist(),
-            "initial_component": p0,
-            "max_drift_from_initial_velocity": drift,
-            "reference_gap_max": float(gap.max()),
-            "reference_gap_final": float(gap[-1]),
-            "text": (
-                f"{DOFS[j]} is unactuated and, with psi held at psi_d = {psi_d:g} (r = 0), row {j + 1} of Eq. (1) "
-                f"reduces to M{j + 1}{j + 1} {vel}_dot = -d_{vel}({vel}) {vel}: {vel} decays, and {comp} = "
-                f"{p0:g}{'' if drift == 0 else f' + at most {drift:.3g}'} for ever; the reference's {comp} moves "
-                f"up to {gap.max():.3g} m away from it ({gap[-1]:.3g} m at t = {t_grid[-1]:g} s)"
-            ),
-        })
+        out.append(
+            {
+                "dof": DOFS[j],
+                "psi_d": psi_d,
+                "world_component": comp,
+                "direction": n.tolist(),
+                "initial_component": p0,
+                "max_drift_from_initial_velocity": drift,
+                "reference_gap_max": float(gap.max()),
+                "reference_gap_final": float(gap[-1]),
+                "text": (
+                    f"{DOFS[j]} is unactuated and, with psi held at psi_d = {psi_d:g} (r = 0), row {j + 1} of Eq. (1) "
+                    f"reduces to M{j + 1}{j + 1} {vel}_dot = -d_{vel}({vel}) {vel}: {vel} decays, and {comp} = "
+                    f"{p0:g}{'' if drift == 0 else f' + at most {drift:.3g}'} for ever; the reference's {comp} moves "
+                    f"up to {gap.max():.3g} m away from it ({gap[-1]:.3g} m at t = {t_grid[-1]:g} s)"
+                ),
+            }
+        )
     return out
 
 

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -137,7 +138,9 @@ def metrics_of(traj, band: float, actuated: Sequence[str]) -> tuple[dict[str, An
     return tracking_metrics(view, band=band, actuated=actuated), k
 
 
-def _record(label, controller, scenario_name, status, message, run_dir, traj, band, actuated, duration, source, scenario=None) -> RunRecord:
+def _record(
+    label, controller, scenario_name, status, message, run_dir, traj, band, actuated, duration, source, scenario=None
+) -> RunRecord:
     metrics, k = (None, 0) if traj is None else metrics_of(traj, band, actuated)
     return RunRecord(
         label=label,
@@ -254,8 +257,18 @@ def run_controllers(
         m = res.manifest
         records.append(
             _record(
-                name, name, sc.name, m["status"], m["message"], res.run_dir, res.trajectory, band,
-                sc.actuated, sc.duration, "memory", m["scenario"],
+                name,
+                name,
+                sc.name,
+                m["status"],
+                m["message"],
+                res.run_dir,
+                res.trajectory,
+                band,
+                sc.actuated,
+                sc.duration,
+                "memory",
+                m["scenario"],
             )
         )
     comp = Comparison(records, band, sc.name, skipped=skipped)
@@ -301,12 +314,27 @@ def trajectory_from_mcap(data: dict[str, Any]):
     info = {k: np.asarray(v, dtype=float).reshape(n, -1) for k, v in info.items() if np.size(v) and np.shape(v)[0] == n}
     tau_cmd = arr("tau_cmd")
     tau_act = arr("tau_act") if data.get("tau_act") is not None else tau_cmd
-    current = np.asarray(data["current"], dtype=float).reshape(n, 2) if data.get("current") is not None else np.zeros((n, 2))
+    current = (
+        np.asarray(data["current"], dtype=float).reshape(n, 2) if data.get("current") is not None else np.zeros((n, 2))
+    )
     return Trajectory(
-        start=0, t=t, eta=arr("eta"), nu=arr("nu"), ref=arr("ref"), ref_dot=arr("ref_dot"),
-        ref_ddot=arr("ref_ddot"), error=arr("error"), tau_cmd=tau_cmd, tau_act=tau_act, tau_dist=arr("tau_dist"),
-        tau=arr("tau"), current=current, info=info, status=str(status or "unknown"),
-        t_end=float(t[-1]) if n else 0.0, message=str(message or ""),
+        start=0,
+        t=t,
+        eta=arr("eta"),
+        nu=arr("nu"),
+        ref=arr("ref"),
+        ref_dot=arr("ref_dot"),
+        ref_ddot=arr("ref_ddot"),
+        error=arr("error"),
+        tau_cmd=tau_cmd,
+        tau_act=tau_act,
+        tau_dist=arr("tau_dist"),
+        tau=arr("tau"),
+        current=current,
+        info=info,
+        status=str(status or "unknown"),
+        t_end=float(t[-1]) if n else 0.0,
+        message=str(message or ""),
     )
 
 
@@ -325,14 +353,12 @@ def load_run(run_dir: Path, band: float = 0.02, label: str | None = None) -> Run
         raise CompareError(f"{run_dir}/run.json: cannot read it ({exc})") from None
     mcap_path = run_dir / "run.mcap"
     if not mcap_path.is_file():
-        raise CompareError(
-            f"{run_dir}: no run.mcap (metrics are recomputed from it; was the run made with --no-mcap?)"
-        )
+        raise CompareError(f"{run_dir}: no run.mcap (metrics are recomputed from it; was the run made with --no-mcap?)")
     from auvctl.sinks.readers import read_mcap
 
     try:
         data = read_mcap(mcap_path)
-    except Exception as exc:  # noqa: BLE001 - a damaged file is bad input
+    except Exception as exc:
         raise CompareError(f"{mcap_path}: cannot read it ({type(exc).__name__}: {exc})") from None
     traj = trajectory_from_mcap(data)
     if len(traj.t) == 0:
@@ -342,11 +368,23 @@ def load_run(run_dir: Path, band: float = 0.02, label: str | None = None) -> Run
     actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or _meta_actuated(data)
     log_every = _meta(data).get("log_every")
     rec = _record(
-        label or ctrl, ctrl, sc.get("name", "?"), manifest.get("status", "unknown"), manifest.get("message", ""),
-        run_dir, traj, band, actuated, sc.get("duration"), "run.mcap", sc or None,
+        label or ctrl,
+        ctrl,
+        sc.get("name", "?"),
+        manifest.get("status", "unknown"),
+        manifest.get("message", ""),
+        run_dir,
+        traj,
+        band,
+        actuated,
+        sc.get("duration"),
+        "run.mcap",
+        sc or None,
     )
     if log_every not in (None, 1, "1"):
-        rec.message = (rec.message + "; " if rec.message else "") + f"run.mcap logged every {log_every} steps: metrics from the logged samples"
+        rec.message = (
+            rec.message + "; " if rec.message else ""
+        ) + f"run.mcap logged every {log_every} steps: metrics from the logged samples"
     return rec
 
 
@@ -407,11 +445,27 @@ def _add_warnings(comp: Comparison) -> None:
             comp.warnings.append(f"{r.label}: {r.status}{upto}" + (f": {r.message}" if r.message else ""))
 
 
-def comparison_from_trajectories(runs: Sequence[tuple[str, Any]], band: float = 0.02, actuated: Sequence[str] = ("surge", "sway"), scenario_name: str = "?") -> Comparison:
+def comparison_from_trajectories(
+    runs: Sequence[tuple[str, Any]],
+    band: float = 0.02,
+    actuated: Sequence[str] = ("surge", "sway"),
+    scenario_name: str = "?",
+) -> Comparison:
     """A comparison of in-memory trajectories (for tests and notebooks)."""
     recs = [
-        _record(lab, lab, scenario_name, getattr(tr, "status", "ok"), getattr(tr, "message", ""), None, tr, band,
-                actuated, None, "memory")
+        _record(
+            lab,
+            lab,
+            scenario_name,
+            getattr(tr, "status", "ok"),
+            getattr(tr, "message", ""),
+            None,
+            tr,
+            band,
+            actuated,
+            None,
+            "memory",
+        )
         for lab, tr in runs
     ]
     comp = Comparison(recs, band, scenario_name)
@@ -473,7 +527,9 @@ def lookup(metrics: dict | None, key: str):
     return float(node) if math.isfinite(node) else None
 
 
-def better(values: Sequence[float | None], lower_is_better: bool = True, eligible: Sequence[bool] | None = None) -> list[int]:
+def better(
+    values: Sequence[float | None], lower_is_better: bool = True, eligible: Sequence[bool] | None = None
+) -> list[int]:
     """Indices of the better value(s) of one row.
 
     Lower is better (errors, times, overshoot, effort) unless ``lower_is_better`` is False.
@@ -501,6 +557,7 @@ def better(values: Sequence[float | None], lower_is_better: bool = True, eligibl
 def format_row(values: Sequence[float | None], best: Sequence[int], digits: int = 4, max_digits: int = 8) -> list[str]:
     """Values as text with ``digits`` significant digits, more (up to ``max_digits``) when a marked
     value would otherwise print the same as an unmarked one; ``None`` as ``-``."""
+
     def fmt(d):
         return ["-" if v is None else f"{v:.{d}g}" for v in values]
 
@@ -579,7 +636,7 @@ def write_outputs(comp: Comparison, out_dir: Path, overlay: bool = True) -> dict
                 files["compare.rrd"] = {"path": "compare.rrd", "bytes": (out_dir / "compare.rrd").stat().st_size}
             except ImportError as exc:
                 comp.warnings.append(f"compare.rrd not written: the overlay writer is not available ({exc})")
-            except Exception as exc:  # noqa: BLE001 - the table and compare.json still stand
+            except Exception as exc:
                 comp.warnings.append(f"compare.rrd not written: {type(exc).__name__}: {exc}")
                 warnings.warn(f"compare.rrd not written: {exc}", stacklevel=2)
     data = comparison_json(comp, out_dir, files)

@@ -8,10 +8,10 @@ normal end, divergence, an exception, SIGINT or SIGTERM.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import time
 import traceback
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,10 +79,8 @@ class _Signals:
 
     def __enter__(self):
         for sig in (signal.SIGINT, signal.SIGTERM):
-            try:
+            with contextlib.suppress(ValueError):  # not the main thread: leave the handlers alone
                 self._old[sig] = signal.signal(sig, self._handler)
-            except ValueError:  # not the main thread: leave the handlers alone
-                pass
         return self
 
     def __exit__(self, *exc):
@@ -206,10 +204,13 @@ def execute(
                 signals.check()
             status, message = sim.status, sim.message
         except Interrupted as exc:
-            status, message = "interrupted", f"interrupted by {exc.args[0] if exc.args else 'SIGINT'} at t = {sim.t_end:.6g} s"
+            status, message = (
+                "interrupted",
+                f"interrupted by {exc.args[0] if exc.args else 'SIGINT'} at t = {sim.t_end:.6g} s",
+            )
         except KeyboardInterrupt:
             status, message = "interrupted", f"interrupted by SIGINT at t = {sim.t_end:.6g} s"
-        except Exception as exc:  # noqa: BLE001 - recorded, with its traceback, in the run directory
+        except Exception as exc:
             status = "error"
             message = f"{type(exc).__name__}: {exc} (at t = {sim.t_now:.6g} s; traceback in traceback.txt)"
             (run_dir / "traceback.txt").write_text(traceback.format_exc(), encoding="utf-8")
@@ -218,17 +219,28 @@ def execute(
             if sim.partial is not None and len(sim.partial) and status != "ok":
                 try:  # the samples simulated before the interruption or the error
                     deliver(sim.partial)
-                except Exception as exc:  # noqa: BLE001 - a failing sink
+                except Exception as exc:
                     sink_errors.append(f"while writing the last samples: {exc!r}")
             for s in sink_list:
                 try:
                     s.close(status, message)
-                except Exception as exc:  # noqa: BLE001
+                except Exception as exc:
                     sink_errors.append(f"{type(s).__name__}: {exc}")
             if sink_errors and status == "ok":
                 status, message = "error", "a log file could not be finalised: " + "; ".join(sink_errors)
-            traj, status = _finalise(manifest, manifest_path, run_dir, blocks, plan, sim, status, message,
-                                     time.perf_counter() - t0, metrics_band, sink_errors)
+            traj, status = _finalise(
+                manifest,
+                manifest_path,
+                run_dir,
+                blocks,
+                plan,
+                sim,
+                status,
+                message,
+                time.perf_counter() - t0,
+                metrics_band,
+                sink_errors,
+            )
     return RunResult(run_dir, manifest, traj, EXIT_CODES[status], sink_errors)
 
 
@@ -241,8 +253,11 @@ def _finalise(manifest, manifest_path, run_dir, blocks, plan, sim, status, messa
         traj = Trajectory.concat(blocks, status=status, t_end=t_last, message=message, info_labels=sim.info_labels)
         try:
             manifest["metrics"] = compute_metrics(traj, plan, band)
-        except Exception as exc:  # noqa: BLE001 - a bug in the metrics must not lose the run
-            status, message = "error", f"computing the metrics failed: {type(exc).__name__}: {exc} (traceback in traceback.txt)"
+        except Exception as exc:
+            status, message = (
+                "error",
+                f"computing the metrics failed: {type(exc).__name__}: {exc} (traceback in traceback.txt)",
+            )
             with open(run_dir / "traceback.txt", "a", encoding="utf-8") as fh:
                 fh.write(traceback.format_exc())
     files = {}

@@ -33,9 +33,10 @@ import itertools
 import json
 import math
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -67,11 +68,13 @@ class VarySpec:
         return abs(self.nominal) * self.spread / 100.0 if self.relative else self.spread
 
     @classmethod
-    def parse(cls, text: str) -> "VarySpec":
+    def parse(cls, text: str) -> VarySpec:
         path, sep, raw = text.partition("=")
         path, raw = path.strip(), raw.strip()
         if not sep or not path or not raw:
-            raise SweepError(f"--vary {text!r}: expected PATH=SPREAD, e.g. vehicle.m=10% or initial.x=0.5", field="--vary")
+            raise SweepError(
+                f"--vary {text!r}: expected PATH=SPREAD, e.g. vehicle.m=10% or initial.x=0.5", field="--vary"
+            )
         relative = raw.endswith("%")
         try:
             spread = float(raw[:-1] if relative else raw)
@@ -118,7 +121,7 @@ class GridSpec:
     values: tuple[str, ...]
 
     @classmethod
-    def parse(cls, text: str) -> "GridSpec":
+    def parse(cls, text: str) -> GridSpec:
         path, sep, raw = text.partition("=")
         path = path.strip()
         values = tuple(split_values(raw))
@@ -284,9 +287,17 @@ def run_chunk(
     for d in specs:
         spec = RunSpec(**d)
         row: dict[str, Any] = {
-            "run": spec.run, "grid_point": spec.grid_point, "draw": spec.draw, "seed": spec.seed,
-            "noise_seed": spec.noise_seed, **spec.grid, **spec.drawn,
-            "status": "invalid", "t_end": None, "samples": 0, "message": "",
+            "run": spec.run,
+            "grid_point": spec.grid_point,
+            "draw": spec.draw,
+            "seed": spec.seed,
+            "noise_seed": spec.noise_seed,
+            **spec.grid,
+            **spec.drawn,
+            "status": "invalid",
+            "t_end": None,
+            "samples": 0,
+            "message": "",
         }
         rows.append(row)
         try:
@@ -304,13 +315,18 @@ def run_chunk(
     def measure(traj):
         try:
             return _metric_row(traj, actuated, band) if metrics == "full" else {}
-        except Exception as exc:  # noqa: BLE001 - a metric failure must not lose the run
+        except Exception as exc:
             return {"metrics_error": f"metrics failed: {exc}"}
 
     res = simulate_batch([p.spec for p in plans], threads=threads, reduce=measure)
     for j, i in enumerate(where):
         row = rows[i]
-        row.update(status=str(res.status[j].value), t_end=float(res.t_end[j]), samples=int(res.samples[j]), message=res.message[j])
+        row.update(
+            status=str(res.status[j].value),
+            t_end=float(res.t_end[j]),
+            samples=int(res.samples[j]),
+            message=res.message[j],
+        )
         row.update(_light(res.final_abs_error[j], res.max_abs_error[j], res.rms_error[j]))
         extra = dict(res.rows[j]) if res.rows else {}
         err = extra.pop("metrics_error", None)
@@ -364,8 +380,8 @@ def execute(
                 from dask.distributed import Client, LocalCluster
             except ImportError:
                 raise SweepError(
-                    "--dask/--workers need the optional dependency dask.distributed: "
-                    "pip install 'auvctl[distributed]'", field="--dask"
+                    "--dask/--workers need the optional dependency dask.distributed: pip install 'auvctl[distributed]'",
+                    field="--dask",
                 ) from None
             if dask_address:
                 client = Client(dask_address)
@@ -416,8 +432,14 @@ def _stats(values: list[float]) -> dict[str, float | None]:
         return dict.fromkeys(("mean", "std", "p5", "p50", "p95"), None) | {"n": 0}
     a = np.asarray(values, dtype=float)
     p5, p50, p95 = np.percentile(a, [5, 50, 95])
-    return {"n": int(a.size), "mean": float(a.mean()), "std": float(a.std(ddof=1)) if a.size > 1 else 0.0,
-            "p5": float(p5), "p50": float(p50), "p95": float(p95)}
+    return {
+        "n": int(a.size),
+        "mean": float(a.mean()),
+        "std": float(a.std(ddof=1)) if a.size > 1 else 0.0,
+        "p5": float(p5),
+        "p50": float(p50),
+        "p95": float(p95),
+    }
 
 
 def summarize(rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> dict[str, Any]:
@@ -440,15 +462,17 @@ def summarize(rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Se
             vals = [float(r[c]) for r in ok if r.get(c) is not None and math.isfinite(float(r[c]))]
             metrics[c] = _stats(vals)
         diverged_t = [float(r["t_end"]) for r in rs if r["status"] == "diverged"]
-        out.append({
-            "grid_point": g,
-            "grid": {spec.path: rs[0].get(spec.path) for spec in grid},
-            "runs": len(rs),
-            "counts": counts,
-            "divergence_rate": counts["diverged"] / simulated if simulated else None,
-            "divergence_time": _stats(diverged_t),
-            "metrics": metrics,
-        })
+        out.append(
+            {
+                "grid_point": g,
+                "grid": {spec.path: rs[0].get(spec.path) for spec in grid},
+                "runs": len(rs),
+                "counts": counts,
+                "divergence_rate": counts["diverged"] / simulated if simulated else None,
+                "divergence_time": _stats(diverged_t),
+                "metrics": metrics,
+            }
+        )
     return {"statistics_over": "runs with status ok", "groups": out}
 
 
@@ -459,7 +483,9 @@ def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpe
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else (repr(r[k]) if isinstance(r.get(k), float) else r[k])) for k in cols})
+            w.writerow(
+                {k: ("" if r.get(k) is None else (repr(r[k]) if isinstance(r.get(k), float) else r[k])) for k in cols}
+            )
 
 
 def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
@@ -473,7 +499,11 @@ def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
     groups = sorted({r["grid_point"] for r in rows})
     for ax, p in zip(axes, POSITIONS):
         for g in groups[:8]:
-            vals = [r[f"{p}_final"] for r in rows if r["grid_point"] == g and r["status"] == "ok" and r.get(f"{p}_final") is not None]
+            vals = [
+                r[f"{p}_final"]
+                for r in rows
+                if r["grid_point"] == g and r["status"] == "ok" and r.get(f"{p}_final") is not None
+            ]
             if vals:
                 ax.hist(vals, bins=30, alpha=0.6, label=f"grid point {g}" if len(groups) > 1 else None)
         ax.set_xlabel(f"final |e_{p}| [{'rad' if p == 'psi' else 'm'}]")

@@ -38,12 +38,14 @@ BIN = Path(sys.executable).parent
 def baseline_hsmc(p: dict, gains: dict, ref, ref_dot, dist, x0, dt, steps):
     """Case 1 (surge, sway actuated), HSMC of Eqs. (21)-(28), RK4, per-step numpy."""
     m, xg, yg = p["m"], p["x_g"], p["y_g"]
-    M = np.array([
-        [m + p["X_udot"], 0.0, p["X_wdot"], -m * yg],
-        [0.0, m + p["Y_vdot"], 0.0, p["Y_rdot"] + m * xg],
-        [p["Z_udot"], 0.0, m + p["Z_wdot"], 0.0],
-        [-m * yg, m * xg + p["N_vdot"], 0.0, p["I_z"] + p["N_rdot"]],
-    ])
+    M = np.array(
+        [
+            [m + p["X_udot"], 0.0, p["X_wdot"], -m * yg],
+            [0.0, m + p["Y_vdot"], 0.0, p["Y_rdot"] + m * xg],
+            [p["Z_udot"], 0.0, m + p["Z_wdot"], 0.0],
+            [-m * yg, m * xg + p["N_vdot"], 0.0, p["I_z"] + p["N_rdot"]],
+        ]
+    )
     dl = np.abs([p["X_u"], p["Y_v"], p["Z_w"], p["N_r"]])
     dq = np.abs([p["X_uu"], p["Y_vv"], p["Z_ww"], p["N_rr"]])
     a, b = [0, 1], [2, 3]
@@ -51,8 +53,14 @@ def baseline_hsmc(p: dict, gains: dict, ref, ref_dot, dist, x0, dt, steps):
     def C(nu):
         u, v, _, r = nu
         a1, a2 = M[0, 0] * u, M[1, 1] * v
-        return np.array([[0, -m * r, 0, -m * xg * r - a2], [m * r, 0, 0, -m * yg * r + a1],
-                         [0, 0, 0, 0], [m * xg * r + a2, m * yg * r - a1, 0, 0]])
+        return np.array(
+            [
+                [0, -m * r, 0, -m * xg * r - a2],
+                [m * r, 0, 0, -m * yg * r + a1],
+                [0, 0, 0, 0],
+                [m * xg * r + a2, m * yg * r - a1, 0, 0],
+            ]
+        )
 
     def D(nu):
         Dm = np.diag(dl + dq * np.abs(nu))
@@ -86,7 +94,9 @@ def baseline_hsmc(p: dict, gains: dict, ref, ref_dot, dist, x0, dt, steps):
         h1 = gains["k1"] * (eta_dot[a] - rd[a]) + f1
         h2 = gains["k2"] * (eta_dot[b] - rd[b]) + f2
         G = gains["lam"] * g1 + gains["beta"] * g2
-        return -np.linalg.solve(G, gains["lam"] * h1 + gains["beta"] * h2 + gains["k"] * S + gains["delta"] * np.sign(S))
+        return -np.linalg.solve(
+            G, gains["lam"] * h1 + gains["beta"] * h2 + gains["k"] * S + gains["delta"] * np.sign(S)
+        )
 
     x = np.array(x0, dtype=float)
     out = np.empty((steps + 1, 8))
@@ -139,9 +149,16 @@ def log_cost(sc, plan, single: dict, steps: int, log) -> dict:
     sim = fast.FastSimulation(sc, plan.split, plan.controller)
     blocks: list[Block] = list(sim.blocks(1000))
     assert sum(len(b) for b in blocks) == steps + 1 and all(set(COLUMNS) <= set(vars(b)) for b in blocks)
-    meta = RunMeta(run_id="bench-case1-hsmc", scenario_name=sc.name, controller="hsmc", dt=sc.dt,
-                   actuated=tuple(plan.split.actuated), scenario=sc.model_dump(mode="json"), software=software(),
-                   info_labels=sim.info_labels)
+    meta = RunMeta(
+        run_id="bench-case1-hsmc",
+        scenario_name=sc.name,
+        controller="hsmc",
+        dt=sc.dt,
+        actuated=tuple(plan.split.actuated),
+        scenario=sc.model_dump(mode="json"),
+        software=software(),
+        info_labels=sim.info_labels,
+    )
 
     def once(sink) -> float:
         t0 = time.perf_counter()
@@ -161,8 +178,10 @@ def log_cost(sc, plan, single: dict, steps: int, log) -> dict:
                 row[name] = {"ms": best * 1e3, "MB": path.stat().st_size / 1e6}
             row["total_ms"] = row["rerun"]["ms"] + row["mcap"]["ms"]
             out[f"log_every_{every}"] = row
-            log(f"logging case 1 (log_every {every}): rerun {row['rerun']['ms']:.0f} ms, {row['rerun']['MB']:.2f} MB; "
-                f"mcap {row['mcap']['ms']:.0f} ms, {row['mcap']['MB']:.2f} MB; both {row['total_ms']:.0f} ms")
+            log(
+                f"logging case 1 (log_every {every}): rerun {row['rerun']['ms']:.0f} ms, {row['rerun']['MB']:.2f} MB; "
+                f"mcap {row['mcap']['ms']:.0f} ms, {row['mcap']['MB']:.2f} MB; both {row['total_ms']:.0f} ms"
+            )
     sim_ref_ms = single["reference_us_per_step"] * (steps + 1) / 1e3
     sim_fast_ms = single["fast_us_per_step"] * (steps + 1) / 1e3
     out["simulation_ms"] = {"reference": sim_ref_ms, "fast": sim_fast_ms}
@@ -183,9 +202,13 @@ def main() -> None:
     # compile times, in fresh processes
     code = "import time; t=time.perf_counter(); from auvctl.sim import fast; w=fast.warmup(); print(w)"
     with tempfile.TemporaryDirectory() as cache:
-        t_cold, rc, err = subprocess_time([sys.executable, "-c", code], env={**os.environ, "NUMBA_CACHE_DIR": cache})
-        cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                              env={**os.environ, "NUMBA_CACHE_DIR": tempfile.mkdtemp(dir=cache)}).stdout.strip()
+        _t_cold, _rc, err = subprocess_time([sys.executable, "-c", code], env={**os.environ, "NUMBA_CACHE_DIR": cache})
+        cold = subprocess.run(
+            [sys.executable, "-c", code],
+            capture_output=True,
+            text=True,
+            env={**os.environ, "NUMBA_CACHE_DIR": tempfile.mkdtemp(dir=cache)},
+        ).stdout.strip()
     subprocess.run([sys.executable, "-c", code], capture_output=True)  # make sure the default cache is filled
     warm = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout.strip()
     res["compile"] = {"cold_compile_s": float(cold), "cached_load_s": float(warm)}
@@ -206,9 +229,15 @@ def main() -> None:
     g = plan.controller.params
     gains = {"k1": g.k1, "k2": g.k2, "lam": g.lam, "beta": g.beta, "k": g.k, "delta": g.delta}
     nb = args.baseline_steps
-    t_base = best_of(lambda: baseline_hsmc(sc.vehicle.coefficients(), gains, inp.ref, inp.ref_dot, inp.dist,
-                                           sc.initial.vector(), sc.dt, nb), 2)
-    traj_b = baseline_hsmc(sc.vehicle.coefficients(), gains, inp.ref, inp.ref_dot, inp.dist, sc.initial.vector(), sc.dt, nb)
+    t_base = best_of(
+        lambda: baseline_hsmc(
+            sc.vehicle.coefficients(), gains, inp.ref, inp.ref_dot, inp.dist, sc.initial.vector(), sc.dt, nb
+        ),
+        2,
+    )
+    traj_b = baseline_hsmc(
+        sc.vehicle.coefficients(), gains, inp.ref, inp.ref_dot, inp.dist, sc.initial.vector(), sc.dt, nb
+    )
     us_base = t_base / (nb + 1) * 1e6
     res["baseline_numpy_hsmc_us_per_step"] = us_base
     log(f"baseline (plain numpy, hsmc): {us_base:.1f} us/step ({nb} steps)")
@@ -222,14 +251,21 @@ def main() -> None:
         tr_fast = fast.FastSimulation(sc, plan.split, plan.controller).run()
         dev = float(np.max(np.abs(tr_ref.eta - tr_fast.eta) / (1 + np.abs(tr_ref.eta))))
         us_ref, us_fast = t_ref / (steps + 1) * 1e6, t_fast / (steps + 1) * 1e6
-        entry = {"reference_us_per_step": us_ref, "fast_us_per_step": us_fast,
-                 "speedup_vs_baseline": us_base / us_fast, "max_rel_dev_fast_vs_reference": dev}
+        entry = {
+            "reference_us_per_step": us_ref,
+            "fast_us_per_step": us_fast,
+            "speedup_vs_baseline": us_base / us_fast,
+            "max_rel_dev_fast_vs_reference": dev,
+        }
         if name == "hsmc":
             entry["max_rel_dev_baseline_vs_reference"] = float(
-                np.max(np.abs(traj_b[:, :4] - tr_ref.eta[: nb + 1]) / (1 + np.abs(tr_ref.eta[: nb + 1]))))
+                np.max(np.abs(traj_b[:, :4] - tr_ref.eta[: nb + 1]) / (1 + np.abs(tr_ref.eta[: nb + 1])))
+            )
         res["single"][name] = entry
-        log(f"{name}: reference {us_ref:.1f} us/step, fast {us_fast:.2f} us/step "
-            f"({us_base / us_fast:.0f}x the baseline), fast vs reference max rel. dev. {dev:.1e}")
+        log(
+            f"{name}: reference {us_ref:.1f} us/step, fast {us_fast:.2f} us/step "
+            f"({us_base / us_fast:.0f}x the baseline), fast vs reference max rel. dev. {dev:.1e}"
+        )
 
     # logging: both sinks on the real case-1 HSMC trajectory, in the runner's blocks of 1000
     res["logging"] = log_cost(sc, build(sc, "hsmc"), res["single"]["hsmc"], steps, log)
@@ -248,19 +284,31 @@ def main() -> None:
     br = fast.simulate_plans(plans, keep="metrics")
     t_batch = time.perf_counter() - t0
     us_rs = t_batch / (N * (steps + 1)) * 1e6
-    res["batch"] = {"runs": N, "threads": br.info["threads"], "wall_s": t_batch, "us_per_run_step": us_rs,
-                    "build_scenarios_s": t_build, "statuses": {s: br.status.count(s) for s in set(br.status)}}
-    log(f"batch: {N} runs x {steps + 1} samples in {t_batch:.2f} s on {br.info['threads']} threads: "
-        f"{us_rs:.3f} us per run-step (building the {N} validated scenarios: {t_build:.2f} s, not included)")
+    res["batch"] = {
+        "runs": N,
+        "threads": br.info["threads"],
+        "wall_s": t_batch,
+        "us_per_run_step": us_rs,
+        "build_scenarios_s": t_build,
+        "statuses": {s: br.status.count(s) for s in set(br.status)},
+    }
+    log(
+        f"batch: {N} runs x {steps + 1} samples in {t_batch:.2f} s on {br.info['threads']} threads: "
+        f"{us_rs:.3f} us per run-step (building the {N} validated scenarios: {t_build:.2f} s, not included)"
+    )
 
     if not args.skip_cli:
         auvctl = str(BIN / "auvctl")
         t_help, rc_h, _ = subprocess_time([auvctl, "--help"], repeat=3)
         with tempfile.TemporaryDirectory() as d:
-            t_run, rc_r, err = subprocess_time([auvctl, "run", "case1", "--controller", "hsmc", "--out", str(Path(d) / "r")])
+            t_run, rc_r, err = subprocess_time(
+                [auvctl, "run", "case1", "--controller", "hsmc", "--out", str(Path(d) / "r")]
+            )
             files = sorted(os.listdir(Path(d) / "r")) if (Path(d) / "r").exists() else []
         res["cli"] = {"help_s": t_help, "help_rc": rc_h, "run_case1_hsmc_s": t_run, "run_rc": rc_r, "run_files": files}
-        log(f"auvctl --help: {t_help:.3f} s; auvctl run case1 --controller hsmc: {t_run:.2f} s (exit {rc_r}, files {files})")
+        log(
+            f"auvctl --help: {t_help:.3f} s; auvctl run case1 --controller hsmc: {t_run:.2f} s (exit {rc_r}, files {files})"
+        )
         if rc_r not in (0, 3):
             log(err)
 
@@ -272,7 +320,8 @@ def main() -> None:
         targets["help_lt_0.5s"] = res["cli"]["help_s"] < 0.5
         targets["run_lt_3s"] = res["cli"]["run_case1_hsmc_s"] < 3.0
     targets["logging_lt_reference_simulation"] = (
-        res["logging"]["log_every_1"]["total_ms"] < res["logging"]["simulation_ms"]["reference"])
+        res["logging"]["log_every_1"]["total_ms"] < res["logging"]["simulation_ms"]["reference"]
+    )
     res["targets_met"] = targets
     log("targets: " + ", ".join(f"{k} {'met' if v else 'MISSED'}" for k, v in targets.items()))
     if args.json:

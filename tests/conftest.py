@@ -10,7 +10,7 @@ import pytest
 
 os.environ.setdefault("CI", "1")  # rerun turns its analytics off when CI is set (there is no other switch)
 
-from auvctl.model import Vehicle  # noqa: E402
+from auvctl.model import Vehicle
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"

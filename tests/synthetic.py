@@ -10,7 +10,9 @@ from auvctl.sinks.base import RunMeta
 
 def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = True) -> list[Block]:
     t = np.arange(n) * dt
-    eta = np.stack([5 * np.sin(0.05 * t), 5 * np.cos(0.05 * t) - 5, -10 + 0.5 * np.sin(0.1 * t), 0.3 * np.sin(0.2 * t)], 1)
+    eta = np.stack(
+        [5 * np.sin(0.05 * t), 5 * np.cos(0.05 * t) - 5, -10 + 0.5 * np.sin(0.1 * t), 0.3 * np.sin(0.2 * t)], 1
+    )
     nu = np.stack([np.cos(t), np.sin(t), 0.1 * np.cos(t), 0.05 + 0 * t], 1)
     ref = eta + 0.01 * np.cos(t)[:, None]
     cmd = np.stack([10 * np.sin(t), 5 * np.cos(t), 0 * t, 0 * t], 1)
@@ -19,15 +21,35 @@ def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = T
     for s in range(0, n, size):
         sl = slice(s, min(n, s + size))
         inf = {"S": np.stack([np.sin(t[sl]), np.cos(t[sl])], 1)} if info else {}
-        blocks.append(Block(start=s, t=t[sl], eta=eta[sl], nu=nu[sl], ref=ref[sl], ref_dot=0 * ref[sl],
-                            ref_ddot=0 * ref[sl], error=eta[sl] - ref[sl], tau_cmd=cmd[sl], tau_act=cmd[sl],
-                            tau_dist=dist[sl], tau=cmd[sl] + dist[sl], current=np.zeros((len(t[sl]), 2)),
-                            info=inf))
+        blocks.append(
+            Block(
+                start=s,
+                t=t[sl],
+                eta=eta[sl],
+                nu=nu[sl],
+                ref=ref[sl],
+                ref_dot=0 * ref[sl],
+                ref_ddot=0 * ref[sl],
+                error=eta[sl] - ref[sl],
+                tau_cmd=cmd[sl],
+                tau_act=cmd[sl],
+                tau_dist=dist[sl],
+                tau=cmd[sl] + dist[sl],
+                current=np.zeros((len(t[sl]), 2)),
+                info=inf,
+            )
+        )
     return blocks
 
 
 def make_meta(info: bool = True) -> RunMeta:
-    return RunMeta(run_id="case1-hsmc-20261213T010203Z", scenario_name="case1", controller="hsmc", dt=0.01,
-                   actuated=("surge", "sway"), scenario={"name": "case1", "t_end": 30.0, "x0": [0, 0, -10, 0]},
-                   software={"auvctl": "0.1.0", "numpy": np.__version__},
-                   info_labels={"S": ("s1", "s2")} if info else {})
+    return RunMeta(
+        run_id="case1-hsmc-20261213T010203Z",
+        scenario_name="case1",
+        controller="hsmc",
+        dt=0.01,
+        actuated=("surge", "sway"),
+        scenario={"name": "case1", "t_end": 30.0, "x0": [0, 0, -10, 0]},
+        software={"auvctl": "0.1.0", "numpy": np.__version__},
+        info_labels={"S": ("s1", "s2")} if info else {},
+    )

@@ -9,9 +9,9 @@ import pytest
 from typer.testing import CliRunner
 
 from auvctl.analysis import analyze, controllability, linearisation, numerical_jacobian
+from auvctl.app.plan import build
 from auvctl.cli import app
 from auvctl.model import Split, Vehicle
-from auvctl.app.plan import build
 from auvctl.scenario import load
 from auvctl.sim import Simulation
 
@@ -55,7 +55,9 @@ def test_reading_b_sway_cannot_follow_y_and_backstepping_refuses():
     assert rep["linearisation"]["kalman_rank"] == 6
     sway = rep["held_heading"][0]
     assert sway["dof"] == "sway" and sway["world_component"] == "y"
-    assert sway["reference_gap_max"] == pytest.approx(2.0) and sway["reference_gap_final"] == pytest.approx(2 * np.cos(1.0))
+    assert sway["reference_gap_max"] == pytest.approx(2.0) and sway["reference_gap_final"] == pytest.approx(
+        2 * np.cos(1.0)
+    )
     bs = rep["controllers"]["backstepping"]
     assert not bs["ok"] and bs["rank_g2"] == 1 and "Eq. (17)" in bs["message"]
     assert rep["controllers"]["hsmc"]["ok"]

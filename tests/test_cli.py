@@ -17,7 +17,9 @@ runner = CliRunner()
 
 def test_run_openloop_json_prints_the_manifest(tmp_path):
     out = tmp_path / "run"
-    result = runner.invoke(app, ["run", "case1", "--controller", "openloop", "--json", "--out", str(out), "--set", "duration=5"])
+    result = runner.invoke(
+        app, ["run", "case1", "--controller", "openloop", "--json", "--out", str(out), "--set", "duration=5"]
+    )
     assert result.exit_code == 0, result.stderr
     manifest = json.loads(result.stdout)
     assert manifest["status"] == "ok" and manifest["exit_code"] == 0
@@ -52,14 +54,28 @@ def test_force_replaces_only_auvctl_files(tmp_path):
     assert runner.invoke(app, args).exit_code == 0
     (out / "notes.txt").write_text("mine")
     assert runner.invoke(app, args).exit_code == 2
-    assert runner.invoke(app, args + ["--force"]).exit_code == 0
+    assert runner.invoke(app, [*args, "--force"]).exit_code == 0
     assert (out / "notes.txt").read_text() == "mine"
 
 
 def test_divergence_exits_3_with_a_truthful_manifest(tmp_path):
     out = tmp_path / "run"
-    result = runner.invoke(app, ["run", "case1", "--no-rerun", "--no-mcap", "--out", str(out), "--json",
-                                 "--set", "controllers.openloop.force.surge=1e6", "--set", "limits.max_velocity=50"])
+    result = runner.invoke(
+        app,
+        [
+            "run",
+            "case1",
+            "--no-rerun",
+            "--no-mcap",
+            "--out",
+            str(out),
+            "--json",
+            "--set",
+            "controllers.openloop.force.surge=1e6",
+            "--set",
+            "limits.max_velocity=50",
+        ],
+    )
     assert result.exit_code == 3
     manifest = json.loads((out / "run.json").read_text())
     assert manifest["status"] == "diverged" and "max_velocity" in manifest["message"]
@@ -90,7 +106,11 @@ def test_schema_accepts_every_shipped_scenario_file():
         errors = list(validator.iter_errors(doc))
         assert not errors, (path, [e.message for e in errors])
     # and it rejects what the loader rejects
-    assert list(validator.iter_errors({"name": "x", "vehicle": "v.toml", "actuated": ["surge"], "duration": 1, "dt": 0.1, "bogus": 1}))
+    assert list(
+        validator.iter_errors(
+            {"name": "x", "vehicle": "v.toml", "actuated": ["surge"], "duration": 1, "dt": 0.1, "bogus": 1}
+        )
+    )
 
 
 def test_help_is_complete():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -28,7 +29,7 @@ def _closed_loop() -> list[str]:
     for n in ("backstepping", "hsmc"):
         try:
             controllers.get(n)
-        except Exception:  # noqa: BLE001
+        except Exception:
             continue
         names.append(n)
     return names
@@ -98,8 +99,22 @@ def _traj(n=101, ex=0.0, settle=True, status="ok", cut=None):
         eta[cut:] = np.nan
         err[cut:] = np.nan
     z = np.zeros((n, 4))
-    return Trajectory(start=0, t=t, eta=eta, nu=z, ref=ref, ref_dot=z, ref_ddot=z, error=err, tau_cmd=tau,
-                      tau_act=tau, tau_dist=z, tau=tau, current=np.zeros((n, 2)), status=status)
+    return Trajectory(
+        start=0,
+        t=t,
+        eta=eta,
+        nu=z,
+        ref=ref,
+        ref_dot=z,
+        ref_ddot=z,
+        error=err,
+        tau_cmd=tau,
+        tau_act=tau,
+        tau_dist=z,
+        tau=tau,
+        current=np.zeros((n, 2)),
+        status=status,
+    )
 
 
 def test_table_data_marks_settled_over_unsettled_and_skips_diverged():
@@ -141,7 +156,7 @@ def test_parse_controllers():
 
 def test_default_controllers_exclude_openloop_unless_alone():
     class S:
-        controllers = {"openloop": {}, "hsmc": {}, "backstepping": {}}
+        controllers: ClassVar[dict] = {"openloop": {}, "hsmc": {}, "backstepping": {}}
 
     assert C.default_controllers(S) == ["hsmc", "backstepping"]
     S.controllers = {"openloop": {}}
@@ -185,8 +200,22 @@ def test_recorded_metrics_are_recomputed_not_read_from_run_json(tmp_path):
 def compared(tmp_path_factory):
     out = tmp_path_factory.mktemp("cmp") / "case1"
     names = ["openloop", *_closed_loop()]
-    result = runner.invoke(app, ["compare", "case1", "--controllers", ",".join(names), "--set", "duration=5",
-                                 "--out", str(out), "--json", "--band", "0.05"])
+    result = runner.invoke(
+        app,
+        [
+            "compare",
+            "case1",
+            "--controllers",
+            ",".join(names),
+            "--set",
+            "duration=5",
+            "--out",
+            str(out),
+            "--json",
+            "--band",
+            "0.05",
+        ],
+    )
     return out, names, result
 
 
@@ -236,7 +265,9 @@ def test_compare_recorded_runs_of_different_scenarios_warns(compared, tmp_path):
     out, names, _ = compared
     other = tmp_path / "case2"
     execute(load("case2", ["duration=1"]), "openloop", out=other, sinks=SinkOptions(rerun=False, mcap=True))
-    result = runner.invoke(app, ["compare", str(out / names[0]), str(other), "--out", str(tmp_path / "mix"), "--no-rerun"])
+    result = runner.invoke(
+        app, ["compare", str(out / names[0]), str(other), "--out", str(tmp_path / "mix"), "--no-rerun"]
+    )
     assert result.exit_code == 0, result.output
     assert "different scenarios" in result.stdout
     data = json.loads((tmp_path / "mix" / "compare.json").read_text())
@@ -245,7 +276,9 @@ def test_compare_recorded_runs_of_different_scenarios_warns(compared, tmp_path):
 
 def test_compare_a_diverging_run_is_a_result(tmp_path):
     out = tmp_path / "div"
-    result = runner.invoke(app, ["compare", "case1", "--controllers", "openloop", *DIVERGE, "--out", str(out), "--json", "--no-rerun"])
+    result = runner.invoke(
+        app, ["compare", "case1", "--controllers", "openloop", *DIVERGE, "--out", str(out), "--json", "--no-rerun"]
+    )
     assert result.exit_code == 0, result.output
     data = json.loads(result.stdout)
     run = data["runs"][0]
@@ -282,8 +315,10 @@ def test_compare_bad_run_dirs_exit_2(compared, tmp_path):
 
 
 def test_compare_refuses_an_existing_out(compared):
-    out, names, _ = compared
-    result = runner.invoke(app, ["compare", "case1", "--controllers", "openloop", "--set", "duration=0.1", "--out", str(out), "--no-rerun"])
+    out, _names, _ = compared
+    result = runner.invoke(
+        app, ["compare", "case1", "--controllers", "openloop", "--set", "duration=0.1", "--out", str(out), "--no-rerun"]
+    )
     assert result.exit_code == 2 and "never overwrites" in result.output
 
 
@@ -307,6 +342,18 @@ def test_a_default_controller_that_refuses_the_split_is_skipped_an_explicit_one_
     assert [s["controller"] for s in data["skipped"]] == ["backstepping"] and "Eq. (17)" in data["skipped"][0]["reason"]
     assert [r["label"] for r in data["runs"]] == ["hsmc"]
     assert not (tmp_path / "d" / "backstepping").exists()
-    result = runner.invoke(app, ["compare", "case2-quv", "--controllers", "backstepping,hsmc", "--set", "duration=0.5",
-                                 "--out", str(tmp_path / "e"), "--no-rerun"])
+    result = runner.invoke(
+        app,
+        [
+            "compare",
+            "case2-quv",
+            "--controllers",
+            "backstepping,hsmc",
+            "--set",
+            "duration=0.5",
+            "--out",
+            str(tmp_path / "e"),
+            "--no-rerun",
+        ],
+    )
     assert result.exit_code == 2 and not (tmp_path / "e").exists()

@@ -83,7 +83,7 @@ def test_sampled_V_never_increases_outside_the_zoh_band():
     assert outside[0]  # starts away from the surface
     assert np.all(V[1:][outside] <= V[:-1][outside] * (1 + 1e-12))
     assert V[-1] <= V_band  # reached the surface and stayed near it
-    assert np.all(V[np.argmax(~outside):] <= V_band * 1.0001)
+    assert np.all(V[np.argmax(~outside) :] <= V_band * 1.0001)
 
 
 def test_reading_b_runs_because_only_G_is_inverted():

@@ -50,10 +50,20 @@ VARIANTS = {
     "as-shipped": [],
     "sat": ["controllers.hsmc.switching='sat'"],
     "tanh": ["controllers.hsmc.switching='tanh'", "controllers.hsmc.boundary_layer=0.2"],
-    "per-axis": ["controllers.hsmc.k=[0.8, 1.2]", "controllers.hsmc.delta=[1.0, 2.0]", "controllers.backstepping.c2=[80.0, 95.0]"],
+    "per-axis": [
+        "controllers.hsmc.k=[0.8, 1.2]",
+        "controllers.hsmc.delta=[1.0, 2.0]",
+        "controllers.backstepping.c2=[80.0, 95.0]",
+    ],
     "noise": ["noise.seed=3", "noise.std.x=0.01", "noise.std.u=0.005", "noise.std.psi=0.002"],
 }
-CASES = [(s, c, v) for s in sorted(available()) for c in CONTROLLERS for v in VARIANTS if c == "hsmc" or v in ("as-shipped", "noise")]
+CASES = [
+    (s, c, v)
+    for s in sorted(available())
+    for c in CONTROLLERS
+    for v in VARIANTS
+    if c == "hsmc" or v in ("as-shipped", "noise")
+]
 
 
 @pytest.mark.parametrize("scenario,controller,variant", CASES)
@@ -80,13 +90,17 @@ def test_block_size_does_not_change_a_run(controller):
     assert [b.start for b in blocks] == list(range(0, p.spec.samples, 317))
     from auvctl.sim.trajectory import Trajectory
 
-    assert_same(whole, Trajectory.concat(blocks, status=pieces.status, t_end=pieces.t_end, message=pieces.message), tol=0)
+    assert_same(
+        whole, Trajectory.concat(blocks, status=pieces.status, t_end=pieces.t_end, message=pieces.message), tol=0
+    )
 
 
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_the_python_path_runs_the_same_law(controller):
     """Engine.PYTHON executes the law's source in the interpreter, from the compiled loop."""
-    p = plan_or_skip("case1", controller, ["duration=0.5", "controllers.openloop.force.surge={kind='sine', amplitude=5, omega=2}"])
+    p = plan_or_skip(
+        "case1", controller, ["duration=0.5", "controllers.openloop.force.surge={kind='sine', amplitude=5, omega=2}"]
+    )
     compiled = Simulation(p.spec, Engine.COMPILED)
     python = Simulation(p.spec, Engine.PYTHON)
     assert (compiled.engine, python.engine) == (Engine.COMPILED, Engine.PYTHON)

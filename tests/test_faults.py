@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import json
 
-from typer.testing import CliRunner
-
 import pytest
+from typer.testing import CliRunner
 
 from auvctl import controllers
 from auvctl.cli import app
@@ -34,8 +33,23 @@ class Boom(OpenLoop):
 def test_a_controller_that_raises_leaves_a_truthful_manifest(tmp_path, monkeypatch, engine):
     monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.test_faults:Boom")
     out = tmp_path / "run"
-    result = runner.invoke(app, ["run", "case1", "-c", "boom", "--out", str(out), "--no-rerun", "--no-mcap",
-                                 "--set", "duration=2", "--engine", engine])
+    result = runner.invoke(
+        app,
+        [
+            "run",
+            "case1",
+            "-c",
+            "boom",
+            "--out",
+            str(out),
+            "--no-rerun",
+            "--no-mcap",
+            "--set",
+            "duration=2",
+            "--engine",
+            engine,
+        ],
+    )
     assert result.exit_code == 1
     manifest = json.loads((out / "run.json").read_text())
     assert manifest["status"] == "error" and "controller bug" in manifest["message"]
@@ -78,10 +92,12 @@ def test_an_internal_error_outside_a_run_is_one_line(tmp_path):
     import subprocess
     import sys
 
-    code = ("import auvctl.cli.scenarios as m\n"
-            "def boom(*a, **k): raise RuntimeError('bug')\n"
-            "import auvctl.scenario as s; s.available = boom\n"
-            "from auvctl.cli import main; import sys; sys.argv = ['auvctl', 'scenarios']; main()")
+    code = (
+        "import auvctl.cli.scenarios as m\n"
+        "def boom(*a, **k): raise RuntimeError('bug')\n"
+        "import auvctl.scenario as s; s.available = boom\n"
+        "from auvctl.cli import main; import sys; sys.argv = ['auvctl', 'scenarios']; main()"
+    )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 1
     assert proc.stderr.strip().startswith("error: internal error: RuntimeError: bug")

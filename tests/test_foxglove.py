@@ -17,7 +17,9 @@ from tests.conftest import FOXGLOVE_SCHEMAS
 
 jsonschema = pytest.importorskip("jsonschema")
 NAMES = ("FrameTransform", "PoseInFrame", "SceneUpdate")
-pytestmark = pytest.mark.skipif(not FOXGLOVE_SCHEMAS.is_dir(), reason="shared/reference-foxglove-schemas not beside the checkout")
+pytestmark = pytest.mark.skipif(
+    not FOXGLOVE_SCHEMAS.is_dir(), reason="shared/reference-foxglove-schemas not beside the checkout"
+)
 
 
 def _reference(name: str) -> dict:
@@ -75,11 +77,13 @@ def messages(tmp_path_factory):
     from mcap.reader import make_reader
 
     out = tmp_path_factory.mktemp("fox") / "run"
-    result = CliRunner().invoke(app, ["run", "case1", "-c", "hsmc", "--out", str(out), "--set", "duration=12", "--no-rerun"])
+    result = CliRunner().invoke(
+        app, ["run", "case1", "-c", "hsmc", "--out", str(out), "--set", "duration=12", "--no-rerun"]
+    )
     assert result.exit_code == 0, result.stderr
     by_schema: dict[str, list[dict]] = {}
     with open(out / "run.mcap", "rb") as f:
-        for schema, channel, message in make_reader(f, validate_crcs=True).iter_messages():
+        for schema, _channel, message in make_reader(f, validate_crcs=True).iter_messages():
             by_schema.setdefault(schema.name, []).append(json.loads(message.data))
     return by_schema
 

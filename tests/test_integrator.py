@@ -52,11 +52,18 @@ def test_held_sine_force_agrees_with_dop853_interval_by_interval():
     doc = _constant_force_doc(0.01, duration=2.0)
     doc["controllers"] = {"openloop": {"force": {"surge": {"kind": "sine", "amplitude": 20, "omega": 2.0}}}}
     doc["disturbance"] = {"sway": {"kind": "cosine", "amplitude": 4.0, "omega": 1.5}}
-    sc, v, traj = _openloop(doc)
+    _sc, v, traj = _openloop(doc)
     x = X0.copy()
     for k in range(len(traj.t) - 1):
         tau = traj.tau[k]
-        sol = solve_ivp(lambda t, y: v.dynamics(t, y, tau), (traj.t[k], traj.t[k + 1]), x, method="DOP853", rtol=1e-11, atol=1e-13)
+        sol = solve_ivp(
+            lambda t, y, tau=tau: v.dynamics(t, y, tau),
+            (traj.t[k], traj.t[k + 1]),
+            x,
+            method="DOP853",
+            rtol=1e-11,
+            atol=1e-13,
+        )
         x = sol.y[:, -1]
         np.testing.assert_allclose(np.concatenate([traj.eta[k + 1], traj.nu[k + 1]]), x, atol=1e-6)
     # the applied force is commanded + disturbance, each on its own DOF
@@ -93,7 +100,7 @@ def test_runs_are_deterministic():
 def test_divergence_ends_the_run_cleanly():
     doc = scenario_doc(duration=50.0, dt=0.01, controllers={"openloop": {"force": {"surge": 1e6}}})
     doc["limits"] = {"max_velocity": 100.0}
-    sc, v, traj = _openloop(doc)
+    _sc, _v, traj = _openloop(doc)
     assert traj.status == "diverged"
     assert "max_velocity" in traj.message
     assert 0 < traj.t_end < 50.0
@@ -102,12 +109,15 @@ def test_divergence_ends_the_run_cleanly():
     assert np.max(np.abs(traj.nu[:-1])) <= 100.0  # and nothing after it
 
 
-@pytest.mark.parametrize("kind,params", [
-    ("sine", {"amplitude": 3.0, "omega": 0.7, "phase": 0.3, "offset": 1.0}),
-    ("cosine", {"amplitude": 2.0, "omega": 1.3, "phase": -0.4, "offset": -2.0}),
-    ("ramp", {"slope": 0.5, "start": 1.0, "offset": 2.0}),
-    ("sum", {"terms": [{"kind": "sine", "amplitude": 1.0, "omega": 2.0}, 3.0, {"kind": "ramp", "slope": -1.0}]}),
-])
+@pytest.mark.parametrize(
+    "kind,params",
+    [
+        ("sine", {"amplitude": 3.0, "omega": 0.7, "phase": 0.3, "offset": 1.0}),
+        ("cosine", {"amplitude": 2.0, "omega": 1.3, "phase": -0.4, "offset": -2.0}),
+        ("ramp", {"slope": 0.5, "start": 1.0, "offset": 2.0}),
+        ("sum", {"terms": [{"kind": "sine", "amplitude": 1.0, "omega": 2.0}, 3.0, {"kind": "ramp", "slope": -1.0}]}),
+    ],
+)
 def test_signal_derivatives_are_analytic(kind, params):
     from pydantic import TypeAdapter
 

@@ -40,7 +40,7 @@ def make_traj(t, ref, err, tau_cmd=None):
 
 
 def grid(t_end=T_END, dt=DT):
-    n = int(round(t_end / dt)) + 1
+    n = round(t_end / dt) + 1
     return np.arange(n) * dt
 
 
@@ -80,7 +80,7 @@ def test_exponential_error_closed_form(band):
 def test_exponential_error_step_figures():
     """Constant reference: step figures from y_init = eta(0) to y_final = the reference."""
     e0, a, x_ref = -3.0, 0.5, 2.0
-    t, traj = exp_case(e0, a, x_ref)
+    _t, traj = exp_case(e0, a, x_ref)
     m = tracking_metrics(traj)["dofs"]["x"]
     assert m["constant_reference"] is True
     S = m["step"]
@@ -242,8 +242,16 @@ def test_output_keys_and_json():
     _, traj = exp_case()
     m = tracking_metrics(traj)
     assert set(m) == {
-        "band", "abs_floor", "actuated", "t_start", "t_end", "n_samples",
-        "dofs", "position_error_3d", "average_abs_error", "control",
+        "band",
+        "abs_floor",
+        "actuated",
+        "t_start",
+        "t_end",
+        "n_samples",
+        "dofs",
+        "position_error_3d",
+        "average_abs_error",
+        "control",
     }
     assert list(m["dofs"]) == list(POSITIONS)
     for p in POSITIONS:
@@ -256,7 +264,7 @@ def test_output_keys_and_json():
 
 
 def test_diverged_run_is_json_safe():
-    t, traj = exp_case()
+    _t, traj = exp_case()
     traj.eta[-5:, 0] = np.nan
     traj.error[-5:, 0] = np.nan
     m = tracking_metrics(traj)
@@ -293,7 +301,7 @@ def test_invalid_arguments(kwargs, match):
 
 
 def test_invalid_shapes():
-    t, traj = exp_case()
+    _t, traj = exp_case()
     traj.tau_cmd = traj.tau_cmd[:, :2]
     with pytest.raises(ValueError, match="tau_cmd must have shape"):
         tracking_metrics(traj)

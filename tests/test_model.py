@@ -138,7 +138,7 @@ def test_the_split_is_the_block_inverse_of_M(paper_vehicle, actuated):
 def test_reading_a_blocks(paper_vehicle):
     """Reading A (note section 1): J12 = J21 = 0 and M21 = [[Z_udot, 0], [-m y_g, m x_g + N_vdot]]."""
     split = Split.of(paper_vehicle, ["surge", "sway"])
-    J11, J12, J21, J22 = split.J_blocks(0.9)
+    _J11, J12, J21, _J22 = split.J_blocks(0.9)
     assert not J12.any() and not J21.any()
     np.testing.assert_allclose(split.M21, [[0.32, 0.0], [-2.775, 3.095]])
     assert np.linalg.det(split.M21) == pytest.approx(0.9904)

@@ -8,8 +8,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from auvctl.dofs import DOFS, POSITIONS, STATE
 from auvctl.app.plan import build
+from auvctl.dofs import DOFS, POSITIONS, STATE
 from auvctl.scenario import ScenarioError, from_document
 from auvctl.sim import Simulation
 from tests.conftest import scenario_doc
@@ -17,12 +17,29 @@ from tests.conftest import scenario_doc
 json_leaf = st.one_of(
     st.none(),
     st.booleans(),
-    st.integers(-10**6, 10**6),
+    st.integers(-(10**6), 10**6),
     st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=8),
 )
-json_value = st.recursive(json_leaf, lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=4)), max_leaves=12)
-FIELDS = ["name", "description", "vehicle", "actuated", "duration", "dt", "initial", "reference", "disturbance", "noise", "limits", "controllers"]
+json_value = st.recursive(
+    json_leaf,
+    lambda inner: st.one_of(st.lists(inner, max_size=4), st.dictionaries(st.text(max_size=8), inner, max_size=4)),
+    max_leaves=12,
+)
+FIELDS = [
+    "name",
+    "description",
+    "vehicle",
+    "actuated",
+    "duration",
+    "dt",
+    "initial",
+    "reference",
+    "disturbance",
+    "noise",
+    "limits",
+    "controllers",
+]
 
 
 @st.composite
@@ -30,7 +47,7 @@ def mutated_documents(draw):
     doc = scenario_doc()
     for _ in range(draw(st.integers(1, 4))):
         action = draw(st.sampled_from(["set", "delete", "nest"]))
-        key = draw(st.sampled_from(FIELDS + ["bogus"]))
+        key = draw(st.sampled_from([*FIELDS, "bogus"]))
         if action == "delete":
             doc.pop(key, None)
         elif action == "set":
@@ -70,10 +87,14 @@ def valid_scenarios(draw):
         actuated=actuated,
         duration=draw(st.floats(0.05, 1.0)),
         dt=draw(st.sampled_from([0.005, 0.01, 0.02, 0.05])),
-        initial={name: draw(st.floats(-3, 3)) for name in draw(st.lists(st.sampled_from(STATE), unique=True, max_size=8))},
+        initial={
+            name: draw(st.floats(-3, 3)) for name in draw(st.lists(st.sampled_from(STATE), unique=True, max_size=8))
+        },
         reference={p: draw(signals) for p in draw(st.lists(st.sampled_from(POSITIONS), unique=True, max_size=4))},
         disturbance={d: draw(signals) for d in draw(st.lists(st.sampled_from(actuated), unique=True))},
-        controllers={"openloop": {"force": {d: draw(signals) for d in draw(st.lists(st.sampled_from(actuated), unique=True))}}},
+        controllers={
+            "openloop": {"force": {d: draw(signals) for d in draw(st.lists(st.sampled_from(actuated), unique=True))}}
+        },
     )
 
 

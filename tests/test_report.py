@@ -13,8 +13,8 @@ from auvctl.report import figures as F
 from auvctl.report import paper
 from auvctl.report.build import build_report, check_claim
 from auvctl.runner import SinkOptions, execute
-from tests.conftest import PAPER
 from auvctl.scenario import load
+from tests.conftest import PAPER
 
 runner = CliRunner()
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -28,7 +28,7 @@ def _controllers() -> list[str]:
         try:
             controllers.get(n)
             names.append(n)
-        except Exception:  # noqa: BLE001
+        except Exception:
             pass
     return names or ["openloop"]
 
@@ -54,8 +54,14 @@ def report(runs, tmp_path_factory):
 def test_plan_names_the_paper_figures():
     case1 = [s.name for s in F.plan(1)]
     case2 = [s.name for s in F.plan(2)]
-    common = ["fig09_3d.png", "fig14_error_x.png", "fig15_error_y.png", "fig16_error_z.png",
-              "fig17_mean_error.png", "fig18_error_3d.png"]
+    common = [
+        "fig09_3d.png",
+        "fig14_error_x.png",
+        "fig15_error_y.png",
+        "fig16_error_z.png",
+        "fig17_mean_error.png",
+        "fig18_error_3d.png",
+    ]
     assert case1[:4] == ["fig05_x.png", "fig06_y.png", "fig07_z.png", "fig08_xy.png"]
     assert case2[:4] == ["fig10_x.png", "fig11_y.png", "fig12_z.png", "fig13_xy.png"]
     for names in (case1, case2):
@@ -178,12 +184,24 @@ def test_claim_verdicts_on_synthetic_runs():
     from auvctl.compare import RunRecord
 
     def rec(ctrl, st, status="ok", t_end=100.0, avg=1.0, e0=0.0):
-        m = {"band": 0.05, "abs_floor": {"x": 0.01},
-             "dofs": {"x": {"settling_time": st, "initial_error": e0, "band_abs": max(0.05 * abs(e0), 0.01),
-                            "final_abs_error": 0.5, "overshoot": None}},
-             "average_abs_error": {"mean": avg}, "position_error_3d": {"mean": avg}}
-        return RunRecord(ctrl, ctrl, "case1", status, "", None, None, m, "memory", ("surge", "sway"), 100.0,
-                         metrics_t_end=t_end)
+        m = {
+            "band": 0.05,
+            "abs_floor": {"x": 0.01},
+            "dofs": {
+                "x": {
+                    "settling_time": st,
+                    "initial_error": e0,
+                    "band_abs": max(0.05 * abs(e0), 0.01),
+                    "final_abs_error": 0.5,
+                    "overshoot": None,
+                }
+            },
+            "average_abs_error": {"mean": avg},
+            "position_error_3d": {"mean": avg},
+        }
+        return RunRecord(
+            ctrl, ctrl, "case1", status, "", None, None, m, "memory", ("surge", "sway"), 100.0, metrics_t_end=t_end
+        )
 
     claim = {c.id: c for c in paper.CLAIMS}["case1.x.settling"]
     assert check_claim(claim, [rec("backstepping", 19.0)], None)[0]["verdict"].startswith("agrees")
@@ -194,7 +212,9 @@ def test_claim_verdicts_on_synthetic_runs():
     row = check_claim(claim, [rec("backstepping", None, e0=-2.0)], None)[0]
     assert "floor" not in row["why"] and "band of 0.1 m" in row["why"]
     assert check_claim(claim, [rec("backstepping", None, t_end=10.0)], None)[0]["verdict"].startswith("not checked")
-    assert check_claim(claim, [rec("backstepping", 18.0, status="diverged")], None)[0]["verdict"].startswith("not comparable")
+    assert check_claim(claim, [rec("backstepping", 18.0, status="diverged")], None)[0]["verdict"].startswith(
+        "not comparable"
+    )
     assert check_claim(claim, [rec("hsmc", 18.0)], None)[0]["verdict"].startswith("not checked: no backstepping")
     ratio = {c.id: c for c in paper.CLAIMS}["case1.avg_error_ratio"]
     row = check_claim(ratio, [rec("backstepping", 1.0, avg=2.1), rec("hsmc", 1.0, avg=1.0)], None)[0]

@@ -51,7 +51,9 @@ def test_a_normal_run_leaves_valid_files_equal_to_the_manifest(tmp_path):
     assert len(data["t"]) == 301
     # the final error recorded in the file is the manifest's
     for i, axis in enumerate(("x", "y", "z", "psi")):
-        assert abs(data["error"][-1, i]) == pytest.approx(manifest["metrics"]["dofs"][axis]["final_abs_error"], rel=1e-12)
+        assert abs(data["error"][-1, i]) == pytest.approx(
+            manifest["metrics"]["dofs"][axis]["final_abs_error"], rel=1e-12
+        )
 
 
 def test_log_every_decimates_both_files(tmp_path):
@@ -62,7 +64,9 @@ def test_log_every_decimates_both_files(tmp_path):
 
 
 def test_a_diverged_run_leaves_valid_files(tmp_path):
-    code, manifest = _run(tmp_path / "r", "--set", "controllers.openloop.force.surge=1e6", "--set", "limits.max_velocity=50")
+    code, manifest = _run(
+        tmp_path / "r", "--set", "controllers.openloop.force.surge=1e6", "--set", "limits.max_velocity=50"
+    )
     assert code == 3 and manifest["status"] == "diverged"
     _check_files(tmp_path / "r", manifest)
 
@@ -98,7 +102,18 @@ def test_a_failing_sink_is_an_error_and_the_other_files_stay_valid(tmp_path, mon
 
 
 def test_same_scenario_and_seed_give_identical_payloads_and_metrics(tmp_path):
-    args = ["-c", "hsmc", "--set", "duration=2", "--set", "noise.seed=5", "--set", "noise.std.x=0.01", "--set", "noise.std.r=0.001"]
+    args = [
+        "-c",
+        "hsmc",
+        "--set",
+        "duration=2",
+        "--set",
+        "noise.seed=5",
+        "--set",
+        "noise.std.x=0.01",
+        "--set",
+        "noise.std.r=0.001",
+    ]
     _, m1 = _run(tmp_path / "a", *args)
     _, m2 = _run(tmp_path / "b", *args)
     assert m1["metrics"] == m2["metrics"]
@@ -107,7 +122,10 @@ def test_same_scenario_and_seed_give_identical_payloads_and_metrics(tmp_path):
         from mcap.reader import make_reader
 
         with open(path, "rb") as f:
-            return [(c.topic, m.log_time, m.data) for _, c, m in make_reader(f, validate_crcs=True).iter_messages(log_time_order=True)]
+            return [
+                (c.topic, m.log_time, m.data)
+                for _, c, m in make_reader(f, validate_crcs=True).iter_messages(log_time_order=True)
+            ]
 
     p1, p2 = payloads(tmp_path / "a" / "run.mcap"), payloads(tmp_path / "b" / "run.mcap")
     assert len(p1) > 1000 and p1 == p2
@@ -123,15 +141,28 @@ def test_same_scenario_and_seed_give_identical_payloads_and_metrics(tmp_path):
 def test_an_interrupted_run_leaves_valid_files(tmp_path, sig, engine):
     """The compiled law is interrupted while the sinks write; the Python one inside a block."""
     out = tmp_path / "r"
-    cmd = [sys.executable, "-c", "from auvctl.cli import main; main()", "run", "case1", "-c", "hsmc", "--out", str(out),
-           "--set", "duration=1000", "--engine", engine]
+    cmd = [
+        sys.executable,
+        "-c",
+        "from auvctl.cli import main; main()",
+        "run",
+        "case1",
+        "-c",
+        "hsmc",
+        "--out",
+        str(out),
+        "--set",
+        "duration=1000",
+        "--engine",
+        engine,
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=dict(os.environ, CI="1"))
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and not (out / "run.mcap").exists():
         time.sleep(0.05)
     time.sleep(1.0)  # well inside the run (1000 s of simulated time takes far longer)
     proc.send_signal(sig)
-    stdout, stderr = proc.communicate(timeout=60)
+    _stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 130, stderr.decode()
     manifest = json.loads((out / "run.json").read_text())
     assert manifest["status"] == "interrupted" and sig.name in manifest["message"]

@@ -49,7 +49,7 @@ def test_set_overrides_any_field_and_is_validated():
 
 
 def test_override_syntax_errors_are_clear():
-    with pytest.raises(ScenarioError, match="dotted.path=value"):
+    with pytest.raises(ScenarioError, match=r"dotted\.path=value"):
         apply_override({}, "novalue")
 
 

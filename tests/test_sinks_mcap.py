@@ -16,7 +16,7 @@ from auvctl.sim.trajectory import Trajectory
 from auvctl.sinks.base import RunMeta
 from auvctl.sinks.mcap_sink import McapSink
 from auvctl.sinks.readers import read_mcap
-from tests.synthetic import make_blocks, make_meta  # noqa: E402
+from tests.synthetic import make_blocks, make_meta
 
 RERUN = shutil.which("rerun") or str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "rerun")
 PER_STEP = ("/auv/state", "/auv/reference", "/auv/error", "/auv/control", "/tf", "/auv/pose", "/auv/info")
@@ -83,9 +83,12 @@ def test_counts_and_values(tmp_path, blocks, traj, log_every):
     np.testing.assert_array_equal([[d[k] for k in ("x", "y", "z", "psi")] for d in state], traj.eta[keep])
     np.testing.assert_array_equal([[d[k] for k in ("u", "v", "w", "r")] for d in state], traj.nu[keep])
     ctl = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/control"]
-    np.testing.assert_array_equal([[d["applied"][k] for k in ("surge", "sway", "heave", "yaw")] for d in ctl], traj.tau[keep])
-    np.testing.assert_array_equal([[d["disturbance"][k] for k in ("surge", "sway", "heave", "yaw")] for d in ctl],
-                                  traj.tau_dist[keep])
+    np.testing.assert_array_equal(
+        [[d["applied"][k] for k in ("surge", "sway", "heave", "yaw")] for d in ctl], traj.tau[keep]
+    )
+    np.testing.assert_array_equal(
+        [[d["disturbance"][k] for k in ("surge", "sway", "heave", "yaw")] for d in ctl], traj.tau_dist[keep]
+    )
     ref = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/reference"]
     np.testing.assert_array_equal([[d[k] for k in ("x", "y", "z", "psi")] for d in ref], traj.ref[keep])
     info = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/info"]
@@ -115,8 +118,13 @@ def test_foxglove_messages(tmp_path, blocks, traj):
     summary, msgs, _, _ = read_raw(path)
     by_topic = {summary.channels[c].topic: summary.schemas[summary.channels[c].schema_id] for c in summary.channels}
     for topic, schema in by_topic.items():
-        assert schema.encoding == "jsonschema" and summary.channels[
-            next(c for c in summary.channels if summary.channels[c].topic == topic)].message_encoding == "json"
+        assert (
+            schema.encoding == "jsonschema"
+            and summary.channels[
+                next(c for c in summary.channels if summary.channels[c].topic == topic)
+            ].message_encoding
+            == "json"
+        )
         js = json.loads(schema.data)
         first = json.loads(next(m.data for tp, _, m in msgs if tp == topic))
         assert set(js.get("required", [])) <= set(first), topic
@@ -179,10 +187,14 @@ def test_close_after_exception_leaves_valid_file(tmp_path, blocks):
         sink.write(bad)
     sink.close("error", "IndexError in the simulation")
     sink.close("error", "again")  # idempotent
-    summary, msgs, meta, _ = read_raw(path)
+    _summary, msgs, meta, _ = read_raw(path)
     assert sum(1 for tp, _, _ in msgs if tp == "/auv/state") == len(blocks[0])
-    assert meta["status"] == {"status": "error", "message": "IndexError in the simulation",
-                              "steps_logged": str(len(blocks[0])), "last_log_time_ns": str(round(blocks[0].t[-1] * 1e9))}
+    assert meta["status"] == {
+        "status": "error",
+        "message": "IndexError in the simulation",
+        "steps_logged": str(len(blocks[0])),
+        "last_log_time_ns": str(round(blocks[0].t[-1] * 1e9)),
+    }
     mcap_check(path)
 
 
@@ -191,7 +203,7 @@ def test_close_before_any_block_and_without_open(tmp_path):
     sink = McapSink(path)
     sink.open(make_meta(info=False))
     sink.close("interrupted", "SIGINT")
-    summary, msgs, meta, att = read_raw(path)
+    _summary, msgs, meta, att = read_raw(path)
     assert msgs == [] and meta["status"]["status"] == "interrupted" and "scenario.json" in att
     McapSink(tmp_path / "never.mcap").close("error")  # no open: nothing to do, no error
     assert not (tmp_path / "never.mcap").exists()

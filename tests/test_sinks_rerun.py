@@ -6,19 +6,19 @@ import os
 
 os.environ.setdefault("CI", "1")  # Rerun's analytics are disabled whenever CI is set (no RERUN_ANALYTICS var)
 
-import shutil  # noqa: E402
-import subprocess  # noqa: E402
-from pathlib import Path  # noqa: E402
+import shutil
+import subprocess
+from pathlib import Path
 
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-from rerun.chunk import RrdReader  # noqa: E402
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
 
-from auvctl.sim.trajectory import Trajectory  # noqa: E402
-from auvctl.sinks.overlay import write_overlay  # noqa: E402
-from auvctl.sinks.readers import read_rrd  # noqa: E402
-from auvctl.sinks.rerun_sink import RerunSink  # noqa: E402
-from tests.synthetic import make_blocks, make_meta  # noqa: E402
+from auvctl.sim.trajectory import Trajectory
+from auvctl.sinks.overlay import write_overlay
+from auvctl.sinks.readers import read_rrd
+from auvctl.sinks.rerun_sink import RerunSink
+from tests.synthetic import make_blocks, make_meta
 
 RERUN = shutil.which("rerun") or str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "rerun")
 
@@ -41,10 +41,13 @@ def scalars(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
         rb = chunk.to_record_batch()
         if "Scalars:scalars" not in rb.schema.names:
             continue
-        parts.setdefault(chunk.entity_path, []).append((
-            rb.column("step").to_numpy(zero_copy_only=False),
-            rb.column("sim_time").cast("int64").to_numpy(zero_copy_only=False),
-            rb.column("Scalars:scalars").flatten().to_numpy(zero_copy_only=False)))
+        parts.setdefault(chunk.entity_path, []).append(
+            (
+                rb.column("step").to_numpy(zero_copy_only=False),
+                rb.column("sim_time").cast("int64").to_numpy(zero_copy_only=False),
+                rb.column("Scalars:scalars").flatten().to_numpy(zero_copy_only=False),
+            )
+        )
     out = {}
     for ent, ps in parts.items():
         step, ns, val = (np.concatenate([p[i] for p in ps]) for i in range(3))
@@ -93,10 +96,10 @@ def test_values_and_counts(tmp_path, blocks, traj, log_every):
     verify(path)
     keep = np.arange(len(traj)) % log_every == 0
     data = scalars(path)
-    expect = {f"/state/{k}": traj.eta[:, i] for i, k in enumerate("x y z psi".split())}
-    expect |= {f"/state/{k}": traj.nu[:, i] for i, k in enumerate("u v w r".split())}
-    expect |= {f"/reference/{k}": traj.ref[:, i] for i, k in enumerate("x y z psi".split())}
-    expect |= {f"/error/{k}": traj.error[:, i] for i, k in enumerate("x y z psi".split())}
+    expect = {f"/state/{k}": traj.eta[:, i] for i, k in enumerate(["x", "y", "z", "psi"])}
+    expect |= {f"/state/{k}": traj.nu[:, i] for i, k in enumerate(["u", "v", "w", "r"])}
+    expect |= {f"/reference/{k}": traj.ref[:, i] for i, k in enumerate(["x", "y", "z", "psi"])}
+    expect |= {f"/error/{k}": traj.error[:, i] for i, k in enumerate(["x", "y", "z", "psi"])}
     for kind, arr in (("commanded", traj.tau_cmd), ("disturbance", traj.tau_dist), ("applied", traj.tau)):
         expect |= {f"/control/{kind}/{d}": arr[:, i] for i, d in enumerate(("surge", "sway", "heave", "yaw"))}
     expect |= {"/info/S/s1": traj.info["S"][:, 0], "/info/S/s2": traj.info["S"][:, 1]}
@@ -186,8 +189,12 @@ def test_live_streams_to_a_viewer_server(tmp_path, blocks):
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     env = dict(os.environ, CI="1")
-    server = subprocess.Popen([RERUN, "--serve-grpc", "--port", str(port), "--headless"], env=env,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        [RERUN, "--serve-grpc", "--port", str(port), "--headless"],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         path = tmp_path / "live.rrd"
         sink = RerunSink(path, live=True, live_url=f"rerun+http://127.0.0.1:{port}/proxy")

@@ -19,14 +19,19 @@ def nominal():
 
 
 def specs_for(nominal, seed=7, runs=6, **kw):
-    vary = sw.resolve_vary([sw.VarySpec.parse(v) for v in ("vehicle.m=10%", "vehicle.Z_w=20%", "initial.x=0.5",
-                                                           "disturbance.surge.amplitude=50%")], nominal)
+    vary = sw.resolve_vary(
+        [
+            sw.VarySpec.parse(v)
+            for v in ("vehicle.m=10%", "vehicle.Z_w=20%", "initial.x=0.5", "disturbance.surge.amplitude=50%")
+        ],
+        nominal,
+    )
     grid = [sw.GridSpec.parse("controllers.hsmc.k=1,2"), sw.GridSpec.parse("controllers.hsmc.lam=[1.0, 1.0],2")]
     return sw.plan(nominal, runs, seed, vary, grid, **kw), vary, grid
 
 
 def test_plan_is_reproducible_and_bounded(nominal):
-    a, vary, grid = specs_for(nominal)
+    a, _vary, _grid = specs_for(nominal)
     b, _, _ = specs_for(nominal)
     c, _, _ = specs_for(nominal, seed=8)
     assert [s.drawn for s in a] == [s.drawn for s in b] and [s.seed for s in a] == [s.seed for s in b]
@@ -54,9 +59,11 @@ def test_local_sweep_equals_dask_sweep(nominal):
     distributed = pytest.importorskip("dask.distributed")
     specs, vary, grid = specs_for(nominal, runs=3)
     local = sw.execute(nominal, "hsmc", specs, chunk_size=4)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster:
-        with distributed.Client(cluster) as client:
-            remote = sw.execute(nominal, "hsmc", specs, chunk_size=5, client=client)
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        remote = sw.execute(nominal, "hsmc", specs, chunk_size=5, client=client)
     assert remote.executor["executor"] == "dask"
     assert local.rows == remote.rows
     assert {r["status"] for r in local.rows} <= {"ok", "diverged"}
@@ -66,8 +73,9 @@ def test_local_sweep_equals_dask_sweep(nominal):
 
 
 def test_invalid_draws_are_rows_not_crashes(nominal):
-    specs = sw.plan(nominal, 4, 0, sw.resolve_vary([sw.VarySpec.parse("vehicle.m=150%")], nominal),
-                    distribution="normal")
+    specs = sw.plan(
+        nominal, 4, 0, sw.resolve_vary([sw.VarySpec.parse("vehicle.m=150%")], nominal), distribution="normal"
+    )
     rows = sw.execute(nominal, "hsmc", specs, metrics="light").rows
     assert len(rows) == 4
     for r, s in zip(rows, specs):
@@ -84,17 +92,33 @@ def test_cli_sweep_writes_its_files_and_never_overwrites(tmp_path):
     from auvctl.cli import app
 
     out = tmp_path / "sw"
-    args = ["sweep", "case1", "-c", "hsmc", "--runs", "5", "--seed", "3", "--set", "duration=2",
-            "--vary", "vehicle.m=10%", "--grid", "controllers.hsmc.k=1,2", "--out", str(out)]
+    args = [
+        "sweep",
+        "case1",
+        "-c",
+        "hsmc",
+        "--runs",
+        "5",
+        "--seed",
+        "3",
+        "--set",
+        "duration=2",
+        "--vary",
+        "vehicle.m=10%",
+        "--grid",
+        "controllers.hsmc.k=1,2",
+        "--out",
+        str(out),
+    ]
     r = CliRunner().invoke(app, args)
     assert r.exit_code == 0, r.output
     for name in ("runs.csv", "summary.json", "sweep.json", "hist.png"):
         assert (out / name).exists(), name
-    rows = list(csv.DictReader(open(out / "runs.csv")))
+    rows = list(csv.DictReader((out / "runs.csv").open()))
     assert len(rows) == 10 and rows[0]["run"] == "0" and "vehicle.m" in rows[0] and "x_final" in rows[0]
     manifest = json.loads((out / "sweep.json").read_text())
     assert manifest["seed"] == 3 and manifest["vary"][0]["path"] == "vehicle.m" and manifest["software"]["numpy"]
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 2 and "not empty" in again.output
-    assert CliRunner().invoke(app, args + ["--force"]).exit_code == 0
-    assert list(csv.DictReader(open(out / "runs.csv"))) == rows  # same seed, same results
+    assert CliRunner().invoke(app, [*args, "--force"]).exit_code == 0
+    assert list(csv.DictReader((out / "runs.csv").open())) == rows  # same seed, same results

@@ -31,7 +31,9 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _main(
-    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True, help="print the version and exit"),
+    version: bool = typer.Option(
+        False, "--version", callback=_version, is_eager=True, help="print the version and exit"
+    ),
 ) -> None:
     """Experiments with the underactuated 4-DOF AUV of Vu et al. (2024): run, analyse, compare, report."""
 
@@ -55,8 +57,10 @@ def main() -> None:
 
     try:
         app()
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         if os.environ.get("AUVCTL_DEBUG"):
             raise
-        typer.echo(f"error: internal error: {type(exc).__name__}: {exc} (set AUVCTL_DEBUG=1 for the traceback)", err=True)
+        typer.echo(
+            f"error: internal error: {type(exc).__name__}: {exc} (set AUVCTL_DEBUG=1 for the traceback)", err=True
+        )
         sys.exit(1)

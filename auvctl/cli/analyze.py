@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -16,7 +16,9 @@ def register(app: typer.Typer) -> None:
 
 def analyze(
     scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
-    set_: Annotated[Optional[list[str]], typer.Option("--set", "-s", help="override a field: dotted.path=value (repeatable)")] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", "-s", help="override a field: dotted.path=value (repeatable)")
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the report as JSON")] = False,
 ) -> None:
     """Structural report of SCENARIO: inertia, split, controller preconditions, controllability, invariants."""
@@ -39,7 +41,9 @@ def analyze(
 def _mat(A) -> str:
     import numpy as np
 
-    return np.array2string(np.asarray(A, dtype=float), precision=4, suppress_small=True, max_line_width=200).replace("\n", "")
+    return np.array2string(np.asarray(A, dtype=float), precision=4, suppress_small=True, max_line_width=200).replace(
+        "\n", ""
+    )
 
 
 def print_report(report: dict, console=None) -> None:
@@ -94,7 +98,9 @@ def print_report(report: dict, console=None) -> None:
     for inv in report["invariants"]:
         if inv.get("invariant"):
             con.print(f"  [bold]{inv['dof']}[/]: {inv['equation']}")
-            con.print(f"    so I = {inv['quantity']} is conserved {inv['conserved']} (I(0) = {inv['initial_value']:.4g})")
+            con.print(
+                f"    so I = {inv['quantity']} is conserved {inv['conserved']} (I(0) = {inv['initial_value']:.4g})"
+            )
             if "implication" in inv:
                 con.print(f"    [yellow]{inv['implication']['text']}[/]")
         else:

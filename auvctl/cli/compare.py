@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -37,7 +37,8 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
     for lab in data["columns"]:
         table.add_column(lab, justify="right")
     table.add_row(
-        "status", "",
+        "status",
+        "",
         *(f"[{STATUS_STYLE.get(s, 'white')}]{s}[/]" for s in data["status"]),
     )
     table.add_row("metrics up to t", "s", *(_fmt(t) for t in data["metrics_t_end"]))
@@ -58,8 +59,10 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
             cells.append(text)
         table.add_row(row["label"], row["unit"], *cells)
     console.print(table)
-    console.print("  * better value (lower is better; '-' = not settled / undefined, worse than any number;"
-                  " runs that did not complete are shown dim and never marked)")
+    console.print(
+        "  * better value (lower is better; '-' = not settled / undefined, worse than any number;"
+        " runs that did not complete are shown dim and never marked)"
+    )
     for w in comp.warnings:
         console.print(f"  [yellow]warning:[/] {w}")
     if out_dir is not None:
@@ -70,14 +73,39 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
 
 
 def compare(
-    targets: Annotated[list[str], typer.Argument(help="a scenario (name or .toml), or two or more run directories", show_default=False)],
-    controllers: Annotated[Optional[str], typer.Option("--controllers", help="comma-separated controller names (default: those the scenario configures)")] = None,
-    band: Annotated[float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %, as `auvctl run`; the paper's 5 % = 0.05)")] = 0.02,
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="comparison directory (default logs/compare-<scenario>-<UTC time>/)")] = None,
-    set_: Annotated[Optional[list[str]], typer.Option("--set", "-s", help="scenario override dotted.path=value (repeatable), e.g. --set duration=20")] = None,
-    force: Annotated[bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")] = False,
-    no_rerun: Annotated[bool, typer.Option("--no-rerun", help="write no .rrd files (no run.rrd, no compare.rrd)")] = False,
-    no_mcap: Annotated[bool, typer.Option("--no-mcap", help="write no run.mcap (the runs then cannot be reported or re-compared)")] = False,
+    targets: Annotated[
+        list[str], typer.Argument(help="a scenario (name or .toml), or two or more run directories", show_default=False)
+    ],
+    controllers: Annotated[
+        str | None,
+        typer.Option("--controllers", help="comma-separated controller names (default: those the scenario configures)"),
+    ] = None,
+    band: Annotated[
+        float,
+        typer.Option(
+            "--band",
+            min=0.0,
+            max=1.0,
+            help="settling band as a fraction (0.02 = 2 %, as `auvctl run`; the paper's 5 % = 0.05)",
+        ),
+    ] = 0.02,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="comparison directory (default logs/compare-<scenario>-<UTC time>/)"),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", "-s", help="scenario override dotted.path=value (repeatable), e.g. --set duration=20"),
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
+    ] = False,
+    no_rerun: Annotated[
+        bool, typer.Option("--no-rerun", help="write no .rrd files (no run.rrd, no compare.rrd)")
+    ] = False,
+    no_mcap: Annotated[
+        bool, typer.Option("--no-mcap", help="write no run.mcap (the runs then cannot be reported or re-compared)")
+    ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print compare.json to stdout instead of the table")] = False,
 ) -> None:
     """Compare controllers on SCENARIO, or compare recorded RUN_DIRs (metrics recomputed from run.mcap).
@@ -85,7 +113,15 @@ def compare(
     Writes one run directory per controller, compare.rrd (overlay) and compare.json. Exit codes:
     0 when every run completed or diverged (divergence is a result), 2 invalid input, 1 a run failed.
     """
-    from auvctl.compare import CompareError, is_run_dir, load_recorded, parse_controllers, prepare_out, run_controllers, write_outputs
+    from auvctl.compare import (
+        CompareError,
+        is_run_dir,
+        load_recorded,
+        parse_controllers,
+        prepare_out,
+        run_controllers,
+        write_outputs,
+    )
     from auvctl.runner import SinkOptions
 
     dirs = [t for t in targets if is_run_dir(Path(t))]
@@ -94,7 +130,11 @@ def compare(
             if dirs:
                 if len(dirs) != len(targets):
                     others = [t for t in targets if t not in dirs]
-                    fail(f"{', '.join(others)}: not a run directory (no run.json); give either one scenario or run directories", 2)
+                    fail(
+                        f"{', '.join(others)}: not a run directory (no run.json); "
+                        "give either one scenario or run directories",
+                        2,
+                    )
                 if controllers is not None or set_:
                     fail("--controllers and --set apply to a scenario, not to recorded run directories", 2)
                 if len(dirs) < 2:
@@ -105,7 +145,11 @@ def compare(
             else:
                 if len(targets) != 1:
                     missing = [t for t in targets if not Path(t).is_dir()]
-                    fail(f"give one scenario, or two or more run directories ({', '.join(missing or targets)}: not a run directory)", 2)
+                    fail(
+                        "give one scenario, or two or more run directories "
+                        f"({', '.join(missing or targets)}: not a run directory)",
+                        2,
+                    )
                 from auvctl.scenario import load
 
                 loaded = load(targets[0], set_ or [])
@@ -124,4 +168,3 @@ def compare(
     else:
         print_comparison(comp, out_dir)
     raise typer.Exit(comp.exit_code)
-

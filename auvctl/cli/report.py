@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -15,10 +15,19 @@ def register(app: typer.Typer) -> None:
 
 
 def report(
-    run_dirs: Annotated[list[Path], typer.Argument(help="one or more run directories (with run.json and run.mcap)", show_default=False)],
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="report directory (default <first run dir>/report/)")] = None,
-    force: Annotated[bool, typer.Option("--force", help="replace the report's files in an existing report directory")] = False,
-    band: Annotated[float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (default 0.05, the paper's 5 %)")] = 0.05,
+    run_dirs: Annotated[
+        list[Path], typer.Argument(help="one or more run directories (with run.json and run.mcap)", show_default=False)
+    ],
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="report directory (default <first run dir>/report/)")
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="replace the report's files in an existing report directory")
+    ] = False,
+    band: Annotated[
+        float,
+        typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (default 0.05, the paper's 5 %)"),
+    ] = 0.05,
     no_html: Annotated[bool, typer.Option("--no-html", help="write report.md only")] = False,
 ) -> None:
     """Write report.md, report.html and PNG figures mirroring the paper's Figs. 5-18 for RUN_DIRs.

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -17,16 +17,39 @@ def register(app: typer.Typer) -> None:
 
 def run(
     scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
-    controller: Annotated[str, typer.Option("--controller", "-c", help="openloop, backstepping, hsmc, ...")] = "openloop",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="run directory (default logs/<scenario>-<controller>-<UTC time>/)")] = None,
-    set_: Annotated[Optional[list[str]], typer.Option("--set", "-s", help="override a field: dotted.path=value (repeatable)")] = None,
-    force: Annotated[bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")] = False,
+    controller: Annotated[
+        str, typer.Option("--controller", "-c", help="openloop, backstepping, hsmc, ...")
+    ] = "openloop",
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="run directory (default logs/<scenario>-<controller>-<UTC time>/)"),
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", "-s", help="override a field: dotted.path=value (repeatable)")
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
+    ] = False,
     no_rerun: Annotated[bool, typer.Option("--no-rerun", help="do not write run.rrd")] = False,
     no_mcap: Annotated[bool, typer.Option("--no-mcap", help="do not write run.mcap")] = False,
     log_every: Annotated[int, typer.Option("--log-every", min=1, help="log every N-th step")] = 1,
     live: Annotated[bool, typer.Option("--live", help="also stream to a Rerun viewer while running")] = False,
-    band: Annotated[float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %, the paper's 5 % = 0.05)")] = 0.02,
-    engine: Annotated[str, typer.Option("--engine", help="where the control law runs: auto (compiled when numba can compile it), compiled, or python (the interpreter, for debugging)")] = "auto",
+    band: Annotated[
+        float,
+        typer.Option(
+            "--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %, the paper's 5 % = 0.05)"
+        ),
+    ] = 0.02,
+    engine: Annotated[
+        str,
+        typer.Option(
+            "--engine",
+            help=(
+                "where the control law runs: auto (compiled when numba can compile it), compiled, "
+                "or python (the interpreter, for debugging)"
+            ),
+        ),
+    ] = "auto",
     as_json: Annotated[bool, typer.Option("--json", help="print run.json to stdout instead of the summary")] = False,
 ) -> None:
     """Run SCENARIO with a controller; write run.json, run.rrd and run.mcap into a run directory.

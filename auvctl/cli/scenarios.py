@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -38,7 +38,7 @@ def scenarios() -> None:
 
 def validate(
     files: Annotated[list[str], typer.Argument(help="scenario files or names")],
-    set_: Annotated[Optional[list[str]], typer.Option("--set", "-s", help="override: dotted.path=value")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", "-s", help="override: dotted.path=value")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the resolved scenario as JSON")] = False,
 ) -> None:
     """Check scenario files; print each one's resolved form (--json) or a one-line verdict."""
@@ -58,7 +58,7 @@ def validate(
 
 
 def schema(
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="write to this file instead of stdout")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="write to this file instead of stdout")] = None,
 ) -> None:
     """Print the JSON Schema of scenario files (for editors: e.g. Taplo/Even Better TOML)."""
     from auvctl.scenario.schema import scenario_schema

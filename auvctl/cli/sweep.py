@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 import time
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated
 
 import typer
 
@@ -18,22 +18,61 @@ def register(app: typer.Typer) -> None:
 
 def sweep(
     scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
-    controller: Annotated[str, typer.Option("--controller", "-c", help="openloop, backstepping, hsmc, ...")] = "openloop",
+    controller: Annotated[
+        str, typer.Option("--controller", "-c", help="openloop, backstepping, hsmc, ...")
+    ] = "openloop",
     runs: Annotated[int, typer.Option("--runs", "-n", min=1, help="draws per grid point")] = 100,
     seed: Annotated[int, typer.Option("--seed", min=0, help="seed of the generator every draw comes from")] = 0,
-    vary: Annotated[Optional[list[str]], typer.Option("--vary", help="PATH=10% (relative) or PATH=0.5 (absolute), e.g. vehicle.m=10% (repeatable)")] = None,
-    grid: Annotated[Optional[list[str]], typer.Option("--grid", help="PATH=v1,v2,... e.g. controllers.hsmc.k=1,2,5; several make a cartesian product (repeatable)")] = None,
-    set_: Annotated[Optional[list[str]], typer.Option("--set", "-s", help="override a field of the nominal scenario: dotted.path=value (repeatable)")] = None,
-    distribution: Annotated[str, typer.Option("--distribution", help="uniform: within +-spread; normal: spread is one standard deviation")] = "uniform",
-    noise_seed: Annotated[str, typer.Option("--noise-seed", help="scenario (keep noise.seed), random (one per draw) or an integer S (draw d gets S + d)")] = "scenario",
-    out: Annotated[Optional[Path], typer.Option("--out", "-o", help="sweep directory (default logs/sweep-<scenario>-<controller>-<UTC time>/)")] = None,
-    force: Annotated[bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")] = False,
+    vary: Annotated[
+        list[str] | None,
+        typer.Option("--vary", help="PATH=10% (relative) or PATH=0.5 (absolute), e.g. vehicle.m=10% (repeatable)"),
+    ] = None,
+    grid: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--grid", help="PATH=v1,v2,... e.g. controllers.hsmc.k=1,2,5; several make a cartesian product (repeatable)"
+        ),
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", "-s", help="override a field of the nominal scenario: dotted.path=value (repeatable)"),
+    ] = None,
+    distribution: Annotated[
+        str, typer.Option("--distribution", help="uniform: within +-spread; normal: spread is one standard deviation")
+    ] = "uniform",
+    noise_seed: Annotated[
+        str,
+        typer.Option(
+            "--noise-seed", help="scenario (keep noise.seed), random (one per draw) or an integer S (draw d gets S + d)"
+        ),
+    ] = "scenario",
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", help="sweep directory (default logs/sweep-<scenario>-<controller>-<UTC time>/)"),
+    ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
+    ] = False,
     chunk_size: Annotated[int, typer.Option("--chunk-size", min=1, help="runs per batch (and per Dask task)")] = 50,
-    threads: Annotated[Optional[int], typer.Option("--threads", min=1, help="threads of a local batch (default: all CPUs)")] = None,
-    dask: Annotated[Optional[str], typer.Option("--dask", help="address of a Dask scheduler, e.g. tcp://host:8786")] = None,
-    workers: Annotated[Optional[int], typer.Option("--workers", min=1, help="start a local Dask cluster with N worker processes")] = None,
-    metrics: Annotated[str, typer.Option("--metrics", help="full (auvctl.metrics.tracking_metrics per run) or light (final/max/RMS error only, less memory)")] = "full",
-    band: Annotated[float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %)")] = 0.02,
+    threads: Annotated[
+        int | None, typer.Option("--threads", min=1, help="threads of a local batch (default: all CPUs)")
+    ] = None,
+    dask: Annotated[
+        str | None, typer.Option("--dask", help="address of a Dask scheduler, e.g. tcp://host:8786")
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option("--workers", min=1, help="start a local Dask cluster with N worker processes")
+    ] = None,
+    metrics: Annotated[
+        str,
+        typer.Option(
+            "--metrics",
+            help="full (auvctl.metrics.tracking_metrics per run) or light (final/max/RMS error only, less memory)",
+        ),
+    ] = "full",
+    band: Annotated[
+        float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %)")
+    ] = 0.02,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="do not write hist.png")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print summary.json to stdout instead of the table")] = False,
 ) -> None:
@@ -74,19 +113,39 @@ def sweep(
         name = loaded.scenario.name
         run_dir = make_run_dir(out, f"sweep-{name}-{controller}-{utc_stamp()}", force=force)
 
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     started = utc_iso()
     t0 = time.perf_counter()
     with Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-        TimeRemainingColumn(), console=console, transient=False,
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
     ) as bar:
         task = bar.add_task(f"{name} x {controller}", total=len(specs))
         with user_errors():
             result = sw.execute(
-                nominal, controller, specs, chunk_size=chunk_size, metrics=metrics, band=band, threads=threads,
-                dask_address=dask, workers=workers, progress=lambda k: bar.advance(task, k),
+                nominal,
+                controller,
+                specs,
+                chunk_size=chunk_size,
+                metrics=metrics,
+                band=band,
+                threads=threads,
+                dask_address=dask,
+                workers=workers,
+                progress=lambda k: bar.advance(task, k),
             )
     wall = time.perf_counter() - t0
     summary = sw.summarize(result.rows, grid_specs, vary_specs)
@@ -108,8 +167,17 @@ def sweep(
         "seed": seed,
         "distribution": distribution,
         "noise_seed": noise_seed_v,
-        "vary": [{"spec": v.text(), "path": v.path, "spread": v.spread, "relative": v.relative, "nominal": v.nominal,
-                  "half_width": v.half_width} for v in vary_specs],
+        "vary": [
+            {
+                "spec": v.text(),
+                "path": v.path,
+                "spread": v.spread,
+                "relative": v.relative,
+                "nominal": v.nominal,
+                "half_width": v.half_width,
+            }
+            for v in vary_specs
+        ],
         "grid": [{"spec": g.text(), "path": g.path, "values": list(g.values)} for g in grid_specs],
         "metrics": metrics,
         "band": band,
@@ -121,7 +189,7 @@ def sweep(
         "started_utc": started,
         "finished_utc": utc_iso(),
         "wall_time_s": round(wall, 4),
-        "files": files + ["sweep.json"],
+        "files": [*files, "sweep.json"],
     }
     write_json_atomic(run_dir / "sweep.json", sw.json_safe(manifest))
     if as_json:

@@ -69,4 +69,13 @@ def validate_gains(name: str, gains: dict[str, Any], scenario=None) -> dict[str,
         raise NestedValidationError(("controllers", name), exc) from None
 
 
-__all__ = ["Controller", "Gains", "PreconditionError", "Reference", "UnknownController", "get", "names", "validate_gains"]
+__all__ = [
+    "Controller",
+    "Gains",
+    "PreconditionError",
+    "Reference",
+    "UnknownController",
+    "get",
+    "names",
+    "validate_gains",
+]

@@ -61,7 +61,6 @@ from auvctl.controllers.base import (
     scalars,
 )
 from auvctl.jit import law as jit_law
-from auvctl.jit import njit
 from auvctl.model import Split, rotation
 from auvctl.model import plant as _plant
 from auvctl.model.plant import Plant

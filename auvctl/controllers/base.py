@@ -23,7 +23,7 @@ Python, numpy in and out, for analyses and tests. docs/controllers.md shows how 
 from __future__ import annotations
 
 import typing
-from typing import Annotated, Any, ClassVar, NamedTuple, Union
+from typing import Annotated, Any, ClassVar, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -47,8 +47,8 @@ class PreconditionError(ValueError):
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 # One gain per axis, or one scalar for every axis.
-PerAxis = Union[PositiveFloat, list[PositiveFloat]]
-NonNegativePerAxis = Union[NonNegative, list[NonNegative]]
+PerAxis = PositiveFloat | list[PositiveFloat]
+NonNegativePerAxis = NonNegative | list[NonNegative]
 
 # |det| below this (or singular values below this times the largest) counts as singular.
 SINGULAR_TOL = 1e-9
@@ -210,17 +210,17 @@ class Controller:
 __all__ = [
     "SINGULAR_TOL",
     "Controller",
+    "Diagnostic",
+    "Gains",
+    "NoInfo",
     "NonNegative",
     "NonNegativePerAxis",
     "PerAxis",
     "PositiveFloat",
-    "axis_vector",
-    "matrix_rank",
-    "Diagnostic",
-    "Gains",
-    "NoInfo",
     "PreconditionError",
     "Reference",
+    "axis_vector",
+    "matrix_rank",
     "per_dof",
     "scalars",
 ]

@@ -205,4 +205,4 @@ class HSMC(Controller):
         return out
 
 
-__all__ = ["HSMC", "HSMCGains", "HSMCInfo", "HSMCParams", "G_matrix", "check_split", "law", "switch"]
+__all__ = ["HSMC", "G_matrix", "HSMCGains", "HSMCInfo", "HSMCParams", "check_split", "law", "switch"]

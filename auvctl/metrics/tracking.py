@@ -342,10 +342,7 @@ def tracking_metrics(
     floors = {p: _floor_for(DEFAULT_ABS_FLOOR if abs_floor is None else abs_floor, p) for p in POSITIONS}
 
     eta, ref, err, tau_cmd = arrays["eta"], arrays["ref"], arrays["error"], arrays["tau_cmd"]
-    dofs = {
-        p: dof_metrics(t, eta[:, i], ref[:, i], err[:, i], band, floors[p])
-        for i, p in enumerate(POSITIONS)
-    }
+    dofs = {p: dof_metrics(t, eta[:, i], ref[:, i], err[:, i], band, floors[p]) for i, p in enumerate(POSITIONS)}
     control = {d: control_metrics(t, tau_cmd[:, DOFS.index(d)]) for d in DOFS if d in actuated}
 
     return {

@@ -36,7 +36,7 @@ import math
 from typing import NamedTuple
 
 from auvctl.jit import njit
-from auvctl.model.vec import O, Mat4, Rot4, Vec4, absolute
+from auvctl.model.vec import Mat4, O, Rot4, Vec4, absolute
 
 
 class Plant(NamedTuple):

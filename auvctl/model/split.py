@@ -23,8 +23,8 @@ them as constant matrices built here (:meth:`Split.embed`, :attr:`Split.mask_a`)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 

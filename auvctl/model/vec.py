@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import math
 import operator
-from typing import Any, Callable, NamedTuple
+from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import numpy as np
 from numba import literal_unroll, types
@@ -244,7 +245,9 @@ def clip(v: Vec4, lo: Vec4, hi: Vec4) -> Vec4:
 @njit
 def sat(v: Vec4) -> Vec4:
     """v clipped to [-1, 1], element-wise (the boundary-layer switching function)."""
-    return Vec4(min(max(v[0], -1.0), 1.0), min(max(v[1], -1.0), 1.0), min(max(v[2], -1.0), 1.0), min(max(v[3], -1.0), 1.0))
+    return Vec4(
+        min(max(v[0], -1.0), 1.0), min(max(v[1], -1.0), 1.0), min(max(v[2], -1.0), 1.0), min(max(v[3], -1.0), 1.0)
+    )
 
 
 @njit
@@ -513,13 +516,13 @@ def _typed_store_all(out, k, at, values):
 
 __all__ = [
     "INF",
-    "O",
-    "Zero",
     "ONES",
     "ZERO",
     "Mat4",
+    "O",
     "Rot4",
     "Vec4",
+    "Zero",
     "absolute",
     "all_finite",
     "as_array",

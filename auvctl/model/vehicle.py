@@ -10,8 +10,9 @@ notebooks: the same code the simulation compiles, no second implementation of th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

@@ -21,9 +21,10 @@ The report directory defaults to ``<first run dir>/report/``; an existing one is
 from __future__ import annotations
 
 import html
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from auvctl.compare import Comparison, RunRecord, format_row, load_recorded, lookup, table_data
 from auvctl.manifest import software, utc_iso, write_json_atomic
@@ -82,7 +83,7 @@ def structural_facts(scenario_json: dict[str, Any] | None) -> tuple[dict[str, An
 
         sc = Scenario.model_validate(scenario_json)
         facts = fn(sc)
-    except Exception as exc:  # noqa: BLE001 - the report stands without it
+    except Exception as exc:
         return None, f"auvctl.analysis failed: {type(exc).__name__}: {exc}"
     if not isinstance(facts, dict):
         try:
@@ -154,31 +155,59 @@ def check_claim(claim: Claim, runs: Sequence[RunRecord], facts: dict[str, Any] |
         if not bs or not hs:
             row.update(measured=None, verdict="not checked: needs a backstepping and an hsmc run", why="")
         elif not (bs[0].completed and hs[0].completed):
-            row.update(measured=None, verdict="not comparable: a run did not complete "
-                       f"(backstepping {bs[0].status}, hsmc {hs[0].status})", why="")
+            row.update(
+                measured=None,
+                verdict=f"not comparable: a run did not complete (backstepping {bs[0].status}, hsmc {hs[0].status})",
+                why="",
+            )
         else:
             a, b = lookup(bs[0].metrics, claim.metric), lookup(hs[0].metrics, claim.metric)
             if a is None or b is None or b == 0:
-                row.update(measured=None, verdict="not measurable", why=f"{claim.metric}: backstepping {_fmt(a)}, hsmc {_fmt(b)}")
+                row.update(
+                    measured=None,
+                    verdict="not measurable",
+                    why=f"{claim.metric}: backstepping {_fmt(a)}, hsmc {_fmt(b)}",
+                )
             else:
                 m = a / b
-                row.update(measured=m, verdict="agrees (within 20 %)" if _agrees(m, claim.value) else "does not agree",
-                           why=f"{claim.metric}: backstepping {_fmt(a, 'm')}, hsmc {_fmt(b, 'm')}")
+                row.update(
+                    measured=m,
+                    verdict="agrees (within 20 %)" if _agrees(m, claim.value) else "does not agree",
+                    why=f"{claim.metric}: backstepping {_fmt(a, 'm')}, hsmc {_fmt(b, 'm')}",
+                )
         rows.append(row)
         return rows
 
     targets = [r for r in runs if claim.controller is None or r.controller == claim.controller]
     if not targets:
-        return [{"claim": claim.id, "about": claim.controller, "run": None, "paper": claim.value, "unit": claim.unit,
-                 "measured": None, "verdict": f"not checked: no {claim.controller} run", "why": ""}]
+        return [
+            {
+                "claim": claim.id,
+                "about": claim.controller,
+                "run": None,
+                "paper": claim.value,
+                "unit": claim.unit,
+                "measured": None,
+                "verdict": f"not checked: no {claim.controller} run",
+                "why": "",
+            }
+        ]
     for r in targets:
-        row = {"claim": claim.id, "about": claim.controller or "the system", "run": r.label, "paper": claim.value, "unit": claim.unit}
+        row = {
+            "claim": claim.id,
+            "about": claim.controller or "the system",
+            "run": r.label,
+            "paper": claim.value,
+            "unit": claim.unit,
+        }
         dm = (r.metrics or {}).get("dofs", {}).get(claim.dof, {}) if r.metrics else {}
         key = "settling_time" if claim.kind == "settling_time" else "overshoot"
         m = dm.get(key) if isinstance(dm, dict) else None
         why = ""
         if not r.completed:
-            verdict = f"not comparable: the run {r.status}" + (f" at t = {r.metrics_t_end:.4g} s" if r.metrics_t_end else "")
+            verdict = f"not comparable: the run {r.status}" + (
+                f" at t = {r.metrics_t_end:.4g} s" if r.metrics_t_end else ""
+            )
             why = r.message
         elif claim.kind == "settling_time":
             if m is None and (r.metrics_t_end or 0.0) < claim.value * (1 + AGREE_TOL):
@@ -200,8 +229,10 @@ def check_claim(claim: Claim, runs: Sequence[RunRecord], facts: dict[str, Any] |
             if m is None:
                 e0 = dm.get("initial_error")
                 verdict = "not measurable"
-                why = (f"{claim.dof} starts on its reference (e{claim.dof}(0) = {_fmt(e0, 'm')}), so an overshoot "
-                       "relative to the initial error is undefined (docs/metrics.md)")
+                why = (
+                    f"{claim.dof} starts on its reference (e{claim.dof}(0) = {_fmt(e0, 'm')}), so an overshoot "
+                    "relative to the initial error is undefined (docs/metrics.md)"
+                )
             elif _agrees(m, claim.value):
                 verdict = "agrees (within 20 %)"
             else:
@@ -280,12 +311,16 @@ def render_html(blocks: list[tuple], title: str) -> str:
         elif kind == "list":
             out.append("<ul>" + "".join(f"<li>{html.escape(str(i))}</li>" for i in b[1]) + "</ul>")
         elif kind == "table":
-            out.append("<table><thead><tr>" + "".join(f"<th>{_html_cell(h)}</th>" for h in b[1]) + "</tr></thead><tbody>")
+            out.append(
+                "<table><thead><tr>" + "".join(f"<th>{_html_cell(h)}</th>" for h in b[1]) + "</tr></thead><tbody>"
+            )
             out.extend("<tr>" + "".join(f"<td>{_html_cell(c)}</td>" for c in row) + "</tr>" for row in b[2])
             out.append("</tbody></table>")
         elif kind == "img":
-            out.append(f'<figure><img src="{html.escape(b[1])}" alt="{html.escape(b[2])}" '
-                       f'width="{F.PIXELS[0]}" height="{F.PIXELS[1]}"></figure>')
+            out.append(
+                f'<figure><img src="{html.escape(b[1])}" alt="{html.escape(b[2])}" '
+                f'width="{F.PIXELS[0]}" height="{F.PIXELS[1]}"></figure>'
+            )
         elif kind == "code":
             out.append(f"<pre>{html.escape(b[1])}</pre>")
     out.append("</body></html>")
@@ -299,7 +334,16 @@ def render_html(blocks: list[tuple], title: str) -> str:
 def _runs_table(comp: Comparison) -> tuple:
     head = ["run", "controller", "scenario", "status", "samples", "metrics up to t [s]", "run directory", "message"]
     rows = [
-        [r.label, r.controller, r.scenario_name, r.status, r.samples, _fmt(r.metrics_t_end), str(r.run_dir), r.message or ""]
+        [
+            r.label,
+            r.controller,
+            r.scenario_name,
+            r.status,
+            r.samples,
+            _fmt(r.metrics_t_end),
+            str(r.run_dir),
+            r.message or "",
+        ]
         for r in comp.runs
     ]
     return ("table", head, rows)
@@ -312,7 +356,7 @@ def _metrics_table(comp: Comparison) -> tuple:
     for row in data["rows"]:
         cells = []
         texts = format_row(row["values"], row["best"])
-        for i, v in enumerate(row["values"]):
+        for i, _v in enumerate(row["values"]):
             s = texts[i]
             cells.append(Bold(f"{s} *") if i in row["best"] else s)
         rows.append([row["label"], row["unit"], *cells])
@@ -326,8 +370,13 @@ def _facts_blocks(facts: dict[str, Any] | None, why_not: str) -> list[tuple]:
         return blocks
     findings = [str(f) for f in facts.get("findings") or ()]
     if findings:
-        blocks.append(("p", f"What the model and the split of `{facts.get('scenario', '?')}` allow, before any "
-                            "simulation (auvctl.analysis; the whole analysis is in report.json):"))
+        blocks.append(
+            (
+                "p",
+                f"What the model and the split of `{facts.get('scenario', '?')}` allow, before any "
+                "simulation (auvctl.analysis; the whole analysis is in report.json):",
+            )
+        )
         blocks.append(("list", findings))
     else:
         blocks.append(("p", "auvctl.analysis reports no findings; the whole analysis is in report.json."))
@@ -365,9 +414,12 @@ def build_report(
     doc_title = f"auvctl report: {scen} ({controllers})"
     blocks: list[tuple] = [
         ("h", 1, doc_title),
-        ("p", f"Generated {utc_iso()} by auvctl {software().get('auvctl', '?')}. Every figure and number below is "
-              "computed from the runs' run.mcap files (not from run.json, not from memory). Settling band: "
-              f"{100 * band:g} % of the initial error, with an absolute floor per axis (docs/metrics.md)."),
+        (
+            "p",
+            f"Generated {utc_iso()} by auvctl {software().get('auvctl', '?')}. Every figure and number below is "
+            "computed from the runs' run.mcap files (not from run.json, not from memory). Settling band: "
+            f"{100 * band:g} % of the initial error, with an absolute floor per axis (docs/metrics.md).",
+        ),
         ("h", 2, "Runs"),
         _runs_table(comp),
     ]
@@ -375,17 +427,23 @@ def build_report(
         blocks += [("h", 3, "Warnings"), ("list", comp.warnings)]
     blocks += [
         ("h", 2, "Metrics"),
-        ("p", "Better value per row in bold with '*' (lower is better for errors, times, overshoot and effort; "
-              "'-' means not settled or undefined and counts as worse than any number; a run that did not "
-              "complete is never marked: its figures cover a shorter horizon). Definitions: docs/metrics.md."),
+        (
+            "p",
+            "Better value per row in bold with '*' (lower is better for errors, times, overshoot and effort; "
+            "'-' means not settled or undefined and counts as worse than any number; a run that did not "
+            "complete is never marked: its figures cover a shorter horizon). Definitions: docs/metrics.md.",
+        ),
         _metrics_table(comp),
     ]
     if case is not None:
         blocks += [
             ("h", 2, f"The paper's claims for case {case}"),
-            ("p", f"Scenario `{scen}` carries the claims of the paper's case {case} (Section 4). A measured figure "
-                  f"'agrees' when it is within {100 * AGREE_TOL:g} % of the claimed one. The paper quotes its settling "
-                  "band once:"),
+            (
+                "p",
+                f"Scenario `{scen}` carries the claims of the paper's case {case} (Section 4). A measured figure "
+                f"'agrees' when it is within {100 * AGREE_TOL:g} % of the claimed one. The paper quotes its settling "
+                "band once:",
+            ),
             ("quote", BAND_SENTENCE),
         ]
         by_id = {c.id: c for c in claims_for(scen)}
@@ -393,8 +451,18 @@ def build_report(
         rows = []
         for cr in claim_rows:
             c = by_id[cr["claim"]]
-            rows.append([c.describe(), _fmt(cr["paper"], cr["unit"]), c.figure, cr["about"] or "", cr["run"] or "",
-                         _fmt(cr["measured"], cr["unit"]), cr["verdict"], cr["why"]])
+            rows.append(
+                [
+                    c.describe(),
+                    _fmt(cr["paper"], cr["unit"]),
+                    c.figure,
+                    cr["about"] or "",
+                    cr["run"] or "",
+                    _fmt(cr["measured"], cr["unit"]),
+                    cr["verdict"],
+                    cr["why"],
+                ]
+            )
         blocks.append(("table", head, rows))
         blocks.append(("h", 3, "Source sentences"))
         seen = set()
@@ -405,7 +473,9 @@ def build_report(
             if c.note and c.note not in seen:
                 seen.add(c.note)
                 blocks.append(("p", f"{c.figure}: {c.note}"))
-        blocks.append(("p", "Not checked (no number to check): " + "; ".join(f"{f}: {t}" for f, t in UNQUANTIFIABLE) + "."))
+        blocks.append(
+            ("p", "Not checked (no number to check): " + "; ".join(f"{f}: {t}" for f, t in UNQUANTIFIABLE) + ".")
+        )
         blocks += _facts_blocks(facts, why_not)
     blocks.append(("h", 2, "Figures"))
     for spec in specs:

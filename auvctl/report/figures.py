@@ -15,9 +15,10 @@ HSMC, ``'black--'`` for the reference); other controllers take the next colours 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -44,22 +45,52 @@ def plan(case: int | None) -> list[FigureSpec]:
     first = 10 if case == 2 else 5
     which = "case 2" if case == 2 else "case 1"
     specs = [
-        FigureSpec(f"fig{first + i:02d}_{a}.png", f"Fig. {first + i}",
-                   f"{a} against its reference (dashed), all runs ({which} in the paper)", "axis", i)
+        FigureSpec(
+            f"fig{first + i:02d}_{a}.png",
+            f"Fig. {first + i}",
+            f"{a} against its reference (dashed), all runs ({which} in the paper)",
+            "axis",
+            i,
+        )
         for i, a in enumerate(axes)
     ]
-    specs.append(FigureSpec(f"fig{first + 3:02d}_xy.png", f"Fig. {first + 3}",
-                            f"path in the x-y plane against the reference path ({which} in the paper)", "xy"))
-    specs.append(FigureSpec("fig09_3d.png", "Fig. 9",
-                            "3D path against the reference path (the paper shows it for case 1)", "path3d"))
+    specs.append(
+        FigureSpec(
+            f"fig{first + 3:02d}_xy.png",
+            f"Fig. {first + 3}",
+            f"path in the x-y plane against the reference path ({which} in the paper)",
+            "xy",
+        )
+    )
+    specs.append(
+        FigureSpec(
+            "fig09_3d.png", "Fig. 9", "3D path against the reference path (the paper shows it for case 1)", "path3d"
+        )
+    )
     for i, a in enumerate(axes):
-        specs.append(FigureSpec(f"fig{14 + i}_error_{a}.png", f"Fig. {14 + i}", f"error {a} - {a}_d against time", "error", i))
-    specs.append(FigureSpec("fig17_mean_error.png", "Fig. 17",
-                            "average error (|ex| + |ey| + |ez|) / 3 against time (our reading of 'average error')", "mean_error"))
-    specs.append(FigureSpec("fig18_error_3d.png", "Fig. 18",
-                            "error in 3D space: the error point (ex, ey, ez) over the run, and its norm against time", "error3d"))
+        specs.append(
+            FigureSpec(f"fig{14 + i}_error_{a}.png", f"Fig. {14 + i}", f"error {a} - {a}_d against time", "error", i)
+        )
+    specs.append(
+        FigureSpec(
+            "fig17_mean_error.png",
+            "Fig. 17",
+            "average error (|ex| + |ey| + |ez|) / 3 against time (our reading of 'average error')",
+            "mean_error",
+        )
+    )
+    specs.append(
+        FigureSpec(
+            "fig18_error_3d.png",
+            "Fig. 18",
+            "error in 3D space: the error point (ex, ey, ez) over the run, and its norm against time",
+            "error3d",
+        )
+    )
     specs.append(FigureSpec("extra_psi.png", "", "heading psi against its reference (not in the paper)", "axis", 3))
-    specs.append(FigureSpec("extra_control.png", "", "commanded force of each actuated input (not in the paper)", "control"))
+    specs.append(
+        FigureSpec("extra_control.png", "", "commanded force of each actuated input (not in the paper)", "control")
+    )
     return specs
 
 
@@ -134,7 +165,14 @@ def _draw_axis(fig, series, spec):
         ax.plot(s.traj.t, np.asarray(s.traj.ref)[:, i], "k--", linewidth=1.5, label=f"{names[i]} - reference")
     else:
         for s in series:
-            ax.plot(s.traj.t, np.asarray(s.traj.ref)[:, i], "--", color=s.color, linewidth=1.0, label=f"{names[i]}_d - {s.label}")
+            ax.plot(
+                s.traj.t,
+                np.asarray(s.traj.ref)[:, i],
+                "--",
+                color=s.color,
+                linewidth=1.0,
+                label=f"{names[i]}_d - {s.label}",
+            )
     ax.set_xlabel("time [s]")
     ax.set_ylabel(f"{names[i]} [{units[i]}]")
     return ax
@@ -150,8 +188,14 @@ def _draw_xy(fig, series, spec):
     refs = [_longest(series)] if _shared_ref(series) else series
     for s in refs:
         r = np.asarray(s.traj.ref)
-        ax.plot(r[:, 0], r[:, 1], linestyle="--", color="k" if len(refs) == 1 else s.color,
-                linewidth=1.5, label="reference" if len(refs) == 1 else f"reference - {s.label}")
+        ax.plot(
+            r[:, 0],
+            r[:, 1],
+            linestyle="--",
+            color="k" if len(refs) == 1 else s.color,
+            linewidth=1.5,
+            label="reference" if len(refs) == 1 else f"reference - {s.label}",
+        )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     return ax
@@ -166,8 +210,15 @@ def _draw_path3d(fig, series, spec):
     refs = [_longest(series)] if _shared_ref(series) else series
     for s in refs:
         r = np.asarray(s.traj.ref)
-        ax.plot(r[:, 0], r[:, 1], r[:, 2], linestyle="--", color="k" if len(refs) == 1 else s.color, linewidth=1.5,
-                label="reference" if len(refs) == 1 else f"reference - {s.label}")
+        ax.plot(
+            r[:, 0],
+            r[:, 1],
+            r[:, 2],
+            linestyle="--",
+            color="k" if len(refs) == 1 else s.color,
+            linewidth=1.5,
+            label="reference" if len(refs) == 1 else f"reference - {s.label}",
+        )
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
@@ -236,7 +287,14 @@ def _draw_control(fig, series, spec):
         t = np.asarray(s.traj.t)[:k]
         tau = np.asarray(s.traj.tau_cmd)[:k]
         for j, d in enumerate(a for a in DOFS if a in s.actuated):
-            ax.plot(t, tau[:, DOFS.index(d)], linestyle=styles[j % 4], color=s.color, linewidth=1.3, label=f"{d} - {_legend_label(s)}")
+            ax.plot(
+                t,
+                tau[:, DOFS.index(d)],
+                linestyle=styles[j % 4],
+                color=s.color,
+                linewidth=1.3,
+                label=f"{d} - {_legend_label(s)}",
+            )
     ax.set_xlabel("time [s]")
     ax.set_ylabel("commanded force [N, N m]")
     return ax

@@ -82,17 +82,41 @@ _3D_NOTE = (
 
 def _ratio_claims(case: int) -> list[Claim]:
     return [
-        Claim(f"case{case}.avg_error_ratio", case, "ratio", 2.0, "x", "Fig. 17", AVG_ERROR_SENTENCE,
-              metric="average_abs_error.mean", note=_AVG_NOTE),
-        Claim(f"case{case}.error_3d_ratio", case, "ratio", 2.0, "x", "Fig. 18", ERROR_3D_SENTENCE,
-              metric="position_error_3d.mean", note=_3D_NOTE),
+        Claim(
+            f"case{case}.avg_error_ratio",
+            case,
+            "ratio",
+            2.0,
+            "x",
+            "Fig. 17",
+            AVG_ERROR_SENTENCE,
+            metric="average_abs_error.mean",
+            note=_AVG_NOTE,
+        ),
+        Claim(
+            f"case{case}.error_3d_ratio",
+            case,
+            "ratio",
+            2.0,
+            "x",
+            "Fig. 18",
+            ERROR_3D_SENTENCE,
+            metric="position_error_3d.mean",
+            note=_3D_NOTE,
+        ),
     ]
 
 
 CLAIMS: tuple[Claim, ...] = (
-    Claim("case1.x.settling", 1, "settling_time", 18.0, "s", "Fig. 5", CASE1_SENTENCE, dof="x", controller="backstepping"),
-    Claim("case1.y.settling", 1, "settling_time", 25.0, "s", "Fig. 6", CASE1_SENTENCE, dof="y", controller="backstepping"),
-    Claim("case1.z.settling", 1, "settling_time", 18.0, "s", "Fig. 7", CASE1_SENTENCE, dof="z", controller="backstepping"),
+    Claim(
+        "case1.x.settling", 1, "settling_time", 18.0, "s", "Fig. 5", CASE1_SENTENCE, dof="x", controller="backstepping"
+    ),
+    Claim(
+        "case1.y.settling", 1, "settling_time", 25.0, "s", "Fig. 6", CASE1_SENTENCE, dof="y", controller="backstepping"
+    ),
+    Claim(
+        "case1.z.settling", 1, "settling_time", 18.0, "s", "Fig. 7", CASE1_SENTENCE, dof="z", controller="backstepping"
+    ),
     *_ratio_claims(1),
     Claim("case2.x.settling", 2, "settling_time", 18.0, "s", "Fig. 10", CASE2_SETTLING_SENTENCE, dof="x"),
     Claim("case2.y.settling", 2, "settling_time", 30.0, "s", "Fig. 11", CASE2_SETTLING_SENTENCE, dof="y"),

@@ -39,7 +39,11 @@ def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console 
     per_axis = metrics.get("dofs") or metrics.get("errors") or {}
     if per_axis:
         table = Table(box=None, padding=(0, 2))
-        keys = [k for k in ("final_abs_error", "max_abs_error", "rmse", "settling_time", "overshoot") if any(k in v for v in per_axis.values())]
+        keys = [
+            k
+            for k in ("final_abs_error", "max_abs_error", "rmse", "settling_time", "overshoot")
+            if any(k in v for v in per_axis.values())
+        ]
         table.add_column("axis")
         for k in keys:
             table.add_column(k.replace("_", " "), justify="right")
@@ -48,7 +52,9 @@ def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console 
         console.print(table)
         band = metrics.get("band")
         if band is not None:
-            console.print(f"  settling: band {band:g} x |initial error| (floor per axis); '-' = not settled or undefined")
+            console.print(
+                f"  settling: band {band:g} x |initial error| (floor per axis); '-' = not settled or undefined"
+            )
     console.print(f"  run directory: {run_dir}")
     for name in manifest.get("files", {}):
         console.print(f"    {name}")

@@ -171,7 +171,7 @@ def describe(
                 first_line = first_line or line
         msg = err["msg"]
         if msg.startswith("Value error, "):
-            msg = msg[len("Value error, "):]
+            msg = msg[len("Value error, ") :]
         if err["type"] == "extra_forbidden":
             allowed = _allowed_keys(model, loc[:-1]) if model else []
             near = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
@@ -189,9 +189,11 @@ def describe(
         elif err["type"] == "literal_error" and "[key]" in err["loc"]:
             msg = f"unknown name `{loc[-1]}`; " + msg.replace("Input should be", "allowed:")
         inp = err.get("input")
-        if err["type"] not in ("missing", "extra_forbidden", "field_error") and not (
-            err["type"] == "literal_error" and "[key]" in err["loc"]
-        ) and not isinstance(inp, (dict, list)):
+        if (
+            err["type"] not in ("missing", "extra_forbidden", "field_error")
+            and not (err["type"] == "literal_error" and "[key]" in err["loc"])
+            and not isinstance(inp, (dict, list))
+        ):
             msg += f" (got {inp!r})"
         parts.append(f"`{field}`{where}: {msg}" if field else msg)
     more = f" (and {len(items) - 5} more)" if len(items) > 5 else ""

@@ -112,8 +112,8 @@ def apply_override(doc: dict[str, Any], assignment: str) -> None:
     path = path.strip()
     if not sep or not path or any(not p for p in path.split(".")):
         raise ScenarioError(
-            f"--set {assignment!r}: expected dotted.path=value, e.g. --set dt=0.005 or "
-            "--set controllers.hsmc.k=2", field=path or None
+            f"--set {assignment!r}: expected dotted.path=value, e.g. --set dt=0.005 or --set controllers.hsmc.k=2",
+            field=path or None,
         )
     keys = path.split(".")
     node: Any = doc
@@ -141,7 +141,9 @@ def apply_override(doc: dict[str, Any], assignment: str) -> None:
 
 def _list_item(node: list, key: str, keys: list[str]):
     if not key.isdigit() or int(key) >= len(node):
-        raise ScenarioError(f"no item {key} in the list at `{'.'.join(keys[:-1])}` ({len(node)} items)", field=".".join(keys))
+        raise ScenarioError(
+            f"no item {key} in the list at `{'.'.join(keys[:-1])}` ({len(node)} items)", field=".".join(keys)
+        )
     return node[int(key)]
 
 

@@ -140,11 +140,11 @@ class Current(Strict):
     speed_max: FiniteFloat = Field(0.6, ge=0, description="[m/s] gauss-markov: upper bound of the speed")
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Current":
+    def _consistent(self) -> Current:
         markov_only = {"mu", "sigma", "speed_min", "speed_max"} & self.model_fields_set
         if self.kind == "constant" and markov_only:
             name = sorted(markov_only)[0]
-            raise FieldError(name, f"`{name}` applies to kind = \"gauss-markov\" only (kind is \"constant\")")
+            raise FieldError(name, f'`{name}` applies to kind = "gauss-markov" only (kind is "constant")')
         if self.kind == "gauss-markov" and not self.speed_min <= self.speed <= self.speed_max:
             raise FieldError(
                 "speed",
@@ -188,7 +188,7 @@ class Scenario(Strict):
         return actuated
 
     @model_validator(mode="after")
-    def _consistent(self) -> "Scenario":
+    def _consistent(self) -> Scenario:
         if self.dt > self.duration:
             raise FieldError("dt", f"dt ({self.dt:g} s) must not exceed duration ({self.duration:g} s)")
         steps = self.steps
@@ -202,7 +202,8 @@ class Scenario(Strict):
             if dof not in self.actuated:
                 raise FieldError(
                     f"actuators.{dof}",
-                    f"`{dof}` is not actuated; actuator limits apply to the actuated inputs ({', '.join(self.actuated)})",
+                    f"`{dof}` is not actuated; actuator limits apply to the actuated inputs "
+                    f"({', '.join(self.actuated)})",
                 )
             if 0 < act.time_constant < self.dt:
                 raise FieldError(
@@ -230,7 +231,7 @@ class Scenario(Strict):
     @property
     def steps(self) -> int:
         """Number of RK4 steps: round(duration / dt)."""
-        return int(round(self.duration / self.dt))
+        return round(self.duration / self.dt)
 
     def reference_signal(self, position: str):
         from auvctl.scenario.signals import Constant
@@ -238,4 +239,4 @@ class Scenario(Strict):
         return self.reference.get(position, Constant(value=0.0))
 
 
-__all__ = ["DOFS", "POSITIONS", "Scenario", "VehicleParams", "InitialState", "Noise", "Limits"]
+__all__ = ["DOFS", "POSITIONS", "InitialState", "Limits", "Noise", "Scenario", "VehicleParams"]

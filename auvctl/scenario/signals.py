@@ -18,7 +18,7 @@ A bare number stands for ``{kind = "constant", value = number}``.
 
 from __future__ import annotations
 
-from typing import Annotated, Literal, Union
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
@@ -120,7 +120,7 @@ class Sum(_Signal):
     """y = sum of the terms (each any signal kind, sums included)."""
 
     kind: Literal["sum"] = "sum"
-    terms: list["Signal"] = Field(default_factory=list)
+    terms: list[Signal] = Field(default_factory=list)
 
     def evaluate(self, t, order=0):
         t = np.asarray(t, dtype=float)
@@ -140,7 +140,7 @@ def _number_is_constant(value):
 
 
 Signal = Annotated[
-    Union[Constant, Step, Ramp, Sine, Cosine, Sum],
+    Constant | Step | Ramp | Sine | Cosine | Sum,
     Field(discriminator="kind"),
     BeforeValidator(_number_is_constant),
 ]

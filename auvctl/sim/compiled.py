@@ -19,8 +19,9 @@ law signature, not per process.
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numba
 from numba import types
@@ -148,7 +149,9 @@ def _python_adapter(controller: Controller, argtys: tuple) -> tuple[Any, Any]:
         fields = [vec4(v) if _is_vector(v) else float(v) for v in info]
         return vec4(tau), info_cls(*fields)
 
-    example = normalised(0.0, ZERO, ZERO, Reference(ZERO, ZERO, ZERO, ZERO), controller.split.vehicle.plant, controller.gains)
+    example = normalised(
+        0.0, ZERO, ZERO, Reference(ZERO, ZERO, ZERO, ZERO), controller.split.vehicle.plant, controller.gains
+    )
     out_type = numba.typeof(example)
 
     @numba.njit  # objmode takes the GIL: no nogil here

@@ -14,7 +14,7 @@ unfinished block that were computed, so no computed sample is lost.
 
 from __future__ import annotations
 
-from typing import Iterator
+from collections.abc import Iterator
 
 import numba
 import numpy as np

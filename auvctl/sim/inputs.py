@@ -112,7 +112,11 @@ class InputStream:
 
     def _signal_key(self, k0: int, n: int) -> Any:
         sp = self.spec
-        signals = (tuple(self.reference.items()), tuple(sorted(self.feedforward.items())), tuple(sorted(sp.disturbance.items())))
+        signals = (
+            tuple(self.reference.items()),
+            tuple(sorted(self.feedforward.items())),
+            tuple(sorted(sp.disturbance.items())),
+        )
         key = (signals, sp.dt, k0, n)
         try:
             hash(key)

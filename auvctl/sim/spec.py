@@ -26,6 +26,9 @@ class Signal(Protocol):
         ...
 
 
+DEFAULT_LIMITS = Limits(max_position=1e4, max_velocity=1e3)  # the scenario's defaults
+
+
 @dataclass(frozen=True)
 class NoiseSpec:
     """Gaussian measurement noise on [eta, nu] (what the controller sees, not the plant)."""
@@ -65,7 +68,7 @@ class RunSpec:
     disturbance: dict[int, Signal] = field(default_factory=dict)  # DOF index -> Delta on that input
     noise: NoiseSpec | None = None
     current: CurrentSpec | None = None
-    limits: Limits = Limits(1e4, 1e3)
+    limits: Limits = DEFAULT_LIMITS
 
     @property
     def samples(self) -> int:

@@ -29,7 +29,7 @@ _LAZY = {
     "read_rrd": "auvctl.sinks.readers",
 }
 
-__all__ = ["RunMeta", "Sink", *_LAZY]
+__all__ = ["McapSink", "RerunSink", "RunMeta", "Sink", "read_mcap", "read_rrd", "write_overlay"]
 
 
 def __getattr__(name: str) -> Any:

@@ -197,7 +197,9 @@ class McapFileWriter:
         )
         self._write(raw)
 
-    def write_chunk(self, channel_ids: np.ndarray, log_times: np.ndarray, sequences: np.ndarray, payloads: list[bytes]) -> None:
+    def write_chunk(
+        self, channel_ids: np.ndarray, log_times: np.ndarray, sequences: np.ndarray, payloads: list[bytes]
+    ) -> None:
         """Write ``len(payloads)`` messages as one chunk plus its message indexes.
 
         Messages should be in log-time order. Everything is built in memory first, so an error
@@ -296,7 +298,9 @@ class McapFileWriter:
             for r in records:
                 r.write(sb)
             if sb.count > start:
-                offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + start, group_length=sb.count - start))
+                offsets.append(
+                    SummaryOffset(group_opcode=opcode, group_start=summary_start + start, group_length=sb.count - start)
+                )
 
         group(Opcode.SCHEMA, self.schemas.values())
         group(Opcode.CHANNEL, self.channels.values())
@@ -431,7 +435,9 @@ def _stamp(ns: int) -> dict:
 class McapSink:
     """Streams a run into an MCAP file (see the module docstring for its content)."""
 
-    def __init__(self, path: Path, log_every: int = 1, *, compression: str = "zstd", chunk_samples: int = CHUNK_SAMPLES):
+    def __init__(
+        self, path: Path, log_every: int = 1, *, compression: str = "zstd", chunk_samples: int = CHUNK_SAMPLES
+    ):
         if log_every < 1:
             raise ValueError(f"log_every must be >= 1, got {log_every}")
         self.path = Path(path)
@@ -460,16 +466,16 @@ class McapSink:
             raise RuntimeError("McapSink.open called twice")
         self.meta = meta
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = open(self.path, "wb")
+        self._f = open(self.path, "wb")  # noqa: SIM115 - open across write() calls, closed by close()
         w = self._w = McapFileWriter(self._f, compression=self.compression)
         import mcap
 
         w.start(library=f"auvctl mcap_sink; mcap-python {getattr(mcap, '__version__', '?')}")
-        for topic in TOPICS + ("/scene",):
+        for topic in (*TOPICS, "/scene"):
             self._channel(topic)
         if meta.info_labels:
             self._set_info_keys({k: tuple(v) for k, v in meta.info_labels.items()})
-        self._path_stride = max(1, int(round(SCENE_PATH_SPACING / meta.dt))) if meta.dt > 0 else 1
+        self._path_stride = max(1, round(SCENE_PATH_SPACING / meta.dt)) if meta.dt > 0 else 1
         w.add_metadata(
             "run",
             {

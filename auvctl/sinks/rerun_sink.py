@@ -59,8 +59,14 @@ def time_columns(t: np.ndarray, step: np.ndarray) -> list[rr.TimeColumn]:
     ]
 
 
-def send_series(rec: rr.RecordingStream, prefix: str, arrays: dict[str, np.ndarray], info: dict[str, np.ndarray],
-                info_labels: dict[str, tuple[str, ...]], index: list[rr.TimeColumn]) -> None:
+def send_series(
+    rec: rr.RecordingStream,
+    prefix: str,
+    arrays: dict[str, np.ndarray],
+    info: dict[str, np.ndarray],
+    info_labels: dict[str, tuple[str, ...]],
+    index: list[rr.TimeColumn],
+) -> None:
     """Send the scalar entities of one batch of samples under ``prefix``."""
     groups = (
         ("state", arrays["eta"], POSITIONS),
@@ -74,13 +80,18 @@ def send_series(rec: rr.RecordingStream, prefix: str, arrays: dict[str, np.ndarr
     for kind in CONTROL_KINDS:
         arr = arrays[CONTROL_ARRAYS[kind]]
         for i, name in enumerate(DOFS):
-            rec.send_columns(f"{prefix}/control/{kind}/{name}", indexes=index, columns=rr.Scalars.columns(scalars=arr[:, i]))
+            rec.send_columns(
+                f"{prefix}/control/{kind}/{name}", indexes=index, columns=rr.Scalars.columns(scalars=arr[:, i])
+            )
     for name, arr in info.items():
         arr = np.asarray(arr, dtype=np.float64).reshape(arr.shape[0], -1)
         labels = info_labels.get(name) or tuple(str(j) for j in range(arr.shape[1]))
         for j, label in enumerate(labels[: arr.shape[1]]):
-            rec.send_columns(f"{prefix}/info/{_esc(name)}/{_esc(label)}", indexes=index,
-                             columns=rr.Scalars.columns(scalars=arr[:, j]))
+            rec.send_columns(
+                f"{prefix}/info/{_esc(name)}/{_esc(label)}",
+                indexes=index,
+                columns=rr.Scalars.columns(scalars=arr[:, j]),
+            )
 
 
 def segments(points: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
@@ -89,39 +100,52 @@ def segments(points: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
     return np.stack([np.concatenate([first, points[:-1]]), points], axis=1)
 
 
-def log_series_styles(rec: rr.RecordingStream, prefix: str, info_labels: dict[str, tuple[str, ...]], label: str = "") -> None:
+def log_series_styles(
+    rec: rr.RecordingStream, prefix: str, info_labels: dict[str, tuple[str, ...]], label: str = ""
+) -> None:
     """Static names and colours of the series (one call each; done once per run)."""
     tag = f" [{label}]" if label else ""
     for name in POSITIONS:
         rec.log(f"{prefix}/state/{name}", rr.SeriesLines(names=name + tag, colors=[AXIS_COLORS[name]]), static=True)
         rec.log(f"{prefix}/reference/{name}", rr.SeriesLines(names=f"{name}_ref{tag}", colors=[REF_COLOR]), static=True)
-        rec.log(f"{prefix}/error/{name}", rr.SeriesLines(names=f"e_{name}{tag}", colors=[AXIS_COLORS[name]]), static=True)
+        rec.log(
+            f"{prefix}/error/{name}", rr.SeriesLines(names=f"e_{name}{tag}", colors=[AXIS_COLORS[name]]), static=True
+        )
     for name in VELOCITIES:
         rec.log(f"{prefix}/state/{name}", rr.SeriesLines(names=name + tag), static=True)
     for kind in CONTROL_KINDS:
         for name in DOFS:
-            rec.log(f"{prefix}/control/{kind}/{name}",
-                    rr.SeriesLines(names=f"{name} {kind}{tag}", colors=[DOF_COLORS[name]]), static=True)
+            rec.log(
+                f"{prefix}/control/{kind}/{name}",
+                rr.SeriesLines(names=f"{name} {kind}{tag}", colors=[DOF_COLORS[name]]),
+                static=True,
+            )
 
 
 def log_world(rec: rr.RecordingStream) -> None:
     rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     half = [0.5 * float(s) for s in HULL_SIZE]
-    rec.log("/world/vehicle/hull", rr.Boxes3D(half_sizes=[half], colors=[(255, 190, 30)], fill_mode="solid"), static=True)
+    rec.log(
+        "/world/vehicle/hull", rr.Boxes3D(half_sizes=[half], colors=[(255, 190, 30)], fill_mode="solid"), static=True
+    )
 
 
 def whole_run() -> rrb.VisibleTimeRanges:
     """The whole recording on ``sim_time`` (a time series otherwise shows a window around the cursor)."""
-    return rrb.VisibleTimeRanges(timeline="sim_time", start=rr.TimeRangeBoundary.infinite(),
-                                 end=rr.TimeRangeBoundary.infinite())
+    return rrb.VisibleTimeRanges(
+        timeline="sim_time", start=rr.TimeRangeBoundary.infinite(), end=rr.TimeRangeBoundary.infinite()
+    )
 
 
 def whole_axis(duration: float | None) -> rrb.TimeAxis | None:
     """A time axis showing 0 .. duration (else the viewer shows a window around the cursor)."""
     if not duration or not np.isfinite(duration):
         return None
-    return rrb.TimeAxis(view_range=rr.TimeRange(start=rr.TimeRangeBoundary.absolute(seconds=0.0),
-                                                end=rr.TimeRangeBoundary.absolute(seconds=float(duration))))
+    return rrb.TimeAxis(
+        view_range=rr.TimeRange(
+            start=rr.TimeRangeBoundary.absolute(seconds=0.0), end=rr.TimeRangeBoundary.absolute(seconds=float(duration))
+        )
+    )
 
 
 def eye_for(points: np.ndarray) -> rrb.EyeControls3D:
@@ -143,7 +167,7 @@ def scenario_points(scenario: dict, samples: int = 200) -> np.ndarray:
         from auvctl.scenario.models import Scenario
 
         sc = Scenario.model_validate(scenario)
-    except Exception:  # noqa: BLE001 - a partial scenario (tests, other tools): frame the origin
+    except Exception:
         return np.zeros((1, 3))
     t = np.linspace(0.0, sc.duration, samples)
     ref = np.column_stack([sc.reference_signal(a).evaluate(t) for a in POSITIONS[:3]])
@@ -151,8 +175,12 @@ def scenario_points(scenario: dict, samples: int = 200) -> np.ndarray:
     return np.vstack([ref, start])
 
 
-def spatial_view(name: str = "3D", travelled: list[str] | None = None, reference: list[str] | None = None,
-                 eye: rrb.EyeControls3D | None = None) -> rrb.Spatial3DView:
+def spatial_view(
+    name: str = "3D",
+    travelled: list[str] | None = None,
+    reference: list[str] | None = None,
+    eye: rrb.EyeControls3D | None = None,
+) -> rrb.Spatial3DView:
     """3D view of ``/world``: the travelled and the reference paths whole, the hull at the cursor."""
     everything = whole_run()
     overrides: dict[str, Any] = {}
@@ -163,16 +191,45 @@ def spatial_view(name: str = "3D", travelled: list[str] | None = None, reference
     return rrb.Spatial3DView(name=name, origin="/world", overrides=overrides, eye_controls=eye)
 
 
-def default_blueprint(info_labels: dict[str, tuple[str, ...]], eye: rrb.EyeControls3D | None = None,
-                      duration: float | None = None) -> rrb.Blueprint:
+def default_blueprint(
+    info_labels: dict[str, tuple[str, ...]], eye: rrb.EyeControls3D | None = None, duration: float | None = None
+) -> rrb.Blueprint:
     """3D view; x, y, z, psi each against the reference; errors; controls; controller info."""
-    axes = [rrb.TimeSeriesView(name=f"{a} vs reference", origin="/", contents=[f"/state/{a}", f"/reference/{a}"], time_ranges=whole_run(), axis_x=whole_axis(duration))
-            for a in POSITIONS]
-    controls = [rrb.TimeSeriesView(name=f"control: {k}", origin=f"/control/{k}", time_ranges=whole_run(), axis_x=whole_axis(duration)) for k in CONTROL_KINDS]
-    bottom = [rrb.TimeSeriesView(name="errors", origin="/error", time_ranges=whole_run(), axis_x=whole_axis(duration)), *controls]
+    axes = [
+        rrb.TimeSeriesView(
+            name=f"{a} vs reference",
+            origin="/",
+            contents=[f"/state/{a}", f"/reference/{a}"],
+            time_ranges=whole_run(),
+            axis_x=whole_axis(duration),
+        )
+        for a in POSITIONS
+    ]
+    controls = [
+        rrb.TimeSeriesView(
+            name=f"control: {k}", origin=f"/control/{k}", time_ranges=whole_run(), axis_x=whole_axis(duration)
+        )
+        for k in CONTROL_KINDS
+    ]
+    bottom = [
+        rrb.TimeSeriesView(name="errors", origin="/error", time_ranges=whole_run(), axis_x=whole_axis(duration)),
+        *controls,
+    ]
     if info_labels:
-        bottom.append(rrb.TimeSeriesView(name="controller info", origin="/info", time_ranges=whole_run(), axis_x=whole_axis(duration)))
-    bottom.append(rrb.TimeSeriesView(name="velocities", origin="/", contents=[f"/state/{v}" for v in VELOCITIES], time_ranges=whole_run(), axis_x=whole_axis(duration)))
+        bottom.append(
+            rrb.TimeSeriesView(
+                name="controller info", origin="/info", time_ranges=whole_run(), axis_x=whole_axis(duration)
+            )
+        )
+    bottom.append(
+        rrb.TimeSeriesView(
+            name="velocities",
+            origin="/",
+            contents=[f"/state/{v}" for v in VELOCITIES],
+            time_ranges=whole_run(),
+            axis_x=whole_axis(duration),
+        )
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
             spatial_view(eye=eye),
@@ -189,8 +246,9 @@ def default_blueprint(info_labels: dict[str, tuple[str, ...]], eye: rrb.EyeContr
 class RerunSink:
     """Streams a run into an ``.rrd`` file (and, with ``live``, to a Rerun viewer)."""
 
-    def __init__(self, path: Path, log_every: int = 1, live: bool = False, *, live_url: str | None = None,
-                 spawn_port: int = 9876):
+    def __init__(
+        self, path: Path, log_every: int = 1, live: bool = False, *, live_url: str | None = None, spawn_port: int = 9876
+    ):
         if log_every < 1:
             raise ValueError(f"log_every must be >= 1, got {log_every}")
         self.path = Path(path)
@@ -212,8 +270,9 @@ class RerunSink:
         self.meta = meta
         self._labels = {k: tuple(v) for k, v in meta.info_labels.items()}
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        rec = rr.RecordingStream(APPLICATION_ID, recording_id=meta.run_id, make_default=False,
-                                 make_thread_default=False)
+        rec = rr.RecordingStream(
+            APPLICATION_ID, recording_id=meta.run_id, make_default=False, make_thread_default=False
+        )
         sinks: list[Any] = [rr.FileSink(str(self.path))]
         if self.live:
             url = self.live_url
@@ -226,13 +285,26 @@ class RerunSink:
         rec.set_sinks(*sinks, default_blueprint=default_blueprint(self._labels, eye, duration))
         self.rec = rec
         rec.send_recording_name(meta.run_id)
-        rec.send_property("run", rr.AnyValues(
-            run_id=meta.run_id, scenario_name=meta.scenario_name, controller=meta.controller, dt=float(meta.dt),
-            actuated=",".join(meta.actuated), log_every=self.log_every,
-            software=json.dumps(meta.software, sort_keys=True),
-        ))
-        rec.log("/run/scenario", rr.TextDocument("```json\n" + json.dumps(meta.scenario, indent=2, sort_keys=True, default=str)
-                                                 + "\n```", media_type="text/markdown"), static=True)
+        rec.send_property(
+            "run",
+            rr.AnyValues(
+                run_id=meta.run_id,
+                scenario_name=meta.scenario_name,
+                controller=meta.controller,
+                dt=float(meta.dt),
+                actuated=",".join(meta.actuated),
+                log_every=self.log_every,
+                software=json.dumps(meta.software, sort_keys=True),
+            ),
+        )
+        rec.log(
+            "/run/scenario",
+            rr.TextDocument(
+                "```json\n" + json.dumps(meta.scenario, indent=2, sort_keys=True, default=str) + "\n```",
+                media_type="text/markdown",
+            ),
+            static=True,
+        )
         log_world(rec)
         log_series_styles(rec, "", self._labels)
 
@@ -259,13 +331,22 @@ class RerunSink:
         index = time_columns(t, step)
         send_series(rec, "", arrays, info, self._labels, index)
         eta = arrays["eta"]
-        rec.send_columns("/world/vehicle", indexes=index,
-                         columns=rr.Transform3D.columns(translation=eta[:, :3], quaternion=yaw_quaternion(eta[:, 3])))
-        rec.send_columns("/world/travelled_path", indexes=index,
-                         columns=rr.LineStrips3D.columns(strips=segments(eta[:, :3], self._prev_eta)))
+        rec.send_columns(
+            "/world/vehicle",
+            indexes=index,
+            columns=rr.Transform3D.columns(translation=eta[:, :3], quaternion=yaw_quaternion(eta[:, 3])),
+        )
+        rec.send_columns(
+            "/world/travelled_path",
+            indexes=index,
+            columns=rr.LineStrips3D.columns(strips=segments(eta[:, :3], self._prev_eta)),
+        )
         ref = arrays["ref"]
-        rec.send_columns("/world/reference_path", indexes=index,
-                         columns=rr.LineStrips3D.columns(strips=segments(ref[:, :3], self._prev_ref)))
+        rec.send_columns(
+            "/world/reference_path",
+            indexes=index,
+            columns=rr.LineStrips3D.columns(strips=segments(ref[:, :3], self._prev_ref)),
+        )
         self._prev_eta = eta[-1, :3].copy()
         self._prev_ref = ref[-1, :3].copy()
         self.steps_logged += t.size
@@ -279,8 +360,9 @@ class RerunSink:
         if rec is None:
             return
         try:
-            rec.send_property("status", rr.AnyValues(status=str(status), message=str(message),
-                                                     steps_logged=int(self.steps_logged)))
+            rec.send_property(
+                "status", rr.AnyValues(status=str(status), message=str(message), steps_logged=int(self.steps_logged))
+            )
             text = f"**status:** {status}\n\n**steps logged:** {self.steps_logged}\n\n{message}".rstrip() + "\n"
             rec.log("/run/status", rr.TextDocument(text, media_type="text/markdown"), static=True)
         finally:
