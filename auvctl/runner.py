@@ -132,7 +132,7 @@ def execute(
 ) -> RunResult:
     """Run one scenario with one controller into a run directory (see module docstring)."""
     sc = loaded.scenario
-    plan = build(sc, controller_name, loaded.file)
+    plan = build(sc, controller_name, loaded.file, loaded.text)
     sim = make_simulation(engine, plan)
     if sim.notice:
         import sys
@@ -149,7 +149,7 @@ def execute(
         "exit_code": None,
         "scenario_file": str(loaded.file) if loaded.file else None,
         "overrides": list(loaded.overrides),
-        "scenario": sc.model_dump(mode="json"),
+        "scenario": {**sc.model_dump(mode="json"), "controllers": plan.gains},
         "controller": {"name": controller_name, "params": plan.controller.params.model_dump(mode="json")},
         "split": {"actuated": list(plan.split.actuated), "unactuated": list(plan.split.unactuated)},
         "model": model_facts(plan),

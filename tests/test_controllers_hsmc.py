@@ -117,7 +117,8 @@ def test_gain_lengths_and_unknown_keys_are_checked(paper_vehicle):
     with pytest.raises(PreconditionError, match="k1 has 3 value"):
         HSMC(HSMCParams(k1=[1.0, 1.0, 1.0]), split)
     with pytest.raises(ScenarioError, match="did you mean `delta`"):
-        load("case1", ["controllers.hsmc.deltaa=1"])
+        loaded = load("case1", ["controllers.hsmc.deltaa=1"])
+        build(loaded.scenario, "hsmc", loaded.file, loaded.text)
     with pytest.raises(PreconditionError, match="two actuated inputs"):
         HSMC(HSMCParams(), Split.of(paper_vehicle, ["surge"]))
     HSMC(HSMCParams(k1=[0.5, 0.4], lam=[1.0, 2.0], beta=[0.01, 0.02]), split)  # per axis is accepted

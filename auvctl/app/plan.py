@@ -8,22 +8,30 @@ controller's preconditions are wrong (a :class:`~auvctl.scenario.ScenarioError`,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
 
 from auvctl import controllers
-from auvctl.controllers import Controller, PreconditionError
+from auvctl.controllers import Controller, Gains, PreconditionError
 from auvctl.dofs import DOFS, POSITIONS, STATE
 from auvctl.model import Actuators, ModelError, Split, Vehicle
 from auvctl.model.vec import vec4
 from auvctl.scenario import Scenario, ScenarioError
+from auvctl.scenario.errors import describe
 from auvctl.sim.loop import Limits
 from auvctl.sim.spec import CurrentSpec, NoiseSpec, RunSpec
 
 
 @dataclass(frozen=True)
 class Plan:
-    """A run ready to start: the validated scenario, its model, its controller and its spec."""
+    """A run ready to start: the validated scenario, its model, its controller and its spec.
+
+    ``gains`` holds, for every controller the scenario configures, its parameters with the
+    defaults filled in: what the manifest records as the scenario's ``controllers``.
+    """
 
     scenario: Scenario
     vehicle: Vehicle
@@ -31,25 +39,49 @@ class Plan:
     controller: Controller
     controller_name: str
     spec: RunSpec
+    gains: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
-def build_controller(scenario: Scenario, controller_name: str, split: Split, file: Path | None = None) -> Controller:
-    """The named controller with the scenario's gains, checked against ``split``."""
+def controller_params(
+    scenario: Scenario, name: str, file: Path | None = None, text: str | None = None, cli: bool = False
+) -> Gains:
+    """The gains the scenario gives controller ``name``, validated by the controller's own model.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown controller (``cli``: named on the command line, else in a ``[controllers]``
+        table) or invalid gains, with the file, the field, its line and what is allowed.
+    """
     try:
-        cls = controllers.get(controller_name)
+        cls = controllers.get(name)
     except controllers.UnknownController as exc:
-        raise ScenarioError(str(exc), field="--controller") from None
-    gains = scenario.controllers.get(controller_name, {})
+        if cli:
+            raise ScenarioError(str(exc), field="--controller") from None
+        raise ScenarioError(str(exc), file=file, field=f"controllers.{name}") from None
     try:
-        params = cls.Params.model_validate(gains)
-        return cls(params, split)
+        return cls.Params.model_validate(scenario.controllers.get(name, {}))
+    except ValidationError as exc:
+        raise describe(exc, file, cls.Params, text=text, prefix=("controllers", name)) from None
+
+
+def check_gains(scenario: Scenario, file: Path | None = None, text: str | None = None) -> dict[str, dict[str, Any]]:
+    """Every ``[controllers.NAME]`` table of the scenario, validated; NAME -> gains with defaults."""
+    return {
+        name: controller_params(scenario, name, file, text).model_dump(mode="json") for name in scenario.controllers
+    }
+
+
+def build_controller(
+    scenario: Scenario, controller_name: str, split: Split, file: Path | None = None, text: str | None = None
+) -> Controller:
+    """The named controller with the scenario's gains, checked against ``split``."""
+    params = controller_params(scenario, controller_name, file, text, cli=True)
+    try:
+        return controllers.get(controller_name)(params, split)
     except PreconditionError as exc:
         raise ScenarioError(
             f"controller `{controller_name}` cannot run this scenario: {exc}", file=file, field="actuated"
-        ) from None
-    except ValueError as exc:  # pydantic's ValidationError is a ValueError
-        raise ScenarioError(
-            f"controller `{controller_name}`: {exc}", file=file, field=f"controllers.{controller_name}"
         ) from None
 
 
@@ -104,8 +136,12 @@ def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> Ru
     )
 
 
-def build(scenario: Scenario, controller_name: str, file: Path | None = None) -> Plan:
-    """Model, controller and run specification for a scenario; raises ScenarioError on bad input."""
+def build(scenario: Scenario, controller_name: str, file: Path | None = None, text: str | None = None) -> Plan:
+    """Model, controller and run specification for a scenario; raises ScenarioError on bad input.
+
+    ``file`` and ``text`` (the scenario file and its source) let errors name the line.
+    """
+    gains = check_gains(scenario, file, text)
     try:
         vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
     except ModelError as exc:
@@ -114,8 +150,9 @@ def build(scenario: Scenario, controller_name: str, file: Path | None = None) ->
         split = Split.of(vehicle, scenario.actuated)
     except ModelError as exc:
         raise ScenarioError(str(exc), file=file, field="actuated") from None
-    controller = build_controller(scenario, controller_name, split, file)
-    return Plan(scenario, vehicle, split, controller, controller_name, run_spec(scenario, vehicle, controller))
+    controller = build_controller(scenario, controller_name, split, file, text)
+    spec = run_spec(scenario, vehicle, controller)
+    return Plan(scenario, vehicle, split, controller, controller_name, spec, gains)
 
 
-__all__ = ["Plan", "actuators", "build", "build_controller", "run_spec"]
+__all__ = ["Plan", "actuators", "build", "build_controller", "check_gains", "controller_params", "run_spec"]

@@ -42,7 +42,7 @@ def validate(
     as_json: Annotated[bool, typer.Option("--json", help="print the resolved scenario as JSON")] = False,
 ) -> None:
     """Check scenario files; print each one's resolved form (--json) or a one-line verdict."""
-    from auvctl.runner import build
+    from auvctl.app.plan import build
     from auvctl.scenario import load
 
     for item in files:
@@ -50,7 +50,7 @@ def validate(
             loaded = load(item, set_ or [])
             sc = loaded.scenario
             for name in sc.controllers:  # gains valid and preconditions met for every configured controller
-                build(sc, name, loaded.file)
+                build(sc, name, loaded.file, loaded.text)
         if as_json:
             typer.echo(json.dumps(sc.model_dump(mode="json"), indent=2))
         else:
@@ -61,7 +61,7 @@ def schema(
     out: Annotated[Path | None, typer.Option("--out", "-o", help="write to this file instead of stdout")] = None,
 ) -> None:
     """Print the JSON Schema of scenario files (for editors: e.g. Taplo/Even Better TOML)."""
-    from auvctl.scenario.schema import scenario_schema
+    from auvctl.app.schema import scenario_schema
 
     text = json.dumps(scenario_schema(), indent=2)
     if out:

@@ -9,7 +9,6 @@ from __future__ import annotations
 from functools import lru_cache
 from importlib import import_module
 from importlib.metadata import entry_points
-from typing import Any
 
 from auvctl.controllers.base import Controller, Gains, PreconditionError, Reference
 
@@ -56,19 +55,6 @@ def get(name: str) -> type[Controller]:
     return getattr(import_module(module), attr)
 
 
-def validate_gains(name: str, gains: dict[str, Any], scenario=None) -> dict[str, Any]:
-    """Validate a scenario's gains for controller ``name``; return them with defaults filled in."""
-    from pydantic import ValidationError
-
-    from auvctl.scenario.errors import NestedValidationError
-
-    cls = get(name)
-    try:
-        return cls.Params.model_validate(gains).model_dump(mode="json")
-    except ValidationError as exc:
-        raise NestedValidationError(("controllers", name), exc) from None
-
-
 __all__ = [
     "Controller",
     "Gains",
@@ -77,5 +63,4 @@ __all__ = [
     "UnknownController",
     "get",
     "names",
-    "validate_gains",
 ]

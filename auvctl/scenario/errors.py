@@ -89,15 +89,6 @@ def _clean_loc(loc: tuple) -> tuple:
 
 def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
     """Field names valid at ``loc`` (best effort, for "did you mean")."""
-    from auvctl.scenario.models import Scenario
-
-    if model is Scenario and loc and loc[0] == "controllers" and len(loc) >= 2:
-        try:
-            from auvctl.controllers import get
-
-            model, loc = get(str(loc[1])).Params, loc[2:]
-        except Exception:
-            return []
     current: type[BaseModel] | None = model
     for part in loc:
         if current is None:
@@ -146,13 +137,16 @@ def describe(
     text: str | None = None,
     vehicle_file: str | Path | None = None,
     vehicle_text: str | None = None,
+    prefix: tuple = (),
 ) -> ScenarioError:
     """One paragraph for a Pydantic error: file, field (and line), what is wrong and what is allowed.
 
     ``text`` is the file's TOML source, for line numbers. Errors in a vehicle that came from a
-    vehicle file name that file and the coefficient.
+    vehicle file name that file and the coefficient. ``model`` is the model that was validated;
+    ``prefix`` is where it sits in the file (``("controllers", "hsmc")`` for a controller's gains).
     """
-    items = _flatten(error)
+    items = [{**err, "loc": tuple(prefix) + tuple(err["loc"])} for err in _flatten(error)]
+    n_prefix = len(prefix)
     parts = []
     first_field = None
     first_line = None
@@ -173,7 +167,7 @@ def describe(
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
         if err["type"] == "extra_forbidden":
-            allowed = _allowed_keys(model, loc[:-1]) if model else []
+            allowed = _allowed_keys(model, loc[n_prefix:-1]) if model else []
             near = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
             msg = "unknown key" + (f" (did you mean `{near[0]}`?)" if near else "")
             if allowed:

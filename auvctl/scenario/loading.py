@@ -149,11 +149,12 @@ def _list_item(node: list, key: str, keys: list[str]):
 
 @dataclass(frozen=True)
 class Loaded:
-    """A validated scenario with where it came from."""
+    """A validated scenario with where it came from (``text``: the file's source, for line numbers)."""
 
     scenario: Scenario
     file: Path | None
     overrides: tuple[str, ...]
+    text: str | None = None
 
 
 def load(name_or_path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Loaded:
@@ -161,7 +162,7 @@ def load(name_or_path: str | Path, overrides: list[str] | tuple[str, ...] = ()) 
     file = find(name_or_path)
     text = read_text(file)
     doc = read_toml(file, text)
-    return Loaded(from_document(doc, file=file, overrides=overrides, text=text), file, tuple(overrides))
+    return Loaded(from_document(doc, file=file, overrides=overrides, text=text), file, tuple(overrides), text)
 
 
 def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), text: str | None = None) -> Scenario:

@@ -177,7 +177,8 @@ class Scenario(Strict):
     current: Current | None = Field(None, description="an ocean current (none: the paper's still water)")
     limits: Limits = Field(default_factory=Limits)
     controllers: dict[str, dict[str, Any]] = Field(
-        default_factory=dict, description="gains per controller name (see `auvctl schema`)"
+        default_factory=dict,
+        description="gains per controller name (see `auvctl schema`); checked against each controller's own model",
     )
 
     @field_validator("actuated")
@@ -217,15 +218,6 @@ class Scenario(Strict):
                 f"disturbance.{stray[0]}",
                 f"`{stray[0]}` is not actuated; disturbances act on the actuated inputs ({', '.join(self.actuated)})",
             )
-        from auvctl import controllers  # late: controllers import the scenario layer
-
-        validated = {}
-        for name, gains in self.controllers.items():
-            try:
-                validated[name] = controllers.validate_gains(name, gains, self)
-            except controllers.UnknownController as exc:
-                raise FieldError(f"controllers.{name}", str(exc)) from None
-        self.controllers = validated
         return self
 
     @property

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+from auvctl import controllers
 from auvctl.scenario.models import Scenario
 
 
 def scenario_schema() -> dict[str, Any]:
-    from auvctl import controllers
 
     schema = Scenario.model_json_schema()
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
