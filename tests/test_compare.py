@@ -10,9 +10,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from auvctl import compare as C
+from auvctl.app import compare as C
+from auvctl.app import recorded
+from auvctl.app.run import RunOptions, SinkOptions, execute
 from auvctl.cli import app
-from auvctl.runner import SinkOptions, execute
+from auvctl.report import comparison, table
 from auvctl.scenario import load
 from auvctl.sim.trajectory import Trajectory
 
@@ -56,30 +58,30 @@ def assert_same(a, b, path="metrics"):
 
 
 def test_better_lower_wins_and_ties_are_all_marked():
-    assert C.better([3.0, 1.0, 2.0]) == [1]
-    assert C.better([1.0, 1.0, 2.0]) == [0, 1]
-    assert C.better([3.0, 1.0, 2.0], lower_is_better=False) == [0]
+    assert table.better([3.0, 1.0, 2.0]) == [1]
+    assert table.better([1.0, 1.0, 2.0]) == [0, 1]
+    assert table.better([3.0, 1.0, 2.0], lower_is_better=False) == [0]
 
 
 def test_better_none_is_worse_than_any_number():
-    assert C.better([None, 1e9]) == [1]
-    assert C.better([5.0, None, 7.0]) == [0]
-    assert C.better([None, None]) == []
+    assert table.better([None, 1e9]) == [1]
+    assert table.better([5.0, None, 7.0]) == [0]
+    assert table.better([None, None]) == []
 
 
 def test_better_marks_nothing_without_a_choice():
-    assert C.better([]) == []
-    assert C.better([2.0]) == []  # one run: nothing to compare
-    assert C.better([2.0, 2.0]) == []  # all equal: none is better
-    assert C.better([0.0, 0.0, None]) == [0, 1]  # equal, but better than the unsettled one
+    assert table.better([]) == []
+    assert table.better([2.0]) == []  # one run: nothing to compare
+    assert table.better([2.0, 2.0]) == []  # all equal: none is better
+    assert table.better([0.0, 0.0, None]) == [0, 1]  # equal, but better than the unsettled one
 
 
 def test_better_ineligible_values_are_never_marked():
     # the second run diverged: its smaller IAE covers a shorter horizon
-    assert C.better([5.0, 1.0], eligible=[True, False]) == [0]
-    assert C.better([5.0, 1.0], eligible=[False, False]) == []
+    assert table.better([5.0, 1.0], eligible=[True, False]) == [0]
+    assert table.better([5.0, 1.0], eligible=[False, False]) == []
     with pytest.raises(ValueError):
-        C.better([1.0, 2.0], eligible=[True])
+        table.better([1.0, 2.0], eligible=[True])
 
 
 def _traj(n=101, ex=0.0, settle=True, status="ok", cut=None):
@@ -118,10 +120,10 @@ def _traj(n=101, ex=0.0, settle=True, status="ok", cut=None):
 
 
 def test_table_data_marks_settled_over_unsettled_and_skips_diverged():
-    comp = C.comparison_from_trajectories(
+    comp = comparison.comparison_from_trajectories(
         [("a", _traj(settle=True)), ("b", _traj(settle=False)), ("c", _traj(status="diverged", cut=30))]
     )
-    data = C.table_data(comp)
+    data = table.table_data(comp)
     assert data["columns"] == ["a", "b", "c"] and data["status"] == ["ok", "ok", "diverged"]
     assert data["eligible"] == [True, True, False]
     rows = {r["key"]: r for r in data["rows"]}
@@ -139,9 +141,9 @@ def test_table_data_marks_settled_over_unsettled_and_skips_diverged():
 
 
 def test_exit_code_of_failed_runs():
-    comp = C.comparison_from_trajectories([("a", _traj()), ("b", _traj(status="error"))])
+    comp = comparison.comparison_from_trajectories([("a", _traj()), ("b", _traj(status="error"))])
     assert comp.exit_code == 1
-    comp = C.comparison_from_trajectories([("a", _traj(status="interrupted")), ("b", _traj(status="error"))])
+    comp = comparison.comparison_from_trajectories([("a", _traj(status="interrupted")), ("b", _traj(status="error"))])
     assert comp.exit_code == 130
 
 
@@ -170,11 +172,13 @@ def test_default_controllers_exclude_openloop_unless_alone():
 def test_metrics_from_mcap_equal_metrics_from_memory(tmp_path):
     names = _closed_loop() or ["openloop"]
     loaded = load("case1", ["duration=3"])
-    res = execute(loaded, names[-1], out=tmp_path / "run", sinks=SinkOptions(rerun=False, mcap=True), metrics_band=0.05)
+    res = execute(
+        loaded, names[-1], RunOptions(out=tmp_path / "run", sinks=SinkOptions(rerun=False, mcap=True), band=0.05)
+    )
     assert res.manifest["status"] == "ok"
-    memory, k = C.metrics_of(res.trajectory, 0.05, loaded.scenario.actuated)
+    memory, k = comparison.metrics_of(res.trajectory, 0.05, loaded.scenario.actuated)
     assert k == len(res.trajectory.t)
-    rec = C.load_run(tmp_path / "run", band=0.05)
+    rec = recorded.load_run(tmp_path / "run", band=0.05)
     assert rec.metrics_source == "run.mcap" and rec.samples == len(res.trajectory.t)
     assert_same(memory, rec.metrics)
     assert_same(res.manifest["metrics"], rec.metrics)  # run.json agrees too (same band)
@@ -184,11 +188,11 @@ def test_metrics_from_mcap_equal_metrics_from_memory(tmp_path):
 
 def test_recorded_metrics_are_recomputed_not_read_from_run_json(tmp_path):
     loaded = load("case1", ["duration=1"])
-    execute(loaded, "openloop", out=tmp_path / "run", sinks=SinkOptions(rerun=False, mcap=True))
+    execute(loaded, "openloop", RunOptions(out=tmp_path / "run", sinks=SinkOptions(rerun=False, mcap=True)))
     manifest = json.loads((tmp_path / "run" / "run.json").read_text())
     manifest["metrics"] = {"dofs": {"x": {"iae": -1.0}}}  # a lie
     (tmp_path / "run" / "run.json").write_text(json.dumps(manifest))
-    rec = C.load_run(tmp_path / "run")
+    rec = recorded.load_run(tmp_path / "run")
     assert rec.metrics["dofs"]["x"]["iae"] >= 0.0
 
 
@@ -264,7 +268,7 @@ def test_compare_recorded_runs_recomputes_from_mcap(compared, tmp_path):
 def test_compare_recorded_runs_of_different_scenarios_warns(compared, tmp_path):
     out, names, _ = compared
     other = tmp_path / "case2"
-    execute(load("case2", ["duration=1"]), "openloop", out=other, sinks=SinkOptions(rerun=False, mcap=True))
+    execute(load("case2", ["duration=1"]), "openloop", RunOptions(out=other, sinks=SinkOptions(rerun=False, mcap=True)))
     result = runner.invoke(
         app, ["compare", str(out / names[0]), str(other), "--out", str(tmp_path / "mix"), "--no-rerun"]
     )
@@ -309,7 +313,9 @@ def test_compare_bad_run_dirs_exit_2(compared, tmp_path):
     assert runner.invoke(app, ["compare", run]).exit_code == 2  # a single run dir
     assert runner.invoke(app, ["compare", run, run, "--controllers", "hsmc"]).exit_code == 2
     empty = tmp_path / "nomcap"
-    execute(load("case1", ["duration=0.1"]), "openloop", out=empty, sinks=SinkOptions(rerun=False, mcap=False))
+    execute(
+        load("case1", ["duration=0.1"]), "openloop", RunOptions(out=empty, sinks=SinkOptions(rerun=False, mcap=False))
+    )
     result = runner.invoke(app, ["compare", run, str(empty), "--out", str(tmp_path / "x")])
     assert result.exit_code == 2 and "run.mcap" in result.output
 

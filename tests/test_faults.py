@@ -73,7 +73,7 @@ def test_library_code_loads_no_code_from_files():
 
 
 def test_a_failing_metric_still_leaves_the_run(tmp_path, monkeypatch):
-    import auvctl.runner as runner_mod
+    import auvctl.app.run as runner_mod
 
     def broken(*a, **k):
         raise ZeroDivisionError("metrics bug")

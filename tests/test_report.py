@@ -7,12 +7,12 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from auvctl.app.files import OutputError
+from auvctl.app.run import RunOptions, SinkOptions, execute
 from auvctl.cli import app
-from auvctl.manifest import OutputError
 from auvctl.report import figures as F
 from auvctl.report import paper
 from auvctl.report.build import build_report, check_claim
-from auvctl.runner import SinkOptions, execute
 from auvctl.scenario import load
 from tests.conftest import PAPER
 
@@ -39,7 +39,9 @@ def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("runs")
     dirs = []
     for n in _controllers():
-        res = execute(load("case1", ["duration=4"]), n, out=root / n, sinks=SinkOptions(rerun=False, mcap=True))
+        res = execute(
+            load("case1", ["duration=4"]), n, RunOptions(out=root / n, sinks=SinkOptions(rerun=False, mcap=True))
+        )
         assert res.manifest["status"] == "ok"
         dirs.append(root / n)
     return dirs
@@ -147,7 +149,9 @@ def test_report_default_out_is_under_the_first_run(runs, tmp_path):
 def test_report_bad_input_exits_2(tmp_path):
     assert runner.invoke(app, ["report", str(tmp_path)]).exit_code == 2  # not a run directory
     nomcap = tmp_path / "nomcap"
-    execute(load("case1", ["duration=0.1"]), "openloop", out=nomcap, sinks=SinkOptions(rerun=False, mcap=False))
+    execute(
+        load("case1", ["duration=0.1"]), "openloop", RunOptions(out=nomcap, sinks=SinkOptions(rerun=False, mcap=False))
+    )
     result = runner.invoke(app, ["report", str(nomcap)])
     assert result.exit_code == 2 and "run.mcap" in result.output
     assert not (nomcap / "report").exists()
@@ -155,7 +159,7 @@ def test_report_bad_input_exits_2(tmp_path):
 
 def test_case2_report_uses_figs_10_to_13_and_its_claims(tmp_path):
     run = tmp_path / "c2"
-    execute(load("case2", ["duration=2"]), "openloop", out=run, sinks=SinkOptions(rerun=False, mcap=True))
+    execute(load("case2", ["duration=2"]), "openloop", RunOptions(out=run, sinks=SinkOptions(rerun=False, mcap=True)))
     res = build_report([run], out=tmp_path / "rep", html_too=False)
     for name in ("fig10_x.png", "fig11_y.png", "fig12_z.png", "fig13_xy.png", "fig18_error_3d.png"):
         assert (tmp_path / "rep" / name).read_bytes()[:8] == PNG_SIGNATURE
@@ -181,7 +185,7 @@ def test_paper_claims_are_the_papers_numbers():
 
 
 def test_claim_verdicts_on_synthetic_runs():
-    from auvctl.compare import RunRecord
+    from auvctl.report.comparison import RunRecord
 
     def rec(ctrl, st, status="ok", t_end=100.0, avg=1.0, e0=0.0):
         m = {

@@ -7,7 +7,10 @@ import json
 
 import pytest
 
-from auvctl import sweep as sw
+from auvctl.app import sweep
+from auvctl.app.executor import Executor, executor
+from auvctl.app.sweep import plan as sw
+from auvctl.app.sweep import stats
 from auvctl.scenario import load
 
 SETS = ["duration=3"]
@@ -27,7 +30,7 @@ def specs_for(nominal, seed=7, runs=6, **kw):
         nominal,
     )
     grid = [sw.GridSpec.parse("controllers.hsmc.k=1,2"), sw.GridSpec.parse("controllers.hsmc.lam=[1.0, 1.0],2")]
-    return sw.plan(nominal, runs, seed, vary, grid, **kw), vary, grid
+    return sw.plan_runs(nominal, runs, seed, vary, grid, **kw), vary, grid
 
 
 def test_plan_is_reproducible_and_bounded(nominal):
@@ -58,25 +61,26 @@ def test_bad_specs_are_reported(nominal):
 def test_local_sweep_equals_dask_sweep(nominal):
     distributed = pytest.importorskip("dask.distributed")
     specs, vary, grid = specs_for(nominal, runs=3)
-    local = sw.execute(nominal, "hsmc", specs, chunk_size=4)
+    with executor() as ex:
+        local = sweep.execute_runs(nominal, "hsmc", specs, ex, 4)
     with (
         distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cluster,
         distributed.Client(cluster) as client,
     ):
-        remote = sw.execute(nominal, "hsmc", specs, chunk_size=5, client=client)
-    assert remote.executor["executor"] == "dask"
-    assert local.rows == remote.rows
-    assert {r["status"] for r in local.rows} <= {"ok", "diverged"}
-    summary = sw.summarize(local.rows, grid, vary)
+        remote = sweep.execute_runs(nominal, "hsmc", specs, Executor("dask", 2, client), 5)
+    assert local == remote
+    assert {r["status"] for r in local} <= {"ok", "diverged"}
+    summary = stats.summarize(local, grid, vary)
     assert len(summary["groups"]) == 4
     assert summary["groups"][0]["metrics"]["x_final"]["n"] == summary["groups"][0]["counts"]["ok"]
 
 
 def test_invalid_draws_are_rows_not_crashes(nominal):
-    specs = sw.plan(
+    specs = sw.plan_runs(
         nominal, 4, 0, sw.resolve_vary([sw.VarySpec.parse("vehicle.m=150%")], nominal), distribution="normal"
     )
-    rows = sw.execute(nominal, "hsmc", specs, metrics="light").rows
+    with executor() as ex:
+        rows = sweep.execute_runs(nominal, "hsmc", specs, ex, 2, metrics="light")
     assert len(rows) == 4
     for r, s in zip(rows, specs):
         if s.drawn["vehicle.m"] <= 0:  # validation (m > 0) or the model (M positive definite) refuses

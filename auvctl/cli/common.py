@@ -17,12 +17,14 @@ def fail(message: str, code: int = 2) -> None:
 @contextmanager
 def user_errors():
     """Map bad-input exceptions to exit 2 with their message, never a traceback."""
-    from auvctl.manifest import OutputError
+    from auvctl.app.files import OutputError
+    from auvctl.app.manifest import ManifestError
+    from auvctl.app.recorded import CompareError
     from auvctl.scenario import ScenarioError
 
     try:
         yield
-    except (ScenarioError, OutputError) as exc:
+    except (ScenarioError, OutputError, ManifestError, CompareError) as exc:
         fail(str(exc), 2)
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)

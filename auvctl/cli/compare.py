@@ -25,8 +25,8 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    from auvctl.compare import format_row, table_data
     from auvctl.report.summary import STATUS_STYLE
+    from auvctl.report.table import format_row, table_data
 
     console = console or Console()
     data = table_data(comp)
@@ -113,16 +113,11 @@ def compare(
     Writes one run directory per controller, compare.rrd (overlay) and compare.json. Exit codes:
     0 when every run completed or diverged (divergence is a result), 2 invalid input, 1 a run failed.
     """
-    from auvctl.compare import (
-        CompareError,
-        is_run_dir,
-        load_recorded,
-        parse_controllers,
-        prepare_out,
-        run_controllers,
-        write_outputs,
-    )
-    from auvctl.runner import SinkOptions
+    from auvctl.app.compare import COMPARE_FILES, parse_controllers, run_controllers, write_outputs
+    from auvctl.app.files import output_dir, release
+    from auvctl.app.manifest import utc_stamp
+    from auvctl.app.recorded import CompareError, is_run_dir, load_recorded
+    from auvctl.app.run import SinkOptions
 
     dirs = [t for t in targets if is_run_dir(Path(t))]
     with user_errors():
@@ -140,8 +135,12 @@ def compare(
                 if len(dirs) < 2:
                     fail(f"{dirs[0]}: give at least two run directories to compare (or a scenario)", 2)
                 comp = load_recorded([Path(d) for d in dirs], band=band)
-                out_dir = prepare_out(out, f"{comp.scenario_name}-recorded", force=force)
-                write_outputs(comp, out_dir, overlay=not no_rerun)
+                name = f"compare-{comp.scenario_name}-recorded-{utc_stamp()}"
+                out_dir = output_dir(out, name, None, force, "comparison", COMPARE_FILES)
+                try:
+                    write_outputs(comp, out_dir, overlay=not no_rerun)
+                finally:
+                    release(out_dir)
             else:
                 if len(targets) != 1:
                     missing = [t for t in targets if not Path(t).is_dir()]

@@ -35,7 +35,7 @@ def report(
     For case1/case2 (and -quv) the paper's claimed settling times, overshoots and error ratios are
     set beside the measured ones. Exit codes: 0 written, 2 invalid input (or the report exists).
     """
-    from auvctl.compare import CompareError
+    from auvctl.app.recorded import CompareError
     from auvctl.report.build import build_report
 
     with user_errors():

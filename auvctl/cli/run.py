@@ -56,20 +56,15 @@ def run(
 
     Exit codes: 0 ok, 2 invalid input, 3 diverged, 130 interrupted, 1 internal error.
     """
-    from auvctl.runner import SinkOptions, execute
+    from auvctl.app.run import RunOptions, SinkOptions, execute
     from auvctl.scenario import load
 
     with user_errors():
         loaded = load(scenario, set_ or [])
-        result = execute(
-            loaded,
-            controller,
-            out=out,
-            force=force,
-            sinks=SinkOptions(rerun=not no_rerun, mcap=not no_mcap, log_every=log_every, live=live),
-            metrics_band=band,
-            engine=engine,
-        )
+        sinks = SinkOptions(rerun=not no_rerun, mcap=not no_mcap, log_every=log_every, live=live)
+        result = execute(loaded, controller, RunOptions(out=out, force=force, sinks=sinks, band=band, engine=engine))
+    for notice in result.notices:
+        typer.echo(notice, err=True)
     if as_json:
         typer.echo(json.dumps(result.manifest, indent=2))
     else:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 from typing import Annotated
 
@@ -53,7 +51,9 @@ def sweep(
     force: Annotated[
         bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
     ] = False,
-    chunk_size: Annotated[int, typer.Option("--chunk-size", min=1, help="runs per batch (and per Dask task)")] = 50,
+    chunk_size: Annotated[
+        int | None, typer.Option("--chunk-size", min=1, help="runs per batch and per Dask task (default: automatic)")
+    ] = None,
     threads: Annotated[
         int | None, typer.Option("--threads", min=1, help="threads of a local batch (default: all CPUs)")
     ] = None,
@@ -84,15 +84,11 @@ def sweep(
     """
     from rich.console import Console
 
-    from auvctl import sweep as sw
-    from auvctl.manifest import make_run_dir, software, utc_iso, utc_stamp, write_json_atomic
+    from auvctl.app.sweep import SweepOptions, run_sweep
+    from auvctl.app.sweep.files import dumps
     from auvctl.scenario import load
 
     console = Console(stderr=as_json)
-    if metrics not in ("full", "light"):
-        fail(f"--metrics must be full or light, got {metrics!r}")
-    if dask and workers:
-        fail("give --dask ADDRESS or --workers N, not both")
     if noise_seed not in ("scenario", "random"):
         try:
             noise_seed_v: str | int = int(noise_seed)
@@ -100,19 +96,6 @@ def sweep(
             fail(f"--noise-seed must be scenario, random or an integer, got {noise_seed!r}")
     else:
         noise_seed_v = noise_seed
-    with user_errors():
-        loaded = load(scenario, set_ or [])
-        nominal = loaded.scenario.model_dump(mode="json")
-        vary_specs = sw.resolve_vary([sw.VarySpec.parse(v) for v in vary or []], nominal)
-        grid_specs = [sw.GridSpec.parse(g) for g in grid or []]
-        specs = sw.plan(nominal, runs, seed, vary_specs, grid_specs, distribution, noise_seed_v)
-        # the nominal scenario must build for this controller (else nothing can run)
-        from auvctl.runner import build
-
-        build(loaded.scenario, controller, loaded.file)
-        name = loaded.scenario.name
-        run_dir = make_run_dir(out, f"sweep-{name}-{controller}-{utc_stamp()}", force=force)
-
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -122,88 +105,31 @@ def sweep(
         TimeRemainingColumn,
     )
 
-    started = utc_iso()
-    t0 = time.perf_counter()
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        transient=False,
-    ) as bar:
-        task = bar.add_task(f"{name} x {controller}", total=len(specs))
-        with user_errors():
-            result = sw.execute(
-                nominal,
-                controller,
-                specs,
-                chunk_size=chunk_size,
-                metrics=metrics,
-                band=band,
-                threads=threads,
-                dask_address=dask,
-                workers=workers,
-                progress=lambda k: bar.advance(task, k),
-            )
-    wall = time.perf_counter() - t0
-    summary = sw.summarize(result.rows, grid_specs, vary_specs)
-    sw.write_csv(run_dir / "runs.csv", result.rows, grid_specs, vary_specs)
-    (run_dir / "summary.json").write_text(sw.dumps(summary) + "\n", encoding="utf-8")
-    files = ["runs.csv", "summary.json"]
-    if not no_plot:
-        sw.plot(run_dir / "hist.png", result.rows, f"{name} x {controller}: final |error|, {len(specs)} runs")
-        files.append("hist.png")
-    manifest = {
-        "kind": "sweep",
-        "command": sys.argv,
-        "scenario": name,
-        "scenario_file": str(loaded.file) if loaded.file else None,
-        "overrides": list(loaded.overrides),
-        "controller": controller,
-        "runs_per_grid_point": runs,
-        "runs_total": len(specs),
-        "seed": seed,
-        "distribution": distribution,
-        "noise_seed": noise_seed_v,
-        "vary": [
-            {
-                "spec": v.text(),
-                "path": v.path,
-                "spread": v.spread,
-                "relative": v.relative,
-                "nominal": v.nominal,
-                "half_width": v.half_width,
-            }
-            for v in vary_specs
-        ],
-        "grid": [{"spec": g.text(), "path": g.path, "values": list(g.values)} for g in grid_specs],
-        "metrics": metrics,
-        "band": band,
-        "engine": "compiled",
-        "executor": result.executor,
-        "counts": {s: sum(1 for r in result.rows if r["status"] == s) for s in sw.STATUSES},
-        "nominal_scenario": nominal,
-        "software": software() | _dask_version(result.executor),
-        "started_utc": started,
-        "finished_utc": utc_iso(),
-        "wall_time_s": round(wall, 4),
-        "files": [*files, "sweep.json"],
-    }
-    write_json_atomic(run_dir / "sweep.json", sw.json_safe(manifest))
+    with user_errors():
+        loaded = load(scenario, set_ or [])
+        options = SweepOptions(
+            runs=runs, seed=seed, vary=tuple(vary or ()), grid=tuple(grid or ()), distribution=distribution,
+            noise_seed=noise_seed_v, metrics=metrics, band=band, chunk_size=chunk_size, threads=threads,
+            workers=workers, dask=dask, plot=not no_plot, out=out, force=force,
+        )  # fmt: skip
+        with Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            TimeRemainingColumn(),
+            console=console,
+            transient=False,
+        ) as bar:
+            task = bar.add_task(f"{loaded.scenario.name} x {controller}", total=options.runs)
+            outcome = run_sweep(loaded, controller, options, progress=lambda k: bar.advance(task, k))
     if as_json:
-        typer.echo(sw.dumps(summary))
-        return
-    _print_summary(console, summary, run_dir, wall, len(specs))
-
-
-def _dask_version(executor: dict) -> dict:
-    if executor.get("executor") != "dask":
-        return {}
-    from importlib.metadata import version
-
-    return {"dask": version("dask"), "distributed": version("distributed")}
+        typer.echo(dumps(outcome.summary))
+    else:
+        _print_summary(console, outcome.summary, outcome.out_dir, outcome.wall_time_s, len(outcome.rows))
+        if outcome.status != "ok":
+            console.print(f"sweep {outcome.status}: {outcome.manifest.get('message', '')}")
+    raise typer.Exit(outcome.exit_code)
 
 
 def _print_summary(console, summary: dict, run_dir: Path, wall: float, n: int) -> None:

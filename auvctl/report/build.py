@@ -26,15 +26,20 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from auvctl.compare import Comparison, RunRecord, format_row, load_recorded, lookup, table_data
-from auvctl.manifest import software, utc_iso, write_json_atomic
+from auvctl.app.files import output_dir, release, write_json_atomic
+from auvctl.app.manifest import software, utc_iso
+from auvctl.app.recorded import load_recorded
 from auvctl.report import figures as F
+from auvctl.report.comparison import Comparison, RunRecord
 from auvctl.report.paper import BAND_SENTENCE, PAPER_BAND, UNQUANTIFIABLE, Claim, case_of, claims_for
+from auvctl.report.table import format_row, lookup, table_data
 
 # A measured figure "agrees" with an approximate claim when within this fraction of the claimed value.
 AGREE_TOL = 0.20
 
 REPORT_FILES = ("report.md", "report.html", "report.json")
+# every figure a report may draw (what --force removes with the report's files)
+_FIGURE_NAMES = tuple(sorted({spec.name for case in (None, 1, 2) for spec in F.plan(case)}))
 
 
 @dataclass
@@ -53,10 +58,8 @@ class ReportResult:
 
 def prepare_out(out: Path | None, first_run: Path, force: bool = False) -> Path:
     """The report directory (see module docstring); raises OutputError (exit 2)."""
-    from auvctl.manifest import prepare_output_dir
-
     out = Path(out) if out is not None else Path(first_run) / "report"
-    return prepare_output_dir(out, force, what="report")
+    return output_dir(out, out.name, force=force, what="report", owned=(*REPORT_FILES, *_FIGURE_NAMES))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -396,6 +399,13 @@ def build_report(
     run_dirs = [Path(d) for d in run_dirs]
     comp = load_recorded(run_dirs, band=band)  # reads run.mcap; raises CompareError on bad input
     out_dir = prepare_out(out, run_dirs[0], force=force)
+    try:
+        return _write_report(comp, out_dir, band, html_too)
+    finally:
+        release(out_dir)
+
+
+def _write_report(comp: Comparison, out_dir: Path, band: float, html_too: bool) -> ReportResult:
 
     scen = comp.scenario_name
     case = case_of(scen)

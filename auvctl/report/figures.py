@@ -120,7 +120,7 @@ class Series:
 
 
 def _finite_end(s: Series) -> int:
-    from auvctl.compare import finite_prefix
+    from auvctl.report.comparison import finite_prefix
 
     return finite_prefix(s.traj)
 

@@ -112,6 +112,12 @@ class Limits(Strict):
     max_position: FiniteFloat = Field(1e4, gt=0, description="[m] |x|, |y|, |z| beyond this: diverged")
     max_velocity: FiniteFloat = Field(1e3, gt=0, description="[m/s, rad/s] |u|..|r| beyond this: diverged")
     max_steps: int = Field(DEFAULT_MAX_STEPS, gt=0, description="duration / dt may not exceed this")
+    max_memory_mb: FiniteFloat = Field(
+        4096.0, gt=0, description="[MB] a run that would hold more in memory is refused before it starts"
+    )
+    max_disk_mb: FiniteFloat = Field(
+        4096.0, gt=0, description="[MB] a run whose log files would take more is refused before it starts"
+    )
 
 
 class Actuator(Strict):

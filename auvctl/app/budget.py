@@ -1,0 +1,86 @@
+"""A run's memory and disk, estimated before it starts, against the budget the user set.
+
+A run streams its samples block by block to the sinks and keeps, for its metrics, the arrays
+they need (:data:`KEPT`): memory grows with the samples, and so do the log files. Before a run
+starts, :func:`estimate` computes both from the number of samples, the logging options and the
+controller's diagnostics, and :func:`check` refuses (exit 2) a run that would exceed
+``limits.max_memory_mb`` or ``limits.max_disk_mb``, with the numbers and what to change.
+
+The bytes per logged sample of each file were measured on case 1 (10,001 samples, HSMC) and are
+upper bounds of what the sinks write (the JSON text of MCAP varies with the numbers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from auvctl.sim.trajectory import COLUMNS
+
+# What a run keeps per sample for its metrics: t and the arrays of KEPT (the rest is written and let go).
+KEPT = ("eta", "nu", "ref", "error", "tau_cmd", "tau_act", "tau_dist", "tau")
+BYTES_KEPT = 8 * (1 + sum(len(COLUMNS[name]) for name in KEPT))
+
+# One block being computed: inputs (30 columns) and records (16 + diagnostics), float64.
+BLOCK_OVERHEAD_COLUMNS = 30 + 16
+
+# Measured file sizes per logged sample (case 1, HSMC, every step logged), with margin.
+BYTES_PER_SAMPLE = {"mcap": 700, "rrd": 1300}
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What a run will hold in memory and write to disk, in bytes."""
+
+    samples: int
+    memory: int
+    disk: int
+    disk_by_file: dict[str, int]
+
+
+def estimate(samples: int, info_columns: int, block_size: int, files: dict[str, int]) -> Estimate:
+    """Memory and disk of a run of ``samples`` samples.
+
+    Parameters
+    ----------
+    samples : int
+        Samples of the run (steps + 1).
+    info_columns : int
+        Columns of the controller's diagnostics.
+    block_size : int
+        Samples per block.
+    files : dict of str to int
+        Each log file written (``"mcap"``, ``"rrd"``) and its ``log_every``.
+
+    Returns
+    -------
+    Estimate
+    """
+    block = 8 * min(block_size, samples) * (BLOCK_OVERHEAD_COLUMNS + info_columns)
+    memory = samples * (BYTES_KEPT + 8 * info_columns) + 2 * block
+    by_file = {name: -(-samples // every) * BYTES_PER_SAMPLE[name] for name, every in files.items()}
+    return Estimate(samples, memory, sum(by_file.values()), by_file)
+
+
+def _mb(n: int) -> str:
+    return f"{n / 2**20:,.0f} MB" if n >= 2**20 else f"{n / 2**10:,.0f} kB"
+
+
+def check(est: Estimate, max_memory_mb: float, max_disk_mb: float) -> list[str]:
+    """The reasons ``est`` is over budget (empty when it fits), each naming the limit to raise."""
+    problems = []
+    if est.memory > max_memory_mb * 2**20:
+        problems.append(
+            f"the run would hold about {_mb(est.memory)} in memory ({est.samples:,} samples), more than "
+            f"limits.max_memory_mb = {max_memory_mb:g}: shorten the run, raise dt, or raise limits.max_memory_mb"
+        )
+    if est.disk > max_disk_mb * 2**20:
+        files = ", ".join(f"{name} {_mb(n)}" for name, n in est.disk_by_file.items())
+        problems.append(
+            f"the log files would take about {_mb(est.disk)} ({files}), more than limits.max_disk_mb = "
+            f"{max_disk_mb:g}: log every N-th step (--log-every N), drop a file (--no-rerun, --no-mcap), or raise "
+            "limits.max_disk_mb"
+        )
+    return problems
+
+
+__all__ = ["BYTES_KEPT", "BYTES_PER_SAMPLE", "KEPT", "Estimate", "check", "estimate"]

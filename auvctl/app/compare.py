@@ -1,0 +1,175 @@
+"""``compare``: several controllers on one scenario, or runs already recorded, side by side.
+
+Two ways in, one result (:class:`~auvctl.report.comparison.Comparison`):
+
+- :func:`run_controllers` runs each controller on the same loaded scenario, each into its own run
+  directory ``DIR/<controller>/`` (:func:`auvctl.app.run.execute`), and takes the metrics from the
+  in-memory trajectory;
+- :func:`auvctl.app.recorded.load_recorded` reads run directories written earlier and recomputes
+  the metrics from each ``run.mcap``.
+
+:func:`write_outputs` writes ``compare.json`` (:func:`comparison_json`, with the table of
+:mod:`auvctl.report.table`) and the overlay ``compare.rrd``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from auvctl.app.files import output_dir, release, write_json_atomic
+from auvctl.app.manifest import software, utc_iso, utc_stamp
+from auvctl.app.plan import build
+from auvctl.app.recorded import CompareError
+from auvctl.app.run import Keep, RunOptions, SinkOptions, execute
+from auvctl.report.comparison import Comparison, add_warnings, make_record
+from auvctl.report.table import table_data
+from auvctl.scenario import ScenarioError
+from auvctl.vocab import Engine
+
+# Every name a comparison directory may hold besides its runs' directories (what --force removes).
+COMPARE_FILES = ("compare.json", "compare.rrd")
+
+
+def default_controllers(scenario) -> list[str]:
+    """The controllers a scenario configures, without ``openloop`` unless it is the only one."""
+    names = list(scenario.controllers)
+    closed = [n for n in names if n != "openloop"]
+    return closed or names
+
+
+def parse_controllers(text: str | None) -> list[str] | None:
+    """``"a,b"`` -> ``["a", "b"]`` (order kept, duplicates refused); None stays None."""
+    if text is None:
+        return None
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise CompareError("--controllers: give at least one controller name, e.g. --controllers backstepping,hsmc")
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise CompareError(f"--controllers: {', '.join(dup)} given more than once")
+    return names
+
+
+def run_controllers(
+    loaded,
+    controllers: Sequence[str] | None = None,
+    out: Path | None = None,
+    band: float = 0.02,
+    force: bool = False,
+    sinks: SinkOptions | None = None,
+    overlay: bool = True,
+    engine: Engine = Engine.AUTO,
+) -> tuple[Comparison, Path]:
+    """Run each controller on ``loaded`` into ``out/<controller>/``; write the overlay and compare.json.
+
+    ``controllers`` None: :func:`default_controllers`; a controller among those defaults whose
+    preconditions fail for this scenario is skipped (recorded in ``skipped``, with the reason);
+    one named explicitly that cannot run is bad input (:class:`ScenarioError`, exit 2), found
+    before anything is written.
+    """
+    sc = loaded.scenario
+    explicit = controllers is not None
+    names = list(controllers) if explicit else default_controllers(sc)
+    if not names:
+        raise CompareError(
+            f"scenario `{sc.name}` configures no controllers ([controllers.<name>] tables); "
+            "name them with --controllers, e.g. --controllers backstepping,hsmc"
+        )
+    skipped: list[dict[str, str]] = []
+    runnable = []
+    for name in names:  # validate all before writing anything
+        try:
+            build(sc, name, loaded.file, loaded.text)
+        except ScenarioError as exc:
+            if explicit:
+                raise
+            skipped.append({"controller": name, "reason": str(exc)})
+            continue
+        runnable.append(name)
+    if not runnable:
+        raise CompareError(
+            f"none of the controllers of scenario `{sc.name}` can run it: "
+            + "; ".join(f"{s['controller']}: {s['reason']}" for s in skipped)
+        )
+    out_dir = output_dir(out, f"compare-{sc.name}-{utc_stamp()}", None, force, "comparison", COMPARE_FILES)
+    opts = sinks or SinkOptions()
+    records = []
+    try:
+        for name in runnable:
+            res = execute(loaded, name, RunOptions(out=out_dir / name, force=force, sinks=opts, band=band,
+                                                   engine=engine, keep=Keep.ALL))  # fmt: skip
+            m = res.manifest
+            records.append(
+                make_record(
+                    name,
+                    name,
+                    sc.name,
+                    m["status"],
+                    m["message"],
+                    res.run_dir,
+                    res.trajectory,
+                    band,
+                    sc.actuated,
+                    sc.duration,
+                    "memory",
+                    m["scenario"],
+                )
+            )
+        comp = Comparison(records, band, sc.name, skipped=skipped)
+        for s in skipped:
+            comp.warnings.append(f"skipped {s['controller']}: {s['reason']}")
+        add_warnings(comp)
+        write_outputs(comp, out_dir, overlay=overlay and opts.rerun)
+    finally:
+        release(out_dir)
+    return comp, out_dir
+
+
+def comparison_json(comp: Comparison, out_dir: Path | None = None, files: dict | None = None) -> dict[str, Any]:
+    return {
+        "kind": "auvctl.compare",
+        "created_utc": utc_iso(),
+        "scenario": comp.scenario_name,
+        "scenarios": sorted({r.scenario_name for r in comp.runs}),
+        "band": comp.band,
+        "out_dir": str(out_dir) if out_dir else None,
+        "exit_code": comp.exit_code,
+        "warnings": list(comp.warnings),
+        "skipped": list(comp.skipped),
+        "runs": [r.summary() for r in comp.runs],
+        "table": table_data(comp),
+        "files": files or {},
+        "software": software(),
+    }
+
+
+def write_outputs(comp: Comparison, out_dir: Path, overlay: bool = True) -> dict[str, Any]:
+    """Write ``compare.rrd`` (when ``overlay``) and ``compare.json`` into ``out_dir``."""
+    files: dict[str, Any] = {}
+    if overlay:
+        trajs = [(r.label, r.trajectory) for r in comp.runs if r.trajectory is not None and len(r.trajectory.t)]
+        if trajs:
+            from auvctl.sinks.overlay import write_overlay  # imports rerun: only when an overlay is written
+
+            try:
+                write_overlay(out_dir / "compare.rrd", trajs)
+                files["compare.rrd"] = {"path": "compare.rrd", "bytes": (out_dir / "compare.rrd").stat().st_size}
+            except OSError as exc:  # a full disk: the comparison itself still stands
+                comp.warnings.append(f"compare.rrd not written: {exc.strerror or exc}")
+    data = comparison_json(comp, out_dir, files)
+    write_json_atomic(out_dir / "compare.json", data)
+    data["files"]["compare.json"] = {"path": "compare.json"}
+    return data
+
+
+__all__ = [
+    "COMPARE_FILES",
+    "CompareError",
+    "comparison_json",
+    "default_controllers",
+    "parse_controllers",
+    "run_controllers",
+    "write_outputs",
+]

@@ -1,0 +1,89 @@
+"""The manifests commands leave (``run.json``, ``compare.json``, ``sweep.json``, ``tune.json``).
+
+A manifest is written atomically (:func:`~auvctl.app.files.write_json_atomic`) when a command
+starts, with status ``running``, and again when it ends, however it ends: :class:`Manifest`
+makes the last write from a ``finally`` block, so no path out of a command leaves ``running``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+from datetime import UTC, datetime
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+from auvctl.app.files import write_json_atomic
+
+_PACKAGES = ("numpy", "scipy", "pydantic", "typer", "rerun-sdk", "mcap", "numba")
+
+
+class ManifestError(ValueError):
+    """A manifest that is not one of ours (unreadable, not JSON, not a table)."""
+
+    exit_code = 2
+
+
+def software() -> dict[str, str]:
+    """Versions of auvctl, Python and the packages a run depends on."""
+    from auvctl import __version__
+
+    out = {"auvctl": __version__, "python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def utc_stamp(now: datetime | None = None) -> str:
+    """The time as used in directory names, e.g. ``20261214T010203Z``."""
+    return (now or datetime.now(UTC)).strftime("%Y%m%dT%H%M%SZ")
+
+
+def utc_iso(now: datetime | None = None) -> str:
+    """The time in ISO 8601 with milliseconds, UTC."""
+    return (now or datetime.now(UTC)).isoformat(timespec="milliseconds")
+
+
+def read_manifest(directory: Path, name: str = "run.json") -> dict[str, Any]:
+    """The manifest ``name`` of a directory, as a dict.
+
+    Raises
+    ------
+    ManifestError
+        Missing, unreadable, not JSON, or not a JSON object (the message names the file).
+    """
+    path = Path(directory) / name
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except FileNotFoundError:
+        raise ManifestError(f"{path}: no such file (not a directory auvctl wrote)") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ManifestError(f"{path}: not a manifest auvctl can read ({exc})") from None
+    if not isinstance(data, dict):
+        raise ManifestError(f"{path}: not a manifest auvctl wrote (a JSON {type(data).__name__}, not an object)")
+    return data
+
+
+class Manifest:
+    """A manifest file kept current: :meth:`write` at the start, :meth:`update` as the command goes."""
+
+    def __init__(self, path: Path, data: dict[str, Any]):
+        self.path = Path(path)
+        self.data = data
+
+    def write(self) -> None:
+        """Write the manifest as it is now (atomically)."""
+        write_json_atomic(self.path, self.data)
+
+    def update(self, **fields: Any) -> None:
+        """Set fields and write."""
+        self.data.update(fields)
+        self.write()
+
+
+__all__ = ["Manifest", "ManifestError", "read_manifest", "software", "utc_iso", "utc_stamp"]

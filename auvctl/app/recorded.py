@@ -1,0 +1,156 @@
+"""Run directories written earlier, read back: the status from run.json, the samples from run.mcap.
+
+Metrics are **recomputed** from each ``run.mcap`` (``run.json``'s metrics are not trusted: they
+may come from another version or another band).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvctl.app.manifest import ManifestError, read_manifest
+from auvctl.report.comparison import Comparison, RunRecord, add_warnings, make_record, unique_labels
+
+
+class CompareError(ValueError):
+    """Bad input to a comparison or a report (exit 2)."""
+
+    exit_code = 2
+
+
+def is_run_dir(path: Path) -> bool:
+    return Path(path).is_dir() and (Path(path) / "run.json").is_file()
+
+
+def trajectory_from_mcap(data: dict[str, Any]):
+    """A :class:`~auvctl.sim.trajectory.Trajectory` from :func:`auvctl.sinks.readers.read_mcap`'s dict.
+
+    Arrays the MCAP does not hold (``ref_dot``, ``ref_ddot``; ``nu`` if absent) are NaN; a file
+    without the actuator output (one written before actuators existed) has ``tau_act = tau_cmd``
+    and no current.
+    """
+    from auvctl.sim.trajectory import Trajectory
+
+    t = np.asarray(data["t"], dtype=float)
+    n = t.size
+
+    def arr(name):
+        a = data.get(name)
+        if a is None:
+            return np.full((n, 4), np.nan)
+        return np.asarray(a, dtype=float).reshape(n, 4)
+
+    status = data.get("status")
+    if isinstance(status, dict):
+        status, message = status.get("status", "unknown"), status.get("message", "")
+    else:
+        message = data.get("message", "")
+    info = data.get("info") or {}
+    info = {k: np.asarray(v, dtype=float).reshape(n, -1) for k, v in info.items() if np.size(v) and np.shape(v)[0] == n}
+    tau_cmd = arr("tau_cmd")
+    tau_act = arr("tau_act") if data.get("tau_act") is not None else tau_cmd
+    current = (
+        np.asarray(data["current"], dtype=float).reshape(n, 2) if data.get("current") is not None else np.zeros((n, 2))
+    )
+    return Trajectory(
+        start=0,
+        t=t,
+        eta=arr("eta"),
+        nu=arr("nu"),
+        ref=arr("ref"),
+        ref_dot=arr("ref_dot"),
+        ref_ddot=arr("ref_ddot"),
+        error=arr("error"),
+        tau_cmd=tau_cmd,
+        tau_act=tau_act,
+        tau_dist=arr("tau_dist"),
+        tau=arr("tau"),
+        current=current,
+        info=info,
+        status=str(status or "unknown"),
+        t_end=float(t[-1]) if n else 0.0,
+        message=str(message or ""),
+    )
+
+
+def load_run(run_dir: Path, band: float = 0.02, label: str | None = None) -> RunRecord:
+    """One recorded run: status from run.json, arrays and metrics from run.mcap."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
+    try:
+        manifest = read_manifest(run_dir)
+    except ManifestError as exc:
+        raise CompareError(str(exc)) from None
+    mcap_path = run_dir / "run.mcap"
+    if not mcap_path.is_file():
+        raise CompareError(f"{run_dir}: no run.mcap (metrics are recomputed from it; was the run made with --no-mcap?)")
+    from auvctl.sinks.readers import read_mcap
+
+    try:
+        data = read_mcap(mcap_path)
+    except Exception as exc:
+        raise CompareError(f"{mcap_path}: cannot read it ({type(exc).__name__}: {exc})") from None
+    traj = trajectory_from_mcap(data)
+    if len(traj.t) == 0:
+        raise CompareError(f"{mcap_path}: holds no samples")
+    sc = manifest.get("scenario") or {}
+    ctrl = (manifest.get("controller") or {}).get("name", "?")
+    actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or _meta_actuated(data)
+    log_every = _meta(data).get("log_every")
+    rec = make_record(
+        label or ctrl,
+        ctrl,
+        sc.get("name", "?"),
+        manifest.get("status", "unknown"),
+        manifest.get("message", ""),
+        run_dir,
+        traj,
+        band,
+        actuated,
+        sc.get("duration"),
+        "run.mcap",
+        sc or None,
+    )
+    if log_every not in (None, 1, "1"):
+        rec.message = (
+            rec.message + "; " if rec.message else ""
+        ) + f"run.mcap logged every {log_every} steps: metrics from the logged samples"
+    return rec
+
+
+def _meta(data) -> dict:
+    md = data.get("metadata") or {}
+    run = md.get("run") if isinstance(md, dict) else None
+    return run if isinstance(run, dict) else {}
+
+
+def _meta_actuated(data) -> list[str]:
+    act = _meta(data).get("actuated")
+    if isinstance(act, str):
+        import json
+
+        try:
+            act = json.loads(act)
+        except ValueError:
+            act = [a.strip() for a in act.split(",") if a.strip()]
+    return list(act or ())
+
+
+def load_recorded(run_dirs: Sequence[Path], band: float = 0.02) -> Comparison:
+    """Recorded runs, metrics recomputed from their run.mcap (see module docstring)."""
+    if not run_dirs:
+        raise CompareError("no run directories given")
+    records = [load_run(Path(d), band) for d in run_dirs]
+    for r, lab in zip(records, unique_labels([r.controller for r in records])):
+        r.label = lab
+    comp = Comparison(records, band, records[0].scenario_name)
+    add_warnings(comp)
+    return comp
+
+
+__all__ = ["CompareError", "is_run_dir", "load_recorded", "load_run", "trajectory_from_mcap"]

@@ -1,0 +1,401 @@
+"""One run, from a scenario to a run directory: plan, simulate, log, measure, record.
+
+:func:`execute` checks everything that can be checked before writing anything (the scenario,
+the gains, the controller's preconditions, the law's compilation, the run's memory and disk
+against the budget): bad input is a :class:`~auvctl.scenario.ScenarioError` (exit 2) and no
+directory is made. Then it claims a run directory of its own, writes ``run.json`` with status
+``running``, streams the run block by block into the sinks, and ends with the manifest's
+final write, whatever happened:
+
+==============  ==========  =====================================================================
+status          exit code   when
+==============  ==========  =====================================================================
+``ok``          0           the run reached its horizon and every file was written
+``diverged``    3           the state or the command left the limits, at any sample (t = 0 too)
+``interrupted`` 130         SIGINT or SIGTERM (acted on between blocks: the files hold every sample
+                            computed)
+``error``       1           anything else (a law that raised, a full disk, a failing sink, a
+                            failing metric, MemoryError...): ``traceback.txt``, or the traceback in
+                            the manifest when no file can be written
+==============  ==========  =====================================================================
+
+The manifest's first write reserves room for the last one, so even on a full disk the final
+status is recorded (in place, when the atomic rename has no room).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import traceback
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvctl.app import budget
+from auvctl.app.files import OutputError, disk_full, output_dir, release
+from auvctl.app.manifest import Manifest, software, utc_iso, utc_stamp
+from auvctl.app.plan import Plan, build
+from auvctl.app.signals import Interrupted, Signals
+from auvctl.scenario import Loaded, ScenarioError
+from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
+from auvctl.vocab import EXIT_CODES, Engine, Status
+
+# Every name a run directory may hold (what --force removes: no file of an earlier run survives).
+RUN_FILES = ("run.json", "run.rrd", "run.mcap", "traceback.txt")
+MANIFEST_RESERVE = 64 * 1024  # bytes the first run.json reserves for its final version
+
+
+class Keep(StrEnum):
+    """What a finished run keeps in memory: the arrays its metrics need, or every array."""
+
+    METRICS = "metrics"
+    ALL = "all"
+
+
+@dataclass(frozen=True)
+class SinkOptions:
+    """Which log files a run writes, and how."""
+
+    rerun: bool = True
+    mcap: bool = True
+    log_every: int = 1
+    live: bool = False
+
+    def files(self) -> dict[str, int]:
+        """Log file kind -> log_every, for the files written."""
+        return {k: self.log_every for k, on in (("rrd", self.rerun), ("mcap", self.mcap)) if on}
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How :func:`execute` runs: where to, which files, which engine, the settling band."""
+
+    out: Path | None = None
+    force: bool = False
+    sinks: SinkOptions = field(default_factory=SinkOptions)
+    band: float = 0.02
+    engine: Engine = Engine.AUTO
+    root: Path | None = None  # where run directories go without --out (./logs)
+    keep: Keep = Keep.METRICS
+
+
+@dataclass
+class RunResult:
+    """A finished run: its directory, its manifest, its samples and how it ended."""
+
+    run_dir: Path | None
+    manifest: dict[str, Any]
+    trajectory: Trajectory | None
+    status: Status
+    notices: list[str] = field(default_factory=list)
+
+    @property
+    def exit_code(self) -> int:
+        """The process exit code for this run (see the module docstring)."""
+        return EXIT_CODES[self.status]
+
+
+def make_simulation(engine: Engine | str, plan: Plan) -> Any:
+    """The simulation of ``plan`` with its law where ``engine`` says (compiled, or loaded from
+    numba's cache); a law that cannot run so is bad input (exit 2)."""
+    from auvctl.sim import Simulation
+    from auvctl.sim.compiled import LawError
+
+    try:
+        engine = Engine(engine)
+    except ValueError:
+        allowed = ", ".join(e.value for e in Engine)
+        raise ScenarioError(f"unknown engine {engine!r}; allowed: {allowed}", field="--engine") from None
+    try:
+        return Simulation(plan.spec, engine)
+    except LawError as exc:
+        raise ScenarioError(str(exc), field="--engine") from None
+
+
+def prepare(loaded: Loaded, controller_name: str, options: RunOptions) -> tuple[Plan, Any]:
+    """Everything that can fail before a run writes: plan, compiled law, budget (ScenarioError)."""
+    plan = build(loaded.scenario, controller_name, loaded.file, loaded.text)
+    sim = make_simulation(options.engine, plan)
+    lim = loaded.scenario.limits
+    est = budget.estimate(plan.spec.samples, sim.spec.controller.info_width(), sim.block_size, options.sinks.files())
+    problems = budget.check(est, lim.max_memory_mb, lim.max_disk_mb)
+    if problems:
+        raise ScenarioError("; ".join(problems), file=loaded.file, field="limits")
+    return plan, sim
+
+
+def model_facts(plan: Plan) -> dict[str, Any]:
+    """What the manifest records of the model: M as used, and whether it is symmetric."""
+    M = plan.vehicle.M
+    asym = plan.vehicle.asymmetry
+    facts: dict[str, Any] = {
+        "M": M.tolist(),
+        "M_symmetric": asym == 0.0,
+        "M_asymmetry": asym,
+        "M_condition_number": float(np.linalg.cond(M)),
+    }
+    if asym:
+        facts["note"] = (
+            f"M of Eq. (3) as printed is not symmetric (max |M - M^T| = {asym:.3g}); it is used as "
+            "printed, not symmetrised (docs/reading.md)"
+        )
+    return facts
+
+
+def _make_sinks(run_dir: Path, opts: SinkOptions) -> list[Any]:
+    sinks: list[Any] = []
+    if opts.rerun:
+        from auvctl.sinks.rerun_sink import RerunSink
+
+        sinks.append(RerunSink(run_dir / "run.rrd", log_every=opts.log_every, live=opts.live))
+    if opts.mcap:
+        from auvctl.sinks.mcap_sink import McapSink
+
+        sinks.append(McapSink(run_dir / "run.mcap", log_every=opts.log_every))
+    return sinks
+
+
+def _kept(blk: Block, keep: Keep) -> Block:
+    """The part of a block the run holds on to once the sinks have it (compact copies)."""
+    if keep is Keep.ALL:
+        return blk
+    arrays = {name: np.array(getattr(blk, name)) for name in ("t", *COLUMNS) if name in budget.KEPT or name == "t"}
+    empty = np.zeros((len(blk), 0))
+    rest = {name: empty for name in COLUMNS if name not in arrays}
+    return Block(start=blk.start, info={}, **arrays, **rest)
+
+
+@dataclass
+class _Outcome:
+    status: Status = Status.ERROR
+    message: str = ""
+    blocks: list[Block] = field(default_factory=list)
+    sink_errors: list[str] = field(default_factory=list)
+    traceback: str = ""
+
+
+def execute(loaded: Loaded, controller_name: str, options: RunOptions | None = None) -> RunResult:
+    """Run one scenario with one controller into a run directory (see the module docstring).
+
+    Parameters
+    ----------
+    loaded : Loaded
+        The validated scenario, with its file and overrides.
+    controller_name : str
+        A registered controller.
+    options : RunOptions, optional
+
+    Returns
+    -------
+    RunResult
+
+    Raises
+    ------
+    ScenarioError, OutputError
+        Bad input or an unusable output directory (exit 2); nothing is written then.
+    """
+    options = options or RunOptions()
+    t0 = time.perf_counter()
+    plan, sim = prepare(loaded, controller_name, options)
+    sc = plan.scenario
+    run_dir = output_dir(options.out, f"{sc.name}-{controller_name}-{utc_stamp()}", options.root, options.force,
+                         "run", RUN_FILES)  # fmt: skip
+    manifest = Manifest(run_dir / "run.json", _initial_manifest(loaded, plan, sim, run_dir.name))
+    out = _Outcome()
+    notices = [sim.notice] if sim.notice else []
+    try:
+        with Signals() as signals:
+            sinks: list[Any] = []
+            try:
+                manifest.write()
+                _reserve(manifest.path)
+                sinks = _make_sinks(run_dir, options.sinks)
+                meta = _meta(manifest.data, plan, sim)
+                for s in sinks:
+                    s.open(meta)
+                signals.check()
+                for blk in sim.blocks():
+                    for s in sinks:
+                        s.write(blk)
+                    out.blocks.append(_kept(blk, options.keep))
+                    signals.check()
+                out.status, out.message = sim.status, sim.message
+            except Interrupted as exc:
+                out.status = Status.INTERRUPTED
+                out.message = f"interrupted by {exc.args[0]} at t = {sim.t_end:.6g} s"
+            except KeyboardInterrupt:
+                out.status, out.message = Status.INTERRUPTED, f"interrupted by SIGINT at t = {sim.t_end:.6g} s"
+            except BaseException as exc:
+                out.status = Status.ERROR
+                out.message = f"{type(exc).__name__}: {exc} (at t = {sim.t_now:.6g} s)"
+                out.traceback = traceback.format_exc()
+            finally:
+                _close_sinks(sinks, sim, out, options.keep)
+                traj = _finish(manifest, run_dir, out, plan, sim, options, time.perf_counter() - t0)
+    finally:
+        release(run_dir)
+    return RunResult(run_dir, manifest.data, traj, out.status, notices)
+
+
+def _initial_manifest(loaded: Loaded, plan: Plan, sim: Any, run_id: str) -> dict[str, Any]:
+    sc = plan.scenario
+    return {
+        "run_id": run_id,
+        "status": Status.RUNNING.value,
+        "message": "",
+        "exit_code": None,
+        "scenario_file": str(loaded.file) if loaded.file else None,
+        "overrides": list(loaded.overrides),
+        "scenario": {**sc.model_dump(mode="json"), "controllers": plan.gains},
+        "controller": {"name": plan.controller_name, "params": plan.controller.params.model_dump(mode="json")},
+        "split": {"actuated": list(plan.split.actuated), "unactuated": list(plan.split.unactuated)},
+        "model": model_facts(plan),
+        "engine": sim.engine.value,
+        "steps_planned": sc.steps,
+        "samples": 0,
+        "t_end": 0.0,
+        "metrics": {},
+        "files": {},
+        "software": software(),
+        "started_utc": utc_iso(),
+        "finished_utc": None,
+        "wall_time_s": None,
+    }
+
+
+def _reserve(path: Path) -> None:
+    """Pad the first manifest so that its final version can be written in place on a full disk."""
+    with open(path, "a", encoding="utf-8") as fh:
+        fh.write(" " * MANIFEST_RESERVE)
+
+
+def _meta(manifest: dict[str, Any], plan: Plan, sim: Any) -> Any:
+    from auvctl.sinks.base import RunMeta
+
+    return RunMeta(
+        run_id=manifest["run_id"],
+        scenario_name=plan.scenario.name,
+        controller=plan.controller_name,
+        dt=plan.scenario.dt,
+        actuated=tuple(plan.split.actuated),
+        scenario=manifest["scenario"],
+        software=manifest["software"],
+        info_labels=sim.info_labels,
+    )
+
+
+def _close_sinks(sinks: list[Any], sim: Any, out: _Outcome, keep: Keep) -> None:
+    """Hand the sinks the samples of an unfinished block, then close each (always, each once)."""
+    if sim.partial is not None and len(sim.partial) and out.status is not Status.OK:
+        try:
+            for s in sinks:
+                s.write(sim.partial)
+            out.blocks.append(_kept(sim.partial, keep))
+        except Exception as exc:
+            out.sink_errors.append(f"while writing the last samples: {exc!r}")
+    for s in sinks:
+        try:
+            s.close(out.status, out.message)
+        except Exception as exc:
+            out.sink_errors.append(f"{type(s).__name__}: {exc}")
+    if out.sink_errors and out.status is Status.OK:
+        out.status = Status.ERROR
+        out.message = "a log file could not be finalised: " + "; ".join(out.sink_errors)
+
+
+def compute_metrics(traj: Trajectory, plan: Plan, band: float) -> dict[str, Any] | None:
+    """run.json's ``metrics``: the tracking metrics of docs/metrics.md over the samples recorded
+    (None for a run of one sample: no figure is defined on one instant)."""
+    from auvctl.metrics import tracking_metrics
+
+    if len(traj.t) < 2:
+        return None
+    return tracking_metrics(traj, band=band, actuated=plan.split.actuated)
+
+
+def _finish(
+    manifest: Manifest, run_dir: Path, out: _Outcome, plan: Plan, sim: Any, options: RunOptions, wall: float
+) -> Trajectory | None:
+    """Metrics over the recorded samples, the files, the end status: the manifest's last write."""
+    blocks = out.blocks
+    samples = sum(len(b) for b in blocks)  # what the log files hold
+    t_last = float(blocks[-1].t[-1]) if blocks else 0.0
+    traj = None
+    metrics: dict[str, Any] | None = None
+    if blocks:
+        traj = Trajectory.concat(
+            blocks, status=out.status, t_end=t_last, message=out.message, info_labels=sim.info_labels
+        )
+        try:
+            metrics = compute_metrics(traj, plan, options.band)
+        except Exception as exc:
+            out.status = Status.ERROR
+            out.message = f"computing the metrics failed: {type(exc).__name__}: {exc}"
+            out.traceback += traceback.format_exc()
+    fields: dict[str, Any] = {}
+    if out.traceback:
+        try:
+            with open(run_dir / "traceback.txt", "a", encoding="utf-8") as fh:
+                fh.write(out.traceback)
+            out.message += " (traceback in traceback.txt)"
+        except OSError as exc:
+            fields["traceback"] = out.traceback[-4000:]
+            out.message += f" (traceback.txt could not be written: {exc.strerror or exc}; it is in this manifest)"
+    files = {}
+    for name in RUN_FILES[1:]:
+        p = run_dir / name
+        if p.exists():
+            files[name] = {"path": name, "bytes": p.stat().st_size}
+    fields.update(
+        status=out.status.value,
+        message=out.message,
+        exit_code=EXIT_CODES[out.status],
+        samples=samples,
+        t_end=t_last,
+        metrics=metrics,
+        files=files,
+        finished_utc=utc_iso(),
+        wall_time_s=round(wall, 4),
+    )
+    if out.sink_errors:
+        fields["sink_errors"] = out.sink_errors
+    manifest.data.update(fields)
+    _final_write(manifest)
+    return traj
+
+
+def _final_write(manifest: Manifest) -> None:
+    """The manifest's last write: atomic; on a full disk, in place, in the room reserved at the start."""
+    try:
+        manifest.write()
+    except OSError as exc:
+        if not disk_full(exc):
+            raise
+        import json
+
+        text = json.dumps(manifest.data, indent=1, allow_nan=False, default=str)
+        size = manifest.path.stat().st_size
+        if len(text.encode()) > size:
+            print(f"error: {manifest.path}: the disk is full and the final manifest does not fit", file=sys.stderr)
+            raise
+        with open(manifest.path, "r+", encoding="utf-8") as fh:
+            fh.write(text + " " * (size - len(text.encode())))
+
+
+__all__ = [
+    "RUN_FILES",
+    "Keep",
+    "OutputError",
+    "RunOptions",
+    "RunResult",
+    "SinkOptions",
+    "compute_metrics",
+    "execute",
+    "make_simulation",
+    "model_facts",
+    "prepare",
+]

@@ -1,0 +1,230 @@
+"""``sweep``: many runs of one scenario with drawn parameters and gain grids, and what they leave.
+
+- :mod:`~auvctl.app.sweep.plan`: every run drawn up front from one seed (``--vary``, ``--grid``);
+- :mod:`~auvctl.app.sweep.execute`: a chunk of runs simulated as one batch and measured;
+- :mod:`~auvctl.app.sweep.stats`: per grid point, counts, divergence rate, statistics;
+- :mod:`~auvctl.app.sweep.files`: ``runs.csv``, ``hist.png``.
+
+:func:`run_sweep` ties them together in a sweep directory of its own, with ``sweep.json`` (the
+manifest: ``running`` at the start, its final status at the end however the sweep ends). An
+interrupted sweep (SIGINT/SIGTERM) keeps and writes every chunk it finished, with status
+``interrupted``.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+from auvctl.app.executor import Executor, chunk_size, executor
+from auvctl.app.files import output_dir, release, write_json_atomic
+from auvctl.app.manifest import Manifest, software, utc_iso, utc_stamp
+from auvctl.app.plan import build
+from auvctl.app.signals import Interrupted, Signals
+from auvctl.app.sweep import files, stats
+from auvctl.app.sweep.execute import run_chunk
+from auvctl.app.sweep.plan import Distribution, GridSpec, SweepError, SweepRun, VarySpec, plan_runs, resolve_vary
+from auvctl.scenario import Loaded
+from auvctl.vocab import EXIT_CODES, Status
+
+SWEEP_FILES = ("sweep.json", "runs.csv", "summary.json", "hist.png")
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    """What to sweep and how (the options of ``auvctl sweep``)."""
+
+    runs: int = 100
+    seed: int = 0
+    vary: tuple[str, ...] = ()
+    grid: tuple[str, ...] = ()
+    distribution: Distribution = Distribution.UNIFORM
+    noise_seed: str | int = "scenario"
+    metrics: str = "full"
+    band: float = 0.02
+    chunk_size: int | None = None
+    threads: int | None = None
+    workers: int | None = None
+    dask: str | None = None
+    plot: bool = True
+    out: Path | None = None
+    force: bool = False
+    root: Path | None = None
+
+
+@dataclass
+class SweepOutcome:
+    """A finished sweep: its directory, rows, summary and how it ended."""
+
+    out_dir: Path
+    rows: list[dict[str, Any]]
+    summary: dict[str, Any]
+    manifest: dict[str, Any]
+    status: Status
+    wall_time_s: float
+    runs_total: int
+    files: list[str] = field(default_factory=list)
+
+    @property
+    def exit_code(self) -> int:
+        """0 when the sweep ran every run (whatever their statuses), 130 interrupted, 1 failed."""
+        return EXIT_CODES[self.status]
+
+
+def _chunks(specs: list[SweepRun], size: int) -> list[list[dict[str, Any]]]:
+    return [[asdict(s) for s in specs[i : i + size]] for i in range(0, len(specs), size)]
+
+
+def execute_runs(
+    nominal: dict[str, Any],
+    controller: str,
+    specs: list[SweepRun],
+    ex: Executor,
+    size: int,
+    metrics: str = "full",
+    band: float = 0.02,
+    threads: int | None = None,
+    check: Callable[[], None] | None = None,
+    progress: Callable[[int], None] | None = None,
+    rows: list[dict[str, Any]] | None = None,
+) -> list[dict[str, Any]]:
+    """Every run of ``specs`` on ``ex``, in chunks of ``size``; rows sorted by run index.
+
+    ``rows`` (a list of the caller's) receives the rows as chunks complete, so a caller whose
+    ``check`` raised (an interrupt) still holds every finished chunk.
+    """
+    rows = [] if rows is None else rows
+    chunks = _chunks(specs, size)
+    fn = partial(run_chunk, metrics=metrics, band=band, threads=threads if ex.client is None else 1)
+    for i, chunk_rows in ex.results(fn, chunks, (nominal, controller), check):
+        rows.extend(chunk_rows)
+        if progress:
+            progress(len(chunks[i]))
+    rows.sort(key=lambda r: r["run"])
+    return rows
+
+
+def _dask_version(info: dict[str, Any]) -> dict[str, str]:
+    if info.get("executor") != "dask":
+        return {}
+    from importlib.metadata import version
+
+    return {"dask": version("dask"), "distributed": version("distributed")}
+
+
+def run_sweep(
+    loaded: Loaded, controller: str, options: SweepOptions, progress: Callable[[int], None] | None = None
+) -> SweepOutcome:
+    """Plan, run and summarise a sweep (see the module docstring).
+
+    Raises
+    ------
+    ScenarioError, OutputError
+        Bad input (a malformed --vary/--grid, a nominal scenario the controller cannot run, an
+        unreachable scheduler) or an unusable output directory: exit 2, nothing written.
+    """
+    if options.metrics not in ("full", "light"):
+        raise SweepError(f"--metrics must be full or light, got {options.metrics!r}", field="--metrics")
+    nominal = loaded.scenario.model_dump(mode="json")
+    vary = resolve_vary([VarySpec.parse(v) for v in options.vary], nominal)
+    grid = [GridSpec.parse(g) for g in options.grid]
+    specs = plan_runs(nominal, options.runs, options.seed, vary, grid, options.distribution, options.noise_seed)
+    build(loaded.scenario, controller, loaded.file, loaded.text)  # the nominal scenario must run
+    name = loaded.scenario.name
+    t0 = time.perf_counter()
+    with executor(options.workers, options.dask) as ex:
+        out_dir = output_dir(options.out, f"sweep-{name}-{controller}-{utc_stamp()}", options.root, options.force,
+                             "sweep", SWEEP_FILES)  # fmt: skip
+        size = chunk_size(len(specs), ex.workers, options.chunk_size)
+        manifest = Manifest(out_dir / "sweep.json", {
+            "kind": "sweep",
+            "status": Status.RUNNING.value,
+            "message": "",
+            "command": sys.argv,
+            "scenario": name,
+            "scenario_file": str(loaded.file) if loaded.file else None,
+            "overrides": list(loaded.overrides),
+            "controller": controller,
+            "runs_per_grid_point": options.runs,
+            "runs_total": len(specs),
+            "runs_done": 0,
+            "seed": options.seed,
+            "distribution": Distribution(options.distribution).value,
+            "noise_seed": options.noise_seed,
+            "vary": [{"spec": v.text(), "path": v.path, "spread": v.spread, "relative": v.relative,
+                      "nominal": v.nominal, "half_width": v.half_width} for v in vary],
+            "grid": [{"spec": g.text(), "path": g.path, "values": list(g.values)} for g in grid],
+            "metrics": options.metrics,
+            "band": options.band,
+            "chunk_size": size,
+            "executor": ex.info,
+            "nominal_scenario": nominal,
+            "software": software() | _dask_version(ex.info),
+            "started_utc": utc_iso(),
+        })  # fmt: skip
+        rows: list[dict[str, Any]] = []
+        status, message = Status.ERROR, ""
+        try:
+            manifest.write()
+            with Signals() as signals:
+                try:
+                    execute_runs(nominal, controller, specs, ex, size, options.metrics, options.band,
+                                 options.threads, signals.check, progress, rows)  # fmt: skip
+                    status = Status.OK
+                except Interrupted as exc:
+                    status, message = Status.INTERRUPTED, f"interrupted by {exc.args[0]} after {len(rows)} runs"
+        except BaseException as exc:
+            status, message = Status.ERROR, f"{type(exc).__name__}: {exc}"
+            manifest.data["traceback"] = traceback.format_exc()[-4000:]
+        finally:
+            outcome = _finish(out_dir, manifest, rows, grid, vary, options, name, controller, status, message, t0,
+                              len(specs))  # fmt: skip
+            release(out_dir)
+    return outcome
+
+
+def _finish(
+    out_dir: Path,
+    manifest: Manifest,
+    rows: list[dict[str, Any]],
+    grid: list[GridSpec],
+    vary: list[VarySpec],
+    options: SweepOptions,
+    name: str,
+    controller: str,
+    status: Status,
+    message: str,
+    t0: float,
+    total: int,
+) -> SweepOutcome:
+    rows.sort(key=lambda r: r["run"])
+    summary = stats.summarize(rows, grid, vary)
+    written = []
+    files.write_csv(out_dir / "runs.csv", rows, grid, vary)
+    (out_dir / "summary.json").write_text(files.dumps(summary) + "\n", encoding="utf-8")
+    written += ["runs.csv", "summary.json"]
+    if options.plot and rows:
+        files.plot(out_dir / "hist.png", rows, f"{name} x {controller}: final |error|, {len(rows)} runs")
+        written.append("hist.png")
+    wall = time.perf_counter() - t0
+    manifest.data.update(
+        status=status.value,
+        message=message,
+        exit_code=EXIT_CODES[status],
+        runs_done=len(rows),
+        counts={s: sum(1 for r in rows if r["status"] == s) for s in stats.STATUSES},
+        finished_utc=utc_iso(),
+        wall_time_s=round(wall, 4),
+        files=[*written, "sweep.json"],
+    )
+    write_json_atomic(manifest.path, files.json_safe(manifest.data))
+    return SweepOutcome(out_dir, rows, summary, manifest.data, status, wall, total, [*written, "sweep.json"])
+
+
+__all__ = ["SWEEP_FILES", "SweepOptions", "SweepOutcome", "execute_runs", "run_sweep"]

@@ -1,0 +1,122 @@
+"""Executing a sweep's runs: chunk by chunk, locally or on Dask, measured where they ran.
+
+:func:`run_chunk` is the one function a chunk runs (locally, or as a Dask task): it builds each
+run's scenario from the nominal document and the run's overrides (a drawn run is validated like
+a file; an invalid draw becomes a row with its reason), simulates the chunk as one batch and
+measures every run on its thread. Rows hold the run's identification, status, t_end, message
+and metrics; never wall times, so they are the same wherever they were computed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from auvctl.app.sweep.plan import SweepRun
+from auvctl.dofs import POSITIONS
+from auvctl.scenario.errors import ScenarioError
+
+
+def _metric_row(traj, actuated: Sequence[str], band: float) -> dict[str, float | None]:
+    """Flatten tracking_metrics to CSV columns."""
+    from auvctl.metrics import tracking_metrics
+
+    row: dict[str, float | None] = {}
+    if traj is None or len(traj.t) < 2:
+        return row
+    m = tracking_metrics(traj, band=band, actuated=actuated)
+    for p in POSITIONS:
+        d = m["dofs"][p]
+        row[f"{p}_iae"] = d["iae"]
+        row[f"{p}_settling_time"] = d["settling_time"]
+        row[f"{p}_overshoot"] = d["overshoot"]
+    row["e3d_rms"] = m["position_error_3d"]["rms"]
+    row["e3d_final"] = m["position_error_3d"]["final"]
+    for dof, c in m["control"].items():
+        row[f"{dof}_int_tau_sq"] = c["int_tau_sq"]
+        row[f"{dof}_max_abs_tau"] = c["max_abs_tau"]
+    return row
+
+
+def _light(final, mx, rms) -> dict[str, float]:
+    row = {}
+    for i, p in enumerate(POSITIONS):
+        row[f"{p}_final"] = float(final[i])
+        row[f"{p}_max"] = float(mx[i])
+        row[f"{p}_rms"] = float(rms[i])
+    return row
+
+
+def run_chunk(
+    nominal_doc: dict[str, Any],
+    controller: str,
+    specs: Sequence[dict[str, Any]],
+    metrics: str = "full",
+    band: float = 0.02,
+    threads: int | None = None,
+) -> list[dict[str, Any]]:
+    """Build, simulate and measure a chunk of runs; one result row per spec (the Dask task).
+
+    ``specs`` are :class:`~auvctl.app.sweep.plan.SweepRun` as dicts (plain data, cheap to ship). Rows hold the run's
+    identification, status, t_end, message and metrics; never wall times, so they are the same
+    wherever they were computed.
+    """
+    from auvctl.app.plan import build
+    from auvctl.scenario.loading import from_document
+    from auvctl.sim.batch import simulate_batch
+
+    rows: list[dict[str, Any]] = []
+    plans, where = [], []
+    for d in specs:
+        spec = SweepRun(**d)
+        row: dict[str, Any] = {
+            "run": spec.run,
+            "grid_point": spec.grid_point,
+            "draw": spec.draw,
+            "seed": spec.seed,
+            "noise_seed": spec.noise_seed,
+            **spec.grid,
+            **spec.drawn,
+            "status": "invalid",
+            "t_end": None,
+            "samples": 0,
+            "message": "",
+        }
+        rows.append(row)
+        try:
+            sc = from_document(nominal_doc, overrides=spec.overrides())
+            p = build(sc, controller)
+        except ScenarioError as exc:
+            row["message"] = str(exc).replace("\n", " ")
+            continue
+        plans.append(p)
+        where.append(len(rows) - 1)
+    if not plans:
+        return rows
+    actuated = plans[0].split.actuated
+
+    def measure(traj):
+        try:
+            return _metric_row(traj, actuated, band) if metrics == "full" else {}
+        except Exception as exc:
+            return {"metrics_error": f"metrics failed: {exc}"}
+
+    res = simulate_batch([p.spec for p in plans], threads=threads, reduce=measure)
+    for j, i in enumerate(where):
+        row = rows[i]
+        row.update(
+            status=str(res.status[j].value),
+            t_end=float(res.t_end[j]),
+            samples=int(res.samples[j]),
+            message=res.message[j],
+        )
+        row.update(_light(res.final_abs_error[j], res.max_abs_error[j], res.rms_error[j]))
+        extra = dict(res.rows[j]) if res.rows else {}
+        err = extra.pop("metrics_error", None)
+        row.update(extra)
+        if err:
+            row["message"] = (row["message"] + "; " + err).strip("; ")
+    return rows
+
+
+__all__ = ["run_chunk"]

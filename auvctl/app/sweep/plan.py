@@ -1,0 +1,246 @@
+"""Planning a sweep: Monte Carlo draws and gain grids: many runs of one scenario with drawn parameters and gain grids.
+
+A sweep is planned entirely in the client, from one seeded generator, before any run starts:
+
+- ``--vary PATH=10%``: each run draws the field at ``PATH`` (a dotted scenario path, as for
+  ``--set``) around its nominal value, within +-10 % of it (relative), or ``PATH=0.5`` within
+  +-0.5 in the field's unit (absolute). ``distribution="uniform"`` (default) draws uniformly
+  in [nominal - s, nominal + s); ``"normal"`` draws nominal + s N(0, 1), s being one standard
+  deviation.
+- ``--grid PATH=v1,v2,...``: a list of values (TOML values; ``[a, b]`` lists are kept whole);
+  several grids make a cartesian product. Every grid point gets the same ``runs`` draws
+  (common random numbers), so grid points differ only by the gridded values.
+- noise seeds: ``"scenario"`` keeps the scenario's ``noise.seed``; ``"random"`` draws one per
+  run; an integer ``S`` gives draw ``d`` the seed ``S + d``.
+
+Seeds: ``numpy.random.default_rng(seed)`` draws one 63-bit seed per draw index; draw ``d``'s
+values come, in the order of the ``--vary`` options, from ``default_rng(run_seed[d])``. A row
+of the results therefore reproduces from its ``seed`` column alone.
+
+Each run's scenario is the nominal scenario's document with ``--set``-style assignments
+applied (:func:`auvctl.scenario.loading.from_document`), then validated, so a drawn run is as
+valid as a file; a draw that fails validation is recorded as ``invalid`` with the reason.
+
+Execution: chunks of runs, each simulated as one batch (:func:`auvctl.sim.batch.simulate_batch`,
+the compiled loop on threads), locally or as tasks on a Dask cluster. The chunk function is the same in both cases
+and gets everything it needs in its arguments, so the results are identical.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+from auvctl.scenario.errors import ScenarioError
+
+
+class SweepError(ScenarioError):
+    """A malformed --vary/--grid option (exit code 2, like any bad input)."""
+
+
+class Distribution(StrEnum):
+    """How a --vary spread is drawn: uniform within +-spread, or normal with spread as one std."""
+
+    UNIFORM = "uniform"
+    NORMAL = "normal"
+
+
+@dataclass(frozen=True)
+class VarySpec:
+    """``path=spread`` (absolute) or ``path=spread%`` (relative to the nominal value)."""
+
+    path: str
+    spread: float
+    relative: bool
+    nominal: float = 0.0
+
+    @property
+    def half_width(self) -> float:
+        return abs(self.nominal) * self.spread / 100.0 if self.relative else self.spread
+
+    @classmethod
+    def parse(cls, text: str) -> VarySpec:
+        path, sep, raw = text.partition("=")
+        path, raw = path.strip(), raw.strip()
+        if not sep or not path or not raw:
+            raise SweepError(
+                f"--vary {text!r}: expected PATH=SPREAD, e.g. vehicle.m=10% or initial.x=0.5", field="--vary"
+            )
+        relative = raw.endswith("%")
+        try:
+            spread = float(raw[:-1] if relative else raw)
+        except ValueError:
+            raise SweepError(f"--vary {text!r}: {raw!r} is not a number (or a percentage)", field="--vary") from None
+        if not math.isfinite(spread) or spread < 0:
+            raise SweepError(f"--vary {text!r}: the spread must be a finite number >= 0", field="--vary")
+        return cls(path, spread, relative)
+
+    def text(self) -> str:
+        return f"{self.path}={self.spread:g}{'%' if self.relative else ''}"
+
+
+def split_values(raw: str) -> list[str]:
+    """Split ``1,2,[3, 4],{a = 1, b = 2}`` at top-level commas."""
+    out, depth, cur = [], 0, []
+    quote = None
+    for ch in raw:
+        if quote:
+            cur.append(ch)
+            if ch == quote:
+                quote = None
+            continue
+        if ch in "\"'":
+            quote = ch
+        elif ch in "[{":
+            depth += 1
+        elif ch in "]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            out.append("".join(cur).strip())
+            cur = []
+            continue
+        cur.append(ch)
+    out.append("".join(cur).strip())
+    return [v for v in out if v]
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """``path=v1,v2,...`` (each value a TOML value, as for ``--set``)."""
+
+    path: str
+    values: tuple[str, ...]
+
+    @classmethod
+    def parse(cls, text: str) -> GridSpec:
+        path, sep, raw = text.partition("=")
+        path = path.strip()
+        values = tuple(split_values(raw))
+        if not sep or not path or not values:
+            raise SweepError(f"--grid {text!r}: expected PATH=V1,V2,..., e.g. controllers.hsmc.k=1,2,5", field="--grid")
+        return cls(path, values)
+
+    def text(self) -> str:
+        return f"{self.path}={','.join(self.values)}"
+
+
+@dataclass
+class SweepRun:
+    """One run of the sweep, fully determined before anything is simulated."""
+
+    run: int
+    grid_point: int
+    draw: int
+    seed: int
+    noise_seed: int | None
+    grid: dict[str, str]
+    drawn: dict[str, float]
+
+    def overrides(self) -> list[str]:
+        out = [f"{p}={v}" for p, v in self.grid.items()]
+        out += [f"{p}={v!r}" for p, v in self.drawn.items()]
+        if self.noise_seed is not None:
+            out.append(f"noise.seed={self.noise_seed}")
+        return out
+
+
+def lookup(doc: Any, path: str) -> Any:
+    """The value at a dotted path of a scenario document (list items by index)."""
+    node = doc
+    for key in path.split("."):
+        if isinstance(node, dict) and key in node:
+            node = node[key]
+        elif isinstance(node, list) and key.isdigit() and int(key) < len(node):
+            node = node[int(key)]
+        else:
+            raise KeyError(path)
+    return node
+
+
+def resolve_vary(specs: Sequence[VarySpec], nominal_doc: dict[str, Any]) -> list[VarySpec]:
+    """Attach each spec's nominal value, read from the validated nominal scenario."""
+    out = []
+    for s in specs:
+        try:
+            value = lookup(nominal_doc, s.path)
+        except KeyError:
+            raise SweepError(
+                f"--vary {s.text()}: the scenario has no field `{s.path}` (give a dotted path such as "
+                "vehicle.m, initial.x, disturbance.surge.amplitude, controllers.hsmc.k1)",
+                field="--vary",
+            ) from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            hint = " (a list: vary one item, e.g. `.0`)" if isinstance(value, list) else ""
+            raise SweepError(f"--vary {s.text()}: `{s.path}` is {value!r}, not a number{hint}", field="--vary")
+        if s.relative and value == 0 and s.spread > 0:
+            raise SweepError(
+                f"--vary {s.text()}: the nominal value of `{s.path}` is 0, so a relative spread varies "
+                "nothing; give an absolute spread (without %)",
+                field="--vary",
+            )
+        out.append(VarySpec(s.path, s.spread, s.relative, float(value)))
+    return out
+
+
+def plan_runs(
+    nominal_doc: dict[str, Any],
+    runs: int,
+    seed: int,
+    vary: Sequence[VarySpec] = (),
+    grid: Sequence[GridSpec] = (),
+    distribution: str = "uniform",
+    noise_seed: str | int = "scenario",
+) -> list[SweepRun]:
+    """Every run of the sweep, drawn up front from ``default_rng(seed)`` (see the module doc)."""
+    try:
+        distribution = Distribution(distribution)
+    except ValueError:
+        allowed = ", ".join(d.value for d in Distribution)
+        raise SweepError(
+            f"--distribution must be one of {allowed}, got {distribution!r}", field="--distribution"
+        ) from None
+    if runs < 1:
+        raise SweepError("--runs must be at least 1", field="--runs")
+    vary = resolve_vary(vary, nominal_doc)
+    master = np.random.default_rng(seed)
+    run_seeds = master.integers(0, 2**63 - 1, size=runs, dtype=np.int64)
+    draws: list[tuple[int, dict[str, float], int | None]] = []
+    for d in range(runs):
+        rng = np.random.default_rng(int(run_seeds[d]))
+        drawn = {}
+        for s in vary:
+            u = rng.uniform(-1.0, 1.0) if distribution is Distribution.UNIFORM else rng.standard_normal()
+            drawn[s.path] = float(s.nominal + s.half_width * u)
+        if noise_seed == "random":
+            ns: int | None = int(rng.integers(0, 2**32))
+        elif noise_seed == "scenario":
+            ns = None
+        else:
+            ns = int(noise_seed) + d
+        draws.append((int(run_seeds[d]), drawn, ns))
+    points = list(itertools.product(*[g.values for g in grid])) if grid else [()]
+    out = []
+    for g, values in enumerate(points):
+        gd = {spec.path: v for spec, v in zip(grid, values)}
+        for d, (s, drawn, ns) in enumerate(draws):
+            out.append(SweepRun(g * runs + d, g, d, s, ns, gd, dict(drawn)))
+    return out
+
+
+__all__ = [
+    "Distribution",
+    "GridSpec",
+    "SweepError",
+    "SweepRun",
+    "VarySpec",
+    "lookup",
+    "plan_runs",
+    "resolve_vary",
+    "split_values",
+]

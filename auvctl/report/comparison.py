@@ -1,0 +1,211 @@
+"""The records of a comparison: runs side by side, with metrics over what each run computed.
+
+A run that diverged is compared like any other: its metrics are computed over the samples before
+divergence (the finite prefix), and it is marked. Its values are never marked *better*
+(:mod:`auvctl.report.table`): they cover a shorter horizon than the runs that completed.
+Made by :mod:`auvctl.app.compare` (runs it executes, or run directories it reads back).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvctl.vocab import EXIT_CODES, Status
+
+# Statuses that are results (exit 0): the run reached its horizon, or it diverged honestly.
+RESULT_STATUSES = (Status.OK.value, Status.DIVERGED.value)
+COMPLETED = Status.OK.value
+_STATUSES = {s.value for s in Status}
+
+
+@dataclass
+class RunRecord:
+    """One run in a comparison, with the data its metrics were computed from."""
+
+    label: str  # column title: the controller name, made unique if needed
+    controller: str
+    scenario_name: str
+    status: str
+    message: str
+    run_dir: Path | None
+    trajectory: Any  # a Trajectory (or an object with its arrays), all samples recorded
+    metrics: dict[str, Any] | None  # tracking_metrics over ``metrics_samples`` samples
+    metrics_source: str  # "memory" or "run.mcap"
+    actuated: tuple[str, ...]
+    duration: float | None  # the scenario's horizon [s]
+    samples: int = 0
+    metrics_samples: int = 0  # samples the metrics cover (the finite prefix)
+    metrics_t_end: float | None = None
+    scenario: dict[str, Any] | None = None  # resolved scenario (JSON form)
+
+    @property
+    def completed(self) -> bool:
+        return self.status == COMPLETED
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "label": self.label,
+            "controller": self.controller,
+            "scenario": self.scenario_name,
+            "status": self.status,
+            "message": self.message,
+            "run_dir": str(self.run_dir) if self.run_dir else None,
+            "samples": self.samples,
+            "metrics_source": self.metrics_source,
+            "metrics_samples": self.metrics_samples,
+            "metrics_t_end": self.metrics_t_end,
+            "duration": self.duration,
+            "metrics": self.metrics,
+        }
+
+
+@dataclass
+class Comparison:
+    runs: list[RunRecord]
+    band: float
+    scenario_name: str  # the first run's scenario
+    warnings: list[str] = field(default_factory=list)
+    skipped: list[dict[str, str]] = field(default_factory=list)  # controllers that could not run
+
+    @property
+    def exit_code(self) -> int:
+        """0 if every run completed or diverged; else the worst run's exit code (1 error, 130 interrupted)."""
+        codes = [
+            EXIT_CODES.get(Status(r.status), 1) if r.status in _STATUSES else 1
+            for r in self.runs
+            if r.status not in RESULT_STATUSES
+        ]
+        if not codes:
+            return 0
+        return 130 if 130 in codes else max(codes)
+
+
+def finite_prefix(traj) -> int:
+    """Number of leading samples whose ``eta``, ``error`` and ``tau_cmd`` are all finite."""
+    ok = np.ones(len(traj.t), dtype=bool)
+    for name in ("eta", "error", "tau_cmd"):
+        a = np.asarray(getattr(traj, name), dtype=float)
+        ok &= np.all(np.isfinite(a), axis=1)
+    ok &= np.isfinite(np.asarray(traj.t, dtype=float))
+    bad = np.flatnonzero(~ok)
+    return int(bad[0]) if bad.size else len(ok)
+
+
+@dataclass
+class _Arrays:
+    t: np.ndarray
+    eta: np.ndarray
+    ref: np.ndarray
+    error: np.ndarray
+    tau_cmd: np.ndarray
+
+
+def metrics_of(traj, band: float, actuated: Sequence[str]) -> tuple[dict[str, Any] | None, int]:
+    """``tracking_metrics`` over the finite prefix of ``traj``; (None, k) if fewer than 2 samples."""
+    from auvctl.metrics import tracking_metrics
+
+    k = finite_prefix(traj)
+    if k < 2:
+        return None, k
+    if k == len(traj.t):
+        view = traj
+    else:
+        view = _Arrays(*(np.asarray(getattr(traj, n))[:k] for n in ("t", "eta", "ref", "error", "tau_cmd")))
+    return tracking_metrics(view, band=band, actuated=actuated), k
+
+
+def make_record(
+    label, controller, scenario_name, status, message, run_dir, traj, band, actuated, duration, source, scenario=None
+) -> RunRecord:
+    metrics, k = (None, 0) if traj is None else metrics_of(traj, band, actuated)
+    return RunRecord(
+        label=label,
+        controller=controller,
+        scenario_name=scenario_name,
+        status=status,
+        message=message,
+        run_dir=run_dir,
+        trajectory=traj,
+        metrics=metrics,
+        metrics_source=source,
+        actuated=tuple(actuated),
+        duration=duration,
+        samples=0 if traj is None else len(traj.t),
+        metrics_samples=k,
+        metrics_t_end=float(traj.t[k - 1]) if traj is not None and k else None,
+        scenario=scenario,
+    )
+
+
+def unique_labels(names: Sequence[str]) -> list[str]:
+    """Controller names as column labels: repeated names get ``#2``, ``#3``..."""
+    seen: dict[str, int] = {}
+    out = []
+    for n in names:
+        seen[n] = seen.get(n, 0) + 1
+        out.append(n if seen[n] == 1 else f"{n}#{seen[n]}")
+    return out
+
+
+def add_warnings(comp: Comparison) -> None:
+    names = sorted({r.scenario_name for r in comp.runs})
+    if len(names) > 1:
+        comp.warnings.append(
+            f"the runs are of different scenarios ({', '.join(names)}): the figures are compared as they are, "
+            "but they answer different questions"
+        )
+    else:
+        scs = [r.scenario for r in comp.runs if r.scenario]
+        if scs and any(s != scs[0] for s in scs[1:]):
+            comp.warnings.append(f"the runs of `{names[0]}` differ in their resolved scenario (overrides?)")
+    for r in comp.runs:
+        if r.status != COMPLETED:
+            upto = f" (metrics over t <= {r.metrics_t_end:.6g} s)" if r.metrics_t_end is not None else " (no metrics)"
+            comp.warnings.append(f"{r.label}: {r.status}{upto}" + (f": {r.message}" if r.message else ""))
+
+
+def comparison_from_trajectories(
+    runs: Sequence[tuple[str, Any]],
+    band: float = 0.02,
+    actuated: Sequence[str] = ("surge", "sway"),
+    scenario_name: str = "?",
+) -> Comparison:
+    """A comparison of in-memory trajectories (for tests and notebooks)."""
+    recs = [
+        make_record(
+            lab,
+            lab,
+            scenario_name,
+            str(getattr(tr, "status", "ok")),
+            getattr(tr, "message", ""),
+            None,
+            tr,
+            band,
+            actuated,
+            None,
+            "memory",
+        )
+        for lab, tr in runs
+    ]
+    comp = Comparison(recs, band, scenario_name)
+    add_warnings(comp)
+    return comp
+
+
+__all__ = [
+    "COMPLETED",
+    "RESULT_STATUSES",
+    "Comparison",
+    "RunRecord",
+    "add_warnings",
+    "comparison_from_trajectories",
+    "finite_prefix",
+    "make_record",
+    "metrics_of",
+    "unique_labels",
+]

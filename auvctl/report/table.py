@@ -1,0 +1,138 @@
+"""The comparison table: the figures compared, each run's value, the better one(s) marked."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from auvctl.dofs import DOFS, POSITIONS
+from auvctl.report.comparison import Comparison
+
+
+@dataclass(frozen=True)
+class Row:
+    key: str  # dotted path into the metrics dict, e.g. "dofs.x.settling_time"
+    label: str
+    unit: str
+    lower_is_better: bool = True
+
+
+def rows_for(actuated_sets: Sequence[Sequence[str]]) -> list[Row]:
+    """The compared figures: per position axis, the 3D/mean errors, the effort per actuated input."""
+    rows: list[Row] = []
+    units = {"x": "m", "y": "m", "z": "m", "psi": "rad"}
+    for p in POSITIONS:
+        u = units[p]
+        rows += [
+            Row(f"dofs.{p}.settling_time", f"{p} settling time", "s"),
+            Row(f"dofs.{p}.overshoot", f"{p} overshoot", "%"),
+            Row(f"dofs.{p}.iae", f"{p} IAE", f"{u} s"),
+            Row(f"dofs.{p}.rmse", f"{p} RMS error", u),
+            Row(f"dofs.{p}.max_abs_error", f"{p} max |error|", u),
+            Row(f"dofs.{p}.final_abs_error", f"{p} final |error|", u),
+        ]
+    rows += [
+        Row("position_error_3d.mean", "3D error mean", "m"),
+        Row("position_error_3d.max", "3D error max", "m"),
+        Row("position_error_3d.final", "3D error final", "m"),
+        Row("average_abs_error.mean", "mean of (|ex|+|ey|+|ez|)/3 (Fig. 17)", "m"),
+    ]
+    act = [d for d in DOFS if any(d in a for a in actuated_sets)]
+    for d in act:
+        u = "N m" if d == "yaw" else "N"
+        rows += [
+            Row(f"control.{d}.int_tau_sq", f"{d} int tau^2", f"{u}^2 s"),
+            Row(f"control.{d}.max_abs_tau", f"{d} max |tau|", u),
+            Row(f"control.{d}.total_variation", f"{d} total variation", u),
+        ]
+    return rows
+
+
+def lookup(metrics: dict | None, key: str):
+    node: Any = metrics
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    if isinstance(node, bool) or not isinstance(node, (int, float)):
+        return None
+    return float(node) if math.isfinite(node) else None
+
+
+def better(
+    values: Sequence[float | None], lower_is_better: bool = True, eligible: Sequence[bool] | None = None
+) -> list[int]:
+    """Indices of the better value(s) of one row.
+
+    Lower is better (errors, times, overshoot, effort) unless ``lower_is_better`` is False.
+    ``None`` (not settled, undefined) is worse than any number. Ties are all marked. Nothing is
+    marked when fewer than two values are compared, or when none is a number. ``eligible``
+    (default: all) excludes values from the choice, e.g. those of runs that did not complete.
+    """
+    eligible = [True] * len(values) if eligible is None else list(eligible)
+    if len(values) != len(eligible):
+        raise ValueError("values and eligible differ in length")
+    if len(values) < 2:
+        return []
+    cand = [(i, v) for i, (v, ok) in enumerate(zip(values, eligible)) if ok and v is not None]
+    if not cand:
+        return []
+    sign = 1.0 if lower_is_better else -1.0
+    best = min(sign * v for _, v in cand)
+    marked = [i for i, v in cand if sign * v == best]
+    # all values equal (and none worse through None/ineligibility): no "better" one
+    if len(marked) == len(values):
+        return []
+    return marked
+
+
+def format_row(values: Sequence[float | None], best: Sequence[int], digits: int = 4, max_digits: int = 8) -> list[str]:
+    """Values as text with ``digits`` significant digits, more (up to ``max_digits``) when a marked
+    value would otherwise print the same as an unmarked one; ``None`` as ``-``."""
+
+    def fmt(d):
+        return ["-" if v is None else f"{v:.{d}g}" for v in values]
+
+    d = digits
+    texts = fmt(d)
+    while d < max_digits:
+        marked = {texts[i] for i in best}
+        others = {texts[i] for i in range(len(values)) if i not in best and values[i] is not None}
+        if not (marked & others):
+            break
+        d += 1
+        texts = fmt(d)
+    return texts
+
+
+def table_data(comp: Comparison) -> dict[str, Any]:
+    """Rows of values per run with the better ones marked (JSON-serialisable)."""
+    runs = comp.runs
+    eligible = [r.completed for r in runs]
+    rows = []
+    for row in rows_for([r.actuated for r in runs]):
+        values = [lookup(r.metrics, row.key) for r in runs]
+        if all(v is None for v in values) and not row.key.startswith("dofs."):
+            continue
+        rows.append(
+            {
+                "key": row.key,
+                "label": row.label,
+                "unit": row.unit,
+                "lower_is_better": row.lower_is_better,
+                "values": values,
+                "best": better(values, row.lower_is_better, eligible),
+            }
+        )
+    return {
+        "columns": [r.label for r in runs],
+        "status": [r.status for r in runs],
+        "eligible": eligible,
+        "metrics_t_end": [r.metrics_t_end for r in runs],
+        "rows": rows,
+    }
+
+
+__all__ = ["Row", "better", "format_row", "lookup", "rows_for", "table_data"]
