@@ -227,8 +227,20 @@ def test_a_read_only_home_still_runs(tmp_path):
     env["HOME"] = str(home)
     out = tmp_path / "r"
     try:
-        p = subprocess.run([*CLI, "run", "case1", "-c", "openloop", "--set", "duration=1", "--out", str(out),
-                            "--no-rerun", "--no-mcap"], capture_output=True, text=True, env=env, timeout=300)  # fmt: skip
+        cmd = [
+            *CLI,
+            "run",
+            "case1",
+            "-c",
+            "openloop",
+            "--set",
+            "duration=1",
+            "--out",
+            str(out),
+            "--no-rerun",
+            "--no-mcap",
+        ]
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     finally:
         home.chmod(0o700)
     if os.geteuid() == 0:  # root writes through a read-only mode: the fallback is not reached, the run must pass
