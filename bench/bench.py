@@ -1,18 +1,29 @@
-"""auvctl's benchmark: baseline numpy loop vs auvctl's engines, logging cost, batch throughput, CLI times.
+"""auvctl's benchmark: the compiled engine against a plain-numpy baseline, and the CLI all in.
 
-    python bench/bench.py [--json] [--batch-runs 1000] [--skip-cli]
+    python bench/bench.py [--json] [--batch-runs 1000] [--skip-cli] [--repeat 7]
 
-Everything runs on case 1 (scenarios/case1.toml, 10,001 samples). Measured in this process:
+Everything runs on case 1 (scenarios/case1.toml: 10,001 samples) unless said otherwise, and every
+figure is the best of several repetitions (the machine is shared; the minimum is the figure least
+disturbed by others). Measured in this process:
 
 - baseline: a plain per-step numpy implementation of the HSMC closed loop, written the way one
-  would write it from the paper (matrices rebuilt and inverted each step, RK4), us per step;
-- reference engine (auvctl.sim.engine.Simulation) and fast engine (auvctl.sim.fast.FastSimulation),
-  single run, for hsmc and backstepping, us per step (run() end to end: inputs, loop, trajectory);
-- logging: the Rerun and MCAP sinks on case 1's real HSMC trajectory in blocks of 1000 (every
-  step, and every 10th), ms and file sizes, beside the simulation's own time;
-- batch: auvctl.sim.fast.simulate_plans over N runs with drawn masses, us per run-step;
-- numba compile time (cold, empty cache dir, in a subprocess) and cached load time (subprocess);
-- subprocesses: ``auvctl run case1 --controller hsmc`` (both log files), ``auvctl --help``.
+  would write it from the paper (matrices rebuilt and solved each step, RK4), us per step. It is
+  the only other implementation of the equations in the repository; the package never imports it;
+- the compiled loop alone (``run_block`` on one block of the whole run), single run, hsmc and
+  backstepping, us per step, and ``Simulation.run()`` end to end (inputs, loop, blocks);
+- batch: ``simulate_batch`` over N runs with drawn masses on every CPU, us per run-step, loop
+  only (no metrics) and with the sweep's per-run metrics;
+- logging: the Rerun and MCAP sinks on case 1's real HSMC trajectory;
+- cold start: compiling the HSMC law and its loop into an empty cache, in a fresh process;
+  warm: loading them from the cache;
+- subprocesses, all in through the CLI: ``auvctl --help``; ``auvctl run case1 -c hsmc`` warm, both
+  files; a 1,000,000-step run without log files, differenced against a 10,000-step one (us per
+  step); a 1000-run ``auvctl sweep``, differenced against 100 runs (us per run-step); the first
+  ``auvctl run case1 -c hsmc`` with an empty numba cache.
+
+Targets (issue "One source of truth"): single run <= 0.4 us/step; batch of 1000 <= 0.1 us per
+run-step on 2 threads; warm `auvctl run case1 -c hsmc` with both files <= 1.0 s; CLI long run
+<= 0.6 us/step; CLI sweep <= 0.2 us/run-step; cold first run <= 5 s.
 """
 
 from __future__ import annotations
@@ -30,6 +41,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
+AUVCTL = [sys.executable, "-c", "from auvctl.cli import main; main()"]
 
 
 # -- the baseline: how anyone would write the HSMC loop in numpy -----------------------------------
@@ -127,38 +139,49 @@ def best_of(fn, repeat: int) -> float:
     return min(times)
 
 
-def subprocess_time(cmd: list[str], repeat: int = 1, env: dict | None = None) -> tuple[float, int, str]:
+def subprocess_time(
+    cmd: list[str], repeat: int = 1, env: dict | None = None, cwd: Path | None = None
+) -> tuple[float, int, str]:
     best, rc, err = float("inf"), 0, ""
     for _ in range(repeat):
         t0 = time.perf_counter()
-        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=ROOT)
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, cwd=cwd or ROOT)
         best = min(best, time.perf_counter() - t0)
         rc, err = proc.returncode, proc.stderr[-400:]
     return best, rc, err
 
 
-def log_cost(sc, plan, single: dict, steps: int, log) -> dict:
-    """Time the Rerun and MCAP sinks on case 1's real trajectory (best of 3), log_every 1 and 10."""
-    from auvctl.manifest import software
-    from auvctl.sim import fast
-    from auvctl.sim.trajectory import COLUMNS, Block
+def loop_only(spec, repeat: int) -> float:
+    """us per step of the compiled loop on the whole run as one block (inputs made beforehand)."""
+    from auvctl.sim import Simulation, loop
+    from auvctl.sim.inputs import InputStream
+
+    sim = Simulation(spec, block_size=spec.samples)
+    p = sim.prepared
+    U = InputStream(spec).block(0, spec.samples)
+    R = np.empty((spec.samples, loop.RECORD_COLUMNS + spec.controller.info_width()))
+    done = np.zeros(1, dtype=np.int64)
+
+    def once():
+        p.entry(p.law, spec.controller.gains, spec.plant, spec.model, spec.actuators, spec.limits, spec.dt, 0,
+                spec.steps, sim._initial_carry(), U, R, done)  # fmt: skip
+
+    return best_of(once, repeat) / spec.samples * 1e6
+
+
+def log_cost(spec, repeat: int, log) -> dict:
+    """Time the Rerun and MCAP sinks on case 1's real trajectory, log_every 1 and 10."""
+    from auvctl.app.manifest import software
+    from auvctl.sim import Simulation
     from auvctl.sinks.base import RunMeta
     from auvctl.sinks.mcap_sink import McapSink
     from auvctl.sinks.rerun_sink import RerunSink
 
-    sim = fast.FastSimulation(sc, plan.split, plan.controller)
-    blocks: list[Block] = list(sim.blocks(1000))
-    assert sum(len(b) for b in blocks) == steps + 1 and all(set(COLUMNS) <= set(vars(b)) for b in blocks)
-    meta = RunMeta(
-        run_id="bench-case1-hsmc",
-        scenario_name=sc.name,
-        controller="hsmc",
-        dt=sc.dt,
-        actuated=tuple(plan.split.actuated),
-        scenario=sc.model_dump(mode="json"),
-        software=software(),
-        info_labels=sim.info_labels,
-    )
+    sim = Simulation(spec)
+    blocks = list(sim.blocks())
+    meta = RunMeta(run_id="bench-case1-hsmc", scenario_name=spec.name, controller="hsmc", dt=spec.dt,
+                   actuated=tuple(spec.controller.split.actuated), scenario={"name": spec.name},
+                   software=software(), info_labels=sim.info_labels)  # fmt: skip
 
     def once(sink) -> float:
         t0 = time.perf_counter()
@@ -173,19 +196,73 @@ def log_cost(sc, plan, single: dict, steps: int, log) -> dict:
         for every in (1, 10):
             row = {}
             for name, make, fname in (("rerun", RerunSink, "r.rrd"), ("mcap", McapSink, "r.mcap")):
-                path = Path(d) / f"{every}-{fname}"
-                best = min(once(make(path, log_every=every)) for _ in range(3))
+                best = float("inf")
+                for k in range(max(2, repeat // 2)):
+                    path = Path(d) / f"{every}-{k}-{fname}"
+                    best = min(best, once(make(path, log_every=every)))
                 row[name] = {"ms": best * 1e3, "MB": path.stat().st_size / 1e6}
             row["total_ms"] = row["rerun"]["ms"] + row["mcap"]["ms"]
             out[f"log_every_{every}"] = row
-            log(
-                f"logging case 1 (log_every {every}): rerun {row['rerun']['ms']:.0f} ms, {row['rerun']['MB']:.2f} MB; "
-                f"mcap {row['mcap']['ms']:.0f} ms, {row['mcap']['MB']:.2f} MB; both {row['total_ms']:.0f} ms"
-            )
-    sim_ref_ms = single["reference_us_per_step"] * (steps + 1) / 1e3
-    sim_fast_ms = single["fast_us_per_step"] * (steps + 1) / 1e3
-    out["simulation_ms"] = {"reference": sim_ref_ms, "fast": sim_fast_ms}
-    log(f"  the simulation itself: reference engine {sim_ref_ms:.0f} ms, fast engine {sim_fast_ms:.0f} ms")
+            log(f"logging case 1 (log_every {every}): rerun {row['rerun']['ms']:.0f} ms, {row['rerun']['MB']:.2f} MB; "
+                f"mcap {row['mcap']['ms']:.0f} ms, {row['mcap']['MB']:.2f} MB")  # fmt: skip
+    return out
+
+
+def cold_start(log) -> dict:
+    """Compile the HSMC law and its loop into an empty cache (fresh process), then load them."""
+    code = ("import time; t=time.perf_counter(); from auvctl.scenario import load; from auvctl.app.plan import build; "
+            "from auvctl.sim import Simulation; p=build(load('case1').scenario, 'hsmc'); t1=time.perf_counter(); "
+            "Simulation(p.spec); print(time.perf_counter()-t1, t1-t)")  # fmt: skip
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "XDG_CACHE_HOME": cache}
+        env.pop("NUMBA_CACHE_DIR", None)
+        cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env).stdout.split()
+        warm = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env).stdout.split()
+    out = {"compile_s": float(cold[0]), "load_s": float(warm[0]), "imports_s": float(warm[1])}
+    log(f"hsmc law + loop: compile {out['compile_s']:.2f} s into an empty cache, load {out['load_s']:.3f} s "
+        f"(imports before that {out['imports_s']:.2f} s)")  # fmt: skip
+    return out
+
+
+def cli(log, repeat: int) -> dict:
+    out: dict = {}
+    env = {**os.environ, "CI": "1"}
+    with tempfile.TemporaryDirectory() as d:
+        t_help, _, _ = subprocess_time([*AUVCTL, "--help"], repeat, env)
+        subprocess_time([*AUVCTL, "run", "case1", "-c", "hsmc", "--out", f"{d}/warmup"], 1, env)
+        runs = [
+            subprocess_time([*AUVCTL, "run", "case1", "-c", "hsmc", "--out", f"{d}/r{k}"], 1, env)
+            for k in range(repeat)
+        ]
+        t_run = min(r[0] for r in runs)
+        out["help_s"], out["run_case1_hsmc_s"], out["run_rc"] = t_help, t_run, runs[0][1]
+        log(f"auvctl --help: {t_help:.3f} s; auvctl run case1 -c hsmc (warm, both files): {t_run:.2f} s")
+        # a long single run without log files, differenced: us per step all in
+        t_short = min(subprocess_time([*AUVCTL, "run", "case1", "-c", "hsmc", "--no-rerun", "--no-mcap",
+                                       "--out", f"{d}/s{k}"], 1, env)[0] for k in range(repeat))  # fmt: skip
+        t_long = min(subprocess_time([*AUVCTL, "run", "case1", "-c", "hsmc", "--no-rerun", "--no-mcap",
+                                      "--set", "duration=10000", "--out", f"{d}/l{k}"], 1, env)[0]
+                     for k in range(max(2, repeat // 3)))  # fmt: skip
+        out["long_run_us_per_step"] = (t_long - t_short) / (1_000_000 - 10_000) * 1e6
+        log(f"long run (1,000,000 steps, no files) vs 10,000 steps: {out['long_run_us_per_step']:.3f} us/step all in")
+
+        # a sweep, differenced: us per run-step all in
+        def sweep(n, k):
+            return subprocess_time([*AUVCTL, "sweep", "case1", "-c", "hsmc", "--runs", str(n), "--vary",
+                                    "vehicle.m=10%", "--no-plot", "--out", f"{d}/sw{n}-{k}"], 1, env)[0]  # fmt: skip
+
+        t100 = min(sweep(100, k) for k in range(2))
+        t1000 = min(sweep(1000, k) for k in range(2))
+        out["sweep_us_per_run_step"] = (t1000 - t100) / (900 * 10_001) * 1e6
+        out["sweep_1000_s"] = t1000
+        log(f"sweep 1000 runs: {t1000:.1f} s; vs 100 runs: {out['sweep_us_per_run_step']:.3f} us/run-step all in")
+        # the first run on a fresh machine: an empty numba cache
+        with tempfile.TemporaryDirectory() as cache:
+            env_cold = {**env, "XDG_CACHE_HOME": cache}
+            env_cold.pop("NUMBA_CACHE_DIR", None)
+            t_cold, rc, _ = subprocess_time([*AUVCTL, "run", "case1", "-c", "hsmc", "--out", f"{d}/cold"], 1, env_cold)
+        out["cold_first_run_s"] = t_cold
+        log(f"first auvctl run case1 -c hsmc, empty numba cache: {t_cold:.1f} s (exit {rc})")
     return out
 
 
@@ -194,136 +271,101 @@ def main() -> None:
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
     ap.add_argument("--batch-runs", type=int, default=1000)
     ap.add_argument("--baseline-steps", type=int, default=2000, help="steps of the baseline loop timed")
+    ap.add_argument("--repeat", type=int, default=7, help="repetitions of each timing (the best is kept)")
     ap.add_argument("--skip-cli", action="store_true")
     args = ap.parse_args()
     res: dict = {"machine": {"cpus": len(os.sched_getaffinity(0)), "python": sys.version.split()[0]}}
     log = (lambda *a: print(*a, file=sys.stderr)) if args.json else print
+    R = args.repeat
 
-    # compile times, in fresh processes
-    code = "import time; t=time.perf_counter(); from auvctl.sim import fast; w=fast.warmup(); print(w)"
-    with tempfile.TemporaryDirectory() as cache:
-        _t_cold, _rc, err = subprocess_time([sys.executable, "-c", code], env={**os.environ, "NUMBA_CACHE_DIR": cache})
-        cold = subprocess.run(
-            [sys.executable, "-c", code],
-            capture_output=True,
-            text=True,
-            env={**os.environ, "NUMBA_CACHE_DIR": tempfile.mkdtemp(dir=cache)},
-        ).stdout.strip()
-    subprocess.run([sys.executable, "-c", code], capture_output=True)  # make sure the default cache is filled
-    warm = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True).stdout.strip()
-    res["compile"] = {"cold_compile_s": float(cold), "cached_load_s": float(warm)}
-    log(f"numba kernel: cold compile {float(cold):.2f} s, load from cache {float(warm):.3f} s")
-
-    from auvctl.runner import build
+    from auvctl.app.plan import build
     from auvctl.scenario import from_document, load
-    from auvctl.sim import Simulation, fast, prepare_inputs
+    from auvctl.sim import Simulation
+    from auvctl.sim.batch import cpu_count, simulate_batch
+    from auvctl.sim.inputs import InputStream
 
-    fast.warmup()
-    loaded = load("case1")
-    sc = loaded.scenario
-    steps = sc.steps
+    res["cold"] = cold_start(log)
+    sc = load("case1").scenario
+    spec = build(sc, "hsmc").spec
 
-    # baseline
-    plan = build(sc, "hsmc")
-    inp = prepare_inputs(sc, plan.split)
-    g = plan.controller.params
+    # the baseline, on the same inputs
+    U = InputStream(spec).block(0, spec.samples)
+    ref, ref_dot, dist = U[:, 0:4], U[:, 4:8], U[:, 16:20]
+    g = build(sc, "hsmc").controller.params
     gains = {"k1": g.k1, "k2": g.k2, "lam": g.lam, "beta": g.beta, "k": g.k, "delta": g.delta}
     nb = args.baseline_steps
-    t_base = best_of(
-        lambda: baseline_hsmc(
-            sc.vehicle.coefficients(), gains, inp.ref, inp.ref_dot, inp.dist, sc.initial.vector(), sc.dt, nb
-        ),
-        2,
-    )
-    traj_b = baseline_hsmc(
-        sc.vehicle.coefficients(), gains, inp.ref, inp.ref_dot, inp.dist, sc.initial.vector(), sc.dt, nb
-    )
+    t_base = best_of(lambda: baseline_hsmc(sc.vehicle.coefficients(), gains, ref, ref_dot, dist, sc.initial.vector(),
+                                           sc.dt, nb), 2)  # fmt: skip
+    traj_b = baseline_hsmc(sc.vehicle.coefficients(), gains, ref, ref_dot, dist, sc.initial.vector(), sc.dt, nb)
     us_base = t_base / (nb + 1) * 1e6
     res["baseline_numpy_hsmc_us_per_step"] = us_base
     log(f"baseline (plain numpy, hsmc): {us_base:.1f} us/step ({nb} steps)")
 
     res["single"] = {}
     for name in ("hsmc", "backstepping"):
-        plan = build(sc, name)
-        t_ref = best_of(lambda: Simulation(sc, plan.split, plan.controller).run(), 1)
-        tr_ref = Simulation(sc, plan.split, plan.controller).run()
-        t_fast = best_of(lambda: fast.FastSimulation(sc, plan.split, plan.controller).run(), 5)
-        tr_fast = fast.FastSimulation(sc, plan.split, plan.controller).run()
-        dev = float(np.max(np.abs(tr_ref.eta - tr_fast.eta) / (1 + np.abs(tr_ref.eta))))
-        us_ref, us_fast = t_ref / (steps + 1) * 1e6, t_fast / (steps + 1) * 1e6
-        entry = {
-            "reference_us_per_step": us_ref,
-            "fast_us_per_step": us_fast,
-            "speedup_vs_baseline": us_base / us_fast,
-            "max_rel_dev_fast_vs_reference": dev,
-        }
+        sp = build(sc, name).spec
+        us_loop = loop_only(sp, R)
+        t_run = best_of(lambda sp=sp: Simulation(sp).run(), R)
+        us_run = t_run / sp.samples * 1e6
+        entry = {"loop_us_per_step": us_loop, "run_us_per_step": us_run, "speedup_vs_baseline": us_base / us_loop}
         if name == "hsmc":
-            entry["max_rel_dev_baseline_vs_reference"] = float(
-                np.max(np.abs(traj_b[:, :4] - tr_ref.eta[: nb + 1]) / (1 + np.abs(tr_ref.eta[: nb + 1])))
-            )
+            traj = Simulation(sp).run()
+            entry["max_rel_dev_baseline"] = float(np.max(np.abs(traj_b[:, :4] - traj.eta[: nb + 1]) /
+                                                         (1 + np.abs(traj.eta[: nb + 1]))))  # fmt: skip
         res["single"][name] = entry
-        log(
-            f"{name}: reference {us_ref:.1f} us/step, fast {us_fast:.2f} us/step "
-            f"({us_base / us_fast:.0f}x the baseline), fast vs reference max rel. dev. {dev:.1e}"
-        )
+        log(f"{name}: loop {us_loop:.3f} us/step ({us_base / us_loop:.0f}x the baseline), Simulation.run() "
+            f"{us_run:.3f} us/step" + (f"; vs the baseline max rel. dev. {entry['max_rel_dev_baseline']:.1e}"
+                                        if name == "hsmc" else ""))  # fmt: skip
 
-    # logging: both sinks on the real case-1 HSMC trajectory, in the runner's blocks of 1000
-    res["logging"] = log_cost(sc, build(sc, "hsmc"), res["single"]["hsmc"], steps, log)
+    res["logging"] = log_cost(spec, R, log)
 
-    # batch
+    # batch: N runs with drawn masses, on every CPU
     N = args.batch_runs
     rng = np.random.default_rng(0)
     doc = sc.model_dump(mode="json")
     t0 = time.perf_counter()
-    plans = []
-    for m in (18.5 * (1 + 0.1 * rng.uniform(-1, 1, N))).tolist():
-        p = build(from_document(doc, overrides=[f"vehicle.m={m!r}"]), "hsmc")
-        plans.append((p.scenario, p.split, p.controller))
+    specs = [build(from_document(doc, overrides=[f"vehicle.m={m!r}"]), "hsmc").spec
+             for m in (18.5 * (1 + 0.1 * rng.uniform(-1, 1, N))).tolist()]  # fmt: skip
     t_build = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    br = fast.simulate_plans(plans, keep="metrics")
-    t_batch = time.perf_counter() - t0
-    us_rs = t_batch / (N * (steps + 1)) * 1e6
-    res["batch"] = {
+    simulate_batch(specs[:4])
+    t_batch = best_of(lambda: simulate_batch(specs), max(2, R // 2))
+    from auvctl.app.sweep.execute import _metric_row
+
+    def measured():
+        return simulate_batch(specs, reduce=lambda tr: _metric_row(tr, ("surge", "sway"), 0.02))
+
+    t_measured = best_of(measured, 2)
+    per = N * spec.samples
+    b = res["batch"] = {
         "runs": N,
-        "threads": br.info["threads"],
-        "wall_s": t_batch,
-        "us_per_run_step": us_rs,
-        "build_scenarios_s": t_build,
-        "statuses": {s: br.status.count(s) for s in set(br.status)},
+        "threads": cpu_count(),
+        "us_per_run_step": t_batch / per * 1e6,
+        "with_metrics_us_per_run_step": t_measured / per * 1e6,
+        "build_ms_per_run": t_build / N * 1e3,
     }
     log(
-        f"batch: {N} runs x {steps + 1} samples in {t_batch:.2f} s on {br.info['threads']} threads: "
-        f"{us_rs:.3f} us per run-step (building the {N} validated scenarios: {t_build:.2f} s, not included)"
+        f"batch: {N} runs x {spec.samples} samples on {cpu_count()} threads: {t_batch:.2f} s, "
+        f"{b['us_per_run_step']:.3f} us/run-step; with the sweep's metrics {b['with_metrics_us_per_run_step']:.3f}; "
+        f"building a run {b['build_ms_per_run']:.2f} ms"
     )
 
     if not args.skip_cli:
-        auvctl = str(BIN / "auvctl")
-        t_help, rc_h, _ = subprocess_time([auvctl, "--help"], repeat=3)
-        with tempfile.TemporaryDirectory() as d:
-            t_run, rc_r, err = subprocess_time(
-                [auvctl, "run", "case1", "--controller", "hsmc", "--out", str(Path(d) / "r")]
-            )
-            files = sorted(os.listdir(Path(d) / "r")) if (Path(d) / "r").exists() else []
-        res["cli"] = {"help_s": t_help, "help_rc": rc_h, "run_case1_hsmc_s": t_run, "run_rc": rc_r, "run_files": files}
-        log(
-            f"auvctl --help: {t_help:.3f} s; auvctl run case1 --controller hsmc: {t_run:.2f} s (exit {rc_r}, files {files})"
-        )
-        if rc_r not in (0, 3):
-            log(err)
+        res["cli"] = cli(log, max(3, R // 2))
 
     targets = {
-        "single_20x_baseline": min(e["speedup_vs_baseline"] for e in res["single"].values()) >= 20,
-        "batch_le_1us_per_run_step": us_rs <= 1.0,
+        "single_le_0.4us": res["single"]["hsmc"]["loop_us_per_step"] <= 0.4,
+        "batch_le_0.1us_per_run_step": res["batch"]["us_per_run_step"] <= 0.1,
     }
     if "cli" in res:
-        targets["help_lt_0.5s"] = res["cli"]["help_s"] < 0.5
-        targets["run_lt_3s"] = res["cli"]["run_case1_hsmc_s"] < 3.0
-    targets["logging_lt_reference_simulation"] = (
-        res["logging"]["log_every_1"]["total_ms"] < res["logging"]["simulation_ms"]["reference"]
-    )
-    res["targets_met"] = targets
-    log("targets: " + ", ".join(f"{k} {'met' if v else 'MISSED'}" for k, v in targets.items()))
+        c = res["cli"]
+        targets |= {
+            "warm_run_le_1.0s": c["run_case1_hsmc_s"] <= 1.0,
+            "cli_long_run_le_0.6us": c["long_run_us_per_step"] <= 0.6,
+            "cli_sweep_le_0.2us_per_run_step": c["sweep_us_per_run_step"] <= 0.2,
+            "cold_first_run_le_5s": c["cold_first_run_s"] <= 5.0,
+        }
+    res["targets"] = targets
+    log("targets: " + ", ".join(f"{k} {'met' if v else 'NOT met'}" for k, v in targets.items()))
     if args.json:
         print(json.dumps(res, indent=2))
 
