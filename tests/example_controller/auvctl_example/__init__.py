@@ -1,0 +1,1 @@
+"""Example auvctl controllers (see docs/controllers.md)."""

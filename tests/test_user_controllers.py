@@ -1,0 +1,75 @@
+"""A user's controller package, installed beside auvctl, runs compiled in single runs, batches and
+sweeps; a law numba cannot compile runs on the Python path with a one-line notice.
+
+The package is tests/example_controller (docs/controllers.md shows how it is written). It is
+installed into a temporary directory (not into the test environment) and found through the
+entry-point group `auvctl.controllers` by processes that put that directory on their path.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLE = Path(__file__).resolve().parent / "example_controller"
+CLI = [sys.executable, "-c", "from auvctl.cli import main; main()"]
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    target = tmp_path_factory.mktemp("site")
+    subprocess.run(
+        [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--target", str(target),
+         str(EXAMPLE)],
+        check=True,
+        capture_output=True,
+        env={**os.environ, "PIP_NO_INDEX": "1"},
+    )  # fmt: skip
+    return target
+
+
+def _auvctl(site, *args, cwd):
+    env = {**os.environ, "CI": "1", "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=600)
+
+
+def test_the_installed_controller_is_listed_and_runs_compiled(site, tmp_path):
+    p = _auvctl(site, "run", "full", "-c", "pd", "--set", "duration=20", "--json", "--no-rerun", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    manifest = json.loads(p.stdout)
+    assert manifest["engine"] == "compiled" and manifest["status"] == "ok"
+    assert manifest["controller"]["name"] == "pd" and manifest["controller"]["params"] == {"kp": 0.5, "kd": 1.5}
+    m = manifest["metrics"]["dofs"]
+    assert max(m[a]["final_abs_error"] for a in ("x", "y", "z", "psi")) < 0.05  # fully actuated: PD converges
+
+
+def test_the_installed_controller_runs_compiled_in_a_sweep(site, tmp_path):
+    out = tmp_path / "sw"
+    p = _auvctl(site, "sweep", "full", "-c", "pd", "--runs", "6", "--vary", "vehicle.m=10%", "--set", "duration=10",
+                "--out", str(out), "--no-plot", cwd=tmp_path)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    with (out / "runs.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 6 and all(r["status"] == "ok" for r in rows)
+    assert len({r["x_final"] for r in rows}) == 6  # each run its own vehicle
+
+
+def test_a_law_numba_cannot_compile_runs_on_the_python_path_with_a_notice(site, tmp_path):
+    args = ("--set", "duration=2", "--json", "--no-rerun", "--no-mcap")
+    py = _auvctl(site, "run", "full", "-c", "pd-numpy", *args, cwd=tmp_path)
+    assert py.returncode == 0, py.stderr
+    notice = [line for line in py.stderr.splitlines() if "numba cannot compile the law" in line]
+    assert len(notice) == 1 and "pd-numpy" in notice[0] and "Python path" in notice[0]
+    compiled = _auvctl(site, "run", "full", "-c", "pd", *args, cwd=tmp_path)
+    a, b = json.loads(py.stdout), json.loads(compiled.stdout)
+    assert a["engine"] == "python" and b["engine"] == "compiled"
+    for axis in ("x", "y", "z", "psi"):  # the same law, written twice by the user: the same run
+        assert a["metrics"]["dofs"][axis]["iae"] == pytest.approx(b["metrics"]["dofs"][axis]["iae"], rel=1e-9)
+    refused = _auvctl(site, "run", "full", "-c", "pd-numpy", "--engine", "compiled", *args, cwd=tmp_path)
+    assert refused.returncode == 2 and "numba cannot compile its law" in refused.stderr
