@@ -27,10 +27,8 @@ class ManifestError(ValueError):
 
 def software() -> dict[str, str]:
     """Versions of auvctl, Python and the packages a run depends on."""
-    from auvctl import __version__
-
-    out = {"auvctl": __version__, "python": platform.python_version()}
-    for name in _PACKAGES:
+    out = {"python": platform.python_version()}
+    for name in ("auvctl", *_PACKAGES):
         try:
             out[name] = version(name)
         except PackageNotFoundError:

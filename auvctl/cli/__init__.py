@@ -23,9 +23,9 @@ app = typer.Typer(
 
 def _version(value: bool) -> None:
     if value:
-        from auvctl import __version__
+        from importlib.metadata import version
 
-        typer.echo(f"auvctl {__version__}")
+        typer.echo(f"auvctl {version('auvctl')}")
         raise typer.Exit(0)
 
 
