@@ -20,6 +20,8 @@ def test_bad_input_gets_one_clear_paragraph(case, tmp_path):
     assert "Traceback" not in err + result.stdout
     for needle in case.must_name:
         assert needle in err, (needle, err)
+    for needle in case.must_not_name:
+        assert needle not in err, (needle, err)
     # nothing half-written: the tree is as it was (an existing --out keeps its contents)
     after = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*"))
     assert after == before

@@ -5,7 +5,9 @@ from __future__ import annotations
 import difflib
 import json
 import re
+import types
 from pathlib import Path
+from typing import Annotated, Any, NamedTuple, Union, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
@@ -37,15 +39,6 @@ class FieldError(ValueError):
         self.message = message
 
 
-class NestedValidationError(ValueError):
-    """A validation error of a nested model (controller gains) raised inside a validator."""
-
-    def __init__(self, prefix: tuple, error: ValidationError):
-        super().__init__(str(error))
-        self.prefix = prefix
-        self.error = error
-
-
 def _dotted(loc) -> str:
     out = ""
     for part in loc:
@@ -59,44 +52,199 @@ def _dotted(loc) -> str:
     return out
 
 
-def _flatten(error: ValidationError, prefix: tuple = ()) -> list[dict]:
+def _flatten(error: ValidationError) -> list[dict]:
     items = []
     for err in error.errors(include_url=False):
         inner = (err.get("ctx") or {}).get("error")
-        if isinstance(inner, NestedValidationError):
-            items.extend(_flatten(inner.error, prefix + tuple(err["loc"]) + inner.prefix))
-        elif isinstance(inner, FieldError):
-            loc = prefix + tuple(err["loc"]) + tuple(inner.field.split("."))
+        if isinstance(inner, FieldError):
+            loc = tuple(err["loc"]) + tuple(inner.field.split("."))
             items.append({**err, "loc": loc, "msg": inner.message, "type": "field_error"})
         else:
-            items.append({**err, "loc": prefix + tuple(err["loc"])})
+            items.append({**err, "loc": tuple(err["loc"])})
     return items
 
 
-def _clean_loc(loc: tuple) -> tuple:
-    # Pydantic puts the union member's tag in the path ("reference.x.sine.amplitude"): drop it.
+# Pydantic's types for "the input is not of this type" (as opposed to "of this type, but out of range").
+_TYPE_ERRORS = {
+    "float_type": "a number",
+    "float_parsing": "a number",
+    "int_type": "an integer",
+    "int_parsing": "an integer",
+    "int_from_float": "an integer",
+    "list_type": "a list",
+    "tuple_type": "a list",
+    "dict_type": "a table",
+    "model_type": "a table",
+    "model_attributes_type": "a table",
+    "string_type": "a string",
+    "bool_type": "a boolean",
+    "bool_parsing": "a boolean",
+}
+
+
+def _unwrap(ann: Any) -> Any:
+    while get_origin(ann) is Annotated:
+        ann = get_args(ann)[0]
+    return ann
+
+
+def _is_union(ann: Any) -> bool:
+    return get_origin(ann) in (Union, types.UnionType)
+
+
+def _is_signal(ann: Any) -> bool:
+    from auvctl.scenario.signals import SIGNAL_TYPES
+
+    return _is_union(ann) and set(get_args(ann)) == set(SIGNAL_TYPES)
+
+
+def _member(members: list[Any], tag: Any) -> Any:
+    """The union member Pydantic's tag (a discriminator value, or a label like ``list[float]``) names."""
+    for m in members:
+        if isinstance(m, type) and issubclass(m, BaseModel):
+            kind = m.model_fields.get("kind")
+            if tag == m.__name__ or (kind is not None and kind.default == tag):
+                return m
+    text = str(tag)
+    for m in members:
+        origin = get_origin(_unwrap(m))
+        if (origin is list and text.startswith(("list[", "tuple["))) or (origin is dict and text.startswith("dict[")):
+            return m
+    scalars = [m for m in members if get_origin(_unwrap(m)) not in (list, dict)]
+    return scalars[0] if scalars else None
+
+
+class _Walk(NamedTuple):
+    loc: tuple  # the path a reader knows: union tags and "[key]" markers dropped
+    union: tuple | None  # where the outermost union of two or more kinds of value is, if the path crossed one
+    parent: Any  # the model that holds the last part of loc (for the keys allowed there), if known
+    ann: Any  # the annotation at loc, if known
+
+
+def _walk(model: Any, loc: tuple) -> _Walk:
+    """Follow ``loc`` (an error's path) through the annotations of ``model``, dropping the parts
+    Pydantic adds that are not in the file: a union member's tag, and ``[key]`` for a bad key."""
+    out: list = []
+    union = None
+    parent = None
+    ann = model
+    i = 0
+    while i < len(loc):
+        part = loc[i]
+        if part == "[key]":
+            i += 1
+            ann = None
+            continue
+        ann = _unwrap(ann)
+        if ann is None or ann is Any:
+            out.append(part)
+            ann, parent = None, None
+            i += 1
+            continue
+        if _is_union(ann):
+            members = [m for m in get_args(ann) if m is not type(None)]
+            if len(members) > 1:  # Pydantic names the member next (Optional[X] is not a union to it)
+                if union is None and not _is_signal(ann):
+                    union = tuple(out)
+                ann = _member(members, part)
+                i += 1
+            else:
+                ann = members[0] if members else None
+            continue
+        origin = get_origin(ann)
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            parent = ann
+            info = ann.model_fields.get(str(part))
+            ann = info.annotation if info is not None else None
+        elif origin in (list, tuple):
+            args = get_args(ann)
+            ann, parent = (args[0] if args else None), None
+        elif origin is dict:
+            args = get_args(ann)
+            ann, parent = (args[1] if len(args) == 2 else None), None
+        else:
+            ann, parent = None, None
+        out.append(part)
+        i += 1
+    return _Walk(tuple(out), union, parent, _unwrap(ann) if ann is not None else None)
+
+
+def _fallback_walk(loc: tuple) -> _Walk:
+    """Without a model: drop signal kinds Pydantic put in the path after a name or an index."""
     from auvctl.scenario.signals import SIGNAL_KINDS
 
-    out = []
-    for i, part in enumerate(loc):
-        if part in SIGNAL_KINDS and i > 0 and isinstance(loc[i - 1], str):
-            continue
-        if part == "[key]":
-            continue
-        out.append(part)
-    return tuple(out)
+    out = [p for i, p in enumerate(loc) if p != "[key]" and not (p in SIGNAL_KINDS and i > 0)]
+    return _Walk(tuple(out), None, None, None)
 
 
-def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
-    """Field names valid at ``loc`` (best effort, for "did you mean")."""
-    current: type[BaseModel] | None = model
-    for part in loc:
-        if current is None:
-            return []
-        info = current.model_fields.get(str(part))
-        ann = getattr(info, "annotation", None)
-        current = ann if isinstance(ann, type) and issubclass(ann, BaseModel) else None
-    return list(current.model_fields) if current else []
+def _merge_unions(items: list[dict]) -> list[dict]:
+    """One error per union: a value may be of several kinds (a number or a list of numbers);
+    Pydantic reports each kind's complaint. Keep the complaints of the kinds the value is of (it is
+    a number, but not > 0); if it is of none, say which kinds are allowed."""
+    groups: dict[tuple, list[dict]] = {}
+    for err in items:
+        if err["walk"].union is not None:
+            groups.setdefault(err["walk"].union, []).append(err)
+    drop: set[int] = set()
+    merged: dict[int, dict] = {}
+    for site, errs in groups.items():
+        mismatch = [e for e in errs if e["walk"].loc == site and e["type"] in _TYPE_ERRORS]
+        if len(mismatch) < len(errs):
+            drop.update(id(e) for e in mismatch)
+            continue
+        kinds = list(dict.fromkeys(_TYPE_ERRORS[e["type"]] for e in errs))
+        first = errs[0]
+        merged[id(first)] = {**first, "msg": "must be " + " or ".join(kinds), "type": "union_mismatch"}
+        drop.update(id(e) for e in errs[1:])
+    return [merged.get(id(e), e) for e in items if id(e) not in drop]
+
+
+def _got(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _message(err: dict, model: Any) -> str:
+    """What is wrong with one value and what is allowed, in the scenario's words."""
+    from auvctl.scenario.signals import SIGNAL_KINDS
+
+    kind = err["type"]
+    walk: _Walk = err["walk"]
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, ") :]
+    inp = err.get("input")
+    if kind == "extra_forbidden":
+        parent = walk.parent if model is not None else None
+        allowed = list(parent.model_fields) if isinstance(parent, type) and issubclass(parent, BaseModel) else []
+        near = difflib.get_close_matches(str(walk.loc[-1]), allowed, n=1) if walk.loc else []
+        msg = "unknown key" + (f" (did you mean `{near[0]}`?)" if near else "")
+        return msg + (f"; allowed here: {', '.join(allowed)}" if allowed else "")
+    if kind in ("missing", "field_error"):
+        return msg
+    if kind == "literal_error" and "[key]" in err["loc"]:
+        return f"unknown name `{walk.loc[-1]}`; " + msg.replace("Input should be", "allowed:")
+    if kind == "finite_number":
+        msg = "must be a finite number (NaN and inf are not allowed)"
+    elif kind in ("float_type", "int_type") and isinstance(inp, bool):
+        msg = f"must be {_TYPE_ERRORS[kind]}, and a boolean is not one"
+    elif kind == "float_type" and isinstance(inp, int):
+        msg = "must be a number a float can hold (at most about 1.8e308)"
+    elif kind == "int_type" and isinstance(inp, float):
+        msg = "must be an integer (write it without a decimal point or exponent)"
+    elif kind == "string_pattern_mismatch":
+        from auvctl.scenario.types import PATTERN_HELP
+
+        msg = PATTERN_HELP.get((err.get("ctx") or {}).get("pattern"), msg)
+    elif kind == "union_tag_invalid":
+        msg = f"unknown signal kind; allowed: {', '.join(SIGNAL_KINDS)}"
+    elif kind == "union_tag_not_found":
+        msg = f"a signal needs `kind` ({', '.join(SIGNAL_KINDS)}) or is a plain number"
+    elif kind in _TYPE_ERRORS and _is_signal(walk.ann):
+        msg = f"a signal is a number or a table with `kind` ({', '.join(SIGNAL_KINDS)})"
+    if isinstance(inp, (dict, list)):
+        return msg
+    return f"{msg} (got {_got(inp)})"
 
 
 def locate(text: str, loc: tuple) -> int | None:
@@ -141,17 +289,39 @@ def describe(
 ) -> ScenarioError:
     """One paragraph for a Pydantic error: file, field (and line), what is wrong and what is allowed.
 
-    ``text`` is the file's TOML source, for line numbers. Errors in a vehicle that came from a
-    vehicle file name that file and the coefficient. ``model`` is the model that was validated;
-    ``prefix`` is where it sits in the file (``("controllers", "hsmc")`` for a controller's gains).
+    Parameters
+    ----------
+    error : ValidationError
+        What Pydantic raised.
+    file : str or Path, optional
+        The scenario file, named first.
+    model : type of BaseModel, optional
+        The model that was validated: its annotations turn Pydantic's paths (union members,
+        tags) into the file's field names and give the keys allowed where one is unknown.
+    text : str, optional
+        The file's TOML source, for line numbers.
+    vehicle_file, vehicle_text : optional
+        The vehicle file the scenario's ``vehicle`` came from, and its source: errors in the
+        vehicle name that file and the coefficient's line there.
+    prefix : tuple
+        Where ``model`` sits in the file (``("controllers", "hsmc")`` for a controller's gains).
+
+    Returns
+    -------
+    ScenarioError
+        With ``file``, ``field`` (the first field at fault) and ``line`` set.
     """
-    items = [{**err, "loc": tuple(prefix) + tuple(err["loc"])} for err in _flatten(error)]
-    n_prefix = len(prefix)
+    items = []
+    for err in _flatten(error):
+        walk = _walk(model, err["loc"]) if model is not None else _fallback_walk(err["loc"])
+        walk = walk._replace(loc=tuple(prefix) + walk.loc, union=None if walk.union is None else tuple(prefix) + walk.union)
+        items.append({**err, "walk": walk})
+    items = _merge_unions(items)
     parts = []
     first_field = None
     first_line = None
     for err in items[:5]:
-        loc = _clean_loc(err["loc"])
+        loc = err["walk"].loc
         field = _dotted(loc)
         first_field = first_field or field
         where = ""
@@ -163,36 +333,11 @@ def describe(
             if line:
                 where = f" (line {line})"
                 first_line = first_line or line
-        msg = err["msg"]
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, ") :]
-        if err["type"] == "extra_forbidden":
-            allowed = _allowed_keys(model, loc[n_prefix:-1]) if model else []
-            near = difflib.get_close_matches(str(loc[-1]), allowed, n=1)
-            msg = "unknown key" + (f" (did you mean `{near[0]}`?)" if near else "")
-            if allowed:
-                msg += f"; allowed here: {', '.join(allowed)}"
-        elif err["type"] in ("finite_number",):
-            msg = "must be a finite number (NaN and inf are not allowed)"
-        elif err["type"] == "union_tag_invalid":
-            from auvctl.scenario.signals import SIGNAL_KINDS
-
-            msg = f"unknown signal kind; allowed: {', '.join(SIGNAL_KINDS)}"
-        elif err["type"] == "union_tag_not_found":
-            msg = "a signal needs `kind` (constant, step, ramp, sine, cosine or sum) or a plain number"
-        elif err["type"] == "literal_error" and "[key]" in err["loc"]:
-            msg = f"unknown name `{loc[-1]}`; " + msg.replace("Input should be", "allowed:")
-        inp = err.get("input")
-        if (
-            err["type"] not in ("missing", "extra_forbidden", "field_error")
-            and not (err["type"] == "literal_error" and "[key]" in err["loc"])
-            and not isinstance(inp, (dict, list))
-        ):
-            msg += f" (got {inp!r})"
+        msg = _message(err, model)
         parts.append(f"`{field}`{where}: {msg}" if field else msg)
     more = f" (and {len(items) - 5} more)" if len(items) > 5 else ""
     where = f"{file}: " if file else ""
-    message = (where + "; ".join(parts) + more + ".").replace("\n", " ")
+    message = (where + "; ".join(parts) + more + ".").replace("\n", " ").replace("\r", " ")
     err = ScenarioError(message, None, None)
     err.file, err.field, err.line = (str(file) if file else None), first_field, first_line
     return err

@@ -1,15 +1,15 @@
-"""Finding, reading, overriding and validating scenario files.
+"""Reading, overriding and validating scenario files.
 
-Order: read the TOML (safe: ``tomllib``, data only) -> inline the vehicle file it names (paths
-resolve relative to the scenario file) -> apply ``--set dotted.path=value`` overrides -> validate
-with :class:`~auvctl.scenario.models.Scenario`. Every failure is a :class:`ScenarioError`.
+Order: find the file (:mod:`auvctl.scenario.library`: a path, or a name) -> read the TOML
+(:mod:`auvctl.scenario.files`: regular files only, size and depth capped; ``tomllib``, data
+only) -> inline the vehicle file it names (a name from the vehicle library, or a path relative
+to the scenario file) -> apply ``--set dotted.path=value`` overrides -> validate with
+:class:`~auvctl.scenario.models.Scenario`. Every failure is a :class:`ScenarioError`.
 """
 
 from __future__ import annotations
 
 import copy
-import difflib
-import os
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,96 +18,58 @@ from typing import Any
 from pydantic import ValidationError
 
 from auvctl.scenario.errors import ScenarioError, describe
+from auvctl.scenario.files import MAX_DEPTH, check_depth, depth, read_text, read_toml
+from auvctl.scenario.library import available, find, find_vehicle, package_dir, scenario_dirs, vehicle_dirs
 from auvctl.scenario.models import Scenario
 
-PACKAGE_SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
-
-def scenario_dirs() -> list[Path]:
-    """Where scenario names are looked up: $AUVCTL_SCENARIOS, ./scenarios, the project's own."""
-    dirs = [Path(p) for p in os.environ.get("AUVCTL_SCENARIOS", "").split(os.pathsep) if p]
-    dirs += [Path.cwd() / "scenarios", PACKAGE_SCENARIOS]
-    seen, out = set(), []
-    for d in dirs:
-        key = d.resolve()
-        if key not in seen and d.is_dir():
-            seen.add(key)
-            out.append(d)
-    return out
-
-
-def available() -> dict[str, Path]:
-    """Scenario name -> file, for every ``*.toml`` directly in the scenario directories."""
-    found: dict[str, Path] = {}
-    for d in scenario_dirs():
-        for path in sorted(d.glob("*.toml")):
-            found.setdefault(path.stem, path)
-    return found
-
-
-def find(name_or_path: str | Path) -> Path:
-    """A scenario file from a path or a name in :func:`scenario_dirs`."""
-    path = Path(name_or_path)
-    if path.suffix == ".toml" or os.sep in str(name_or_path):
-        if not path.is_file():
-            raise ScenarioError("no such scenario file", file=path)
-        return path
-    known = available()
-    if str(name_or_path) in known:
-        return known[str(name_or_path)]
-    near = difflib.get_close_matches(str(name_or_path), list(known), n=1)
-    hint = f" (did you mean `{near[0]}`?)" if near else ""
-    raise ScenarioError(
-        f"no scenario named `{name_or_path}`{hint}; available: {', '.join(known) or 'none'} "
-        f"(looked in {', '.join(str(d) for d in scenario_dirs())}); a path to a .toml file works too"
-    )
-
-
-def read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError("no such file", file=path) from None
-    except IsADirectoryError:
-        raise ScenarioError("is a directory, not a scenario file", file=path) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"cannot read the file ({exc})", file=path) from None
-
-
-def read_toml(path: Path, text: str | None = None) -> dict[str, Any]:
-    text = read_text(path) if text is None else text
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        # tomllib's message ends with "(at line L, column C)".
-        line = getattr(exc, "lineno", None)
-        raise ScenarioError(f"TOML syntax error: {exc}", file=path, line=line) from None
-
-
-def _resolve_vehicle(doc: dict[str, Any], base: Path, file: Path) -> Path | None:
-    """Inline the vehicle file ``doc["vehicle"]`` names (relative to ``base``); return its path."""
+def _resolve_vehicle(doc: dict[str, Any], base: Path, file: Path | str) -> tuple[Path, str] | None:
+    """Inline the vehicle file ``doc["vehicle"]`` names (a name, or a path relative to ``base``);
+    return its path and text (for errors in its coefficients)."""
     vehicle = doc.get("vehicle")
-    if isinstance(vehicle, str):
-        vpath = (base / vehicle).resolve() if not Path(vehicle).is_absolute() else Path(vehicle)
-        if not vpath.is_file():
-            raise ScenarioError(f"vehicle file {vehicle!r} not found (looked at {vpath})", file=file, field="vehicle")
-        params = read_toml(vpath)
-        params.setdefault("source", str(vpath))
-        doc["vehicle"] = params
-        return vpath
-    return None
+    if not isinstance(vehicle, str):
+        return None
+    vpath = find_vehicle(vehicle, base, file)
+    params, text = read_toml(vpath, "vehicle file", file, "vehicle")
+    params.setdefault("source", str(vpath))
+    doc["vehicle"] = params
+    return vpath, text
 
 
 def parse_value(text: str) -> Any:
-    """A ``--set`` value: a TOML value (``1.5``, ``[1, 2]``, ``{kind = "sine"}``, ``true``), else a string."""
+    """A ``--set`` value: a TOML value (``1.5``, ``[1, 2]``, ``{kind = "sine"}``, ``true``), else a string.
+
+    Raises
+    ------
+    ScenarioError
+        The value nests deeper than the files may (:data:`~auvctl.scenario.files.MAX_DEPTH`).
+    """
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        value = tomllib.loads(f"v = {text}")["v"]
     except tomllib.TOMLDecodeError:
         return text
+    except RecursionError:
+        value = None
+    if value is None or depth(value) > MAX_DEPTH:
+        raise ScenarioError(f"--set value {text[:40]!r}...: nests more than {MAX_DEPTH} levels deep (the limit)")
+    return value
 
 
 def apply_override(doc: dict[str, Any], assignment: str) -> None:
-    """Apply one ``dotted.path=value`` to the raw document (validation comes after)."""
+    """Apply one ``dotted.path=value`` to the raw document (validation comes after).
+
+    Raises
+    ------
+    ScenarioError
+        Not ``path=value``; a line break in it (it would hide a second assignment); a path
+        through something that is not a table or a list.
+    """
+    if "\n" in assignment or "\r" in assignment:
+        raise ScenarioError(
+            f"--set {assignment!r}: a --set is one line, dotted.path=value (a line break would hide a second "
+            "assignment); give each assignment its own --set",
+            field=assignment.partition("=")[0].strip() or None,
+        )
     path, sep, raw = assignment.partition("=")
     path = path.strip()
     if not sep or not path or any(not p for p in path.split(".")):
@@ -116,6 +78,8 @@ def apply_override(doc: dict[str, Any], assignment: str) -> None:
             field=path or None,
         )
     keys = path.split(".")
+    if len(keys) > MAX_DEPTH:
+        raise ScenarioError(f"--set {assignment[:60]!r}...: a path deeper than {MAX_DEPTH} keys (the limit)")
     node: Any = doc
     for i, key in enumerate(keys[:-1]):
         if isinstance(node, list):
@@ -158,28 +122,71 @@ class Loaded:
 
 
 def load(name_or_path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Loaded:
-    """Find, read, override and validate a scenario."""
+    """Find, read, override and validate a scenario.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A scenario name (see :func:`~auvctl.scenario.library.scenario_dirs`) or a path to a file.
+    overrides : sequence of str
+        ``dotted.path=value`` assignments applied before validation (``--set``).
+
+    Returns
+    -------
+    Loaded
+
+    Raises
+    ------
+    ScenarioError
+        Anything wrong with the file, its vehicle, the overrides or the scenario they make.
+    """
     file = find(name_or_path)
-    text = read_text(file)
-    doc = read_toml(file, text)
+    doc, text = read_toml(file, "scenario file")
     return Loaded(from_document(doc, file=file, overrides=overrides, text=text), file, tuple(overrides), text)
 
 
 def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), text: str | None = None) -> Scenario:
-    """Validate a raw scenario document (a dict as read from TOML; ``text`` for line numbers)."""
+    """Validate a raw scenario document (a dict as read from TOML; ``text`` for line numbers).
+
+    A vehicle given as a string is read first (a name, or a path relative to ``file``'s
+    directory); a ``--set vehicle=...`` names one relative to the working directory.
+
+    Raises
+    ------
+    ScenarioError
+        The first problem found, as one paragraph naming the file, the field and the line.
+    """
+    where = file or "<document>"
     if not isinstance(doc, dict):
         raise ScenarioError(f"a scenario is a table of fields, got {type(doc).__name__}", file=file)
+    check_depth(doc, file, "the scenario")
     doc = copy.deepcopy(doc)
     base = file.resolve().parent if file else Path.cwd()
-    vfile = _resolve_vehicle(doc, base, file or Path("<document>"))
+    vehicle = _resolve_vehicle(doc, base, where)
     for assignment in overrides:
         apply_override(doc, assignment)
-    vfile = _resolve_vehicle(doc, Path.cwd(), file or Path("<document>")) or vfile  # --set vehicle=path
+    check_depth(doc, file, "the scenario after the overrides")
+    vehicle = _resolve_vehicle(doc, Path.cwd(), where) or vehicle  # --set vehicle=name-or-path
     try:
         return Scenario.model_validate(doc)
     except ValidationError as exc:
-        vtext = read_text(vfile) if vfile else None
+        vfile, vtext = vehicle if vehicle else (None, None)
         err = describe(exc, file, Scenario, text=None if overrides else text, vehicle_file=vfile, vehicle_text=vtext)
         if overrides:
             err.args = (err.args[0] + f" (after the overrides {', '.join('--set ' + o for o in overrides)})",)
         raise err from None
+
+
+__all__ = [
+    "Loaded",
+    "apply_override",
+    "available",
+    "find",
+    "from_document",
+    "load",
+    "package_dir",
+    "parse_value",
+    "read_text",
+    "scenario_dirs",
+    "vehicle_dirs",
+]

@@ -1,7 +1,10 @@
 """Pydantic models of a scenario file: what is run, against which vehicle, for how long.
 
-Every model forbids unknown keys. Numbers must be finite. The vehicle may be given inline or as
-a path to a vehicle file (resolved by :mod:`auvctl.scenario.loading` before validation).
+Every model forbids unknown keys. Numbers are strict and finite (:mod:`auvctl.scenario.types`:
+``true`` is not a number). The vehicle may be given inline, by name (``"paper-table2"``, from the
+vehicle library) or as a path to a vehicle file (resolved by :mod:`auvctl.scenario.loading`
+before validation). After the fields, :mod:`auvctl.scenario.checks` makes sure the scenario
+can run: its horizon, its signals on the time grid, its initial state.
 """
 
 from __future__ import annotations
@@ -11,9 +14,12 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from auvctl.dofs import DOFS, POSITIONS, STATE
+from auvctl.scenario import checks
 from auvctl.scenario.coefficients import COEFFICIENTS as PARAMETERS
 from auvctl.scenario.errors import FieldError
-from auvctl.scenario.signals import FiniteFloat, Signal
+from auvctl.scenario.signals import Signal
+from auvctl.scenario.types import NAME_PATTERN, ControllerName, Integer
+from auvctl.scenario.types import Number as FiniteFloat
 
 DofName = Literal["surge", "sway", "heave", "yaw"]
 PositionName = Literal["x", "y", "z", "psi"]
@@ -21,6 +27,10 @@ StateName = Literal["x", "y", "z", "psi", "u", "v", "w", "r"]
 
 # Default bound on the number of steps (duration / dt); overridable with limits.max_steps.
 DEFAULT_MAX_STEPS = 10_000_000
+
+# Longest scenario name. Not in the paper: chosen so that a run directory named
+# <name>-<controller>-<UTC time> stays well within the 255-byte file-name limit of common file systems.
+MAX_NAME = 100
 
 
 class Strict(BaseModel):
@@ -72,6 +82,7 @@ class VehicleParams(Strict):
         return value
 
     def coefficients(self) -> dict[str, float]:
+        """The coefficients of Eqs. (3)-(5) by name (those a file leaves out are 0)."""
         return {name: getattr(self, name) for name in PARAMETERS}
 
 
@@ -88,13 +99,14 @@ class InitialState(Strict):
     r: FiniteFloat = 0.0
 
     def vector(self) -> list[float]:
+        """[x, y, z, psi, u, v, w, r]."""
         return [getattr(self, name) for name in STATE]
 
 
 class Noise(Strict):
     """Gaussian measurement noise added to the state the controller sees (not to the plant)."""
 
-    seed: int = Field(0, ge=0)
+    seed: Integer = Field(0, ge=0, description="seed of the noise generator (and of a Gauss-Markov current's)")
     std: dict[StateName, FiniteFloat] = Field(default_factory=dict, description="standard deviation per state")
 
     @field_validator("std")
@@ -111,7 +123,7 @@ class Limits(Strict):
 
     max_position: FiniteFloat = Field(1e4, gt=0, description="[m] |x|, |y|, |z| beyond this: diverged")
     max_velocity: FiniteFloat = Field(1e3, gt=0, description="[m/s, rad/s] |u|..|r| beyond this: diverged")
-    max_steps: int = Field(DEFAULT_MAX_STEPS, gt=0, description="duration / dt may not exceed this")
+    max_steps: Integer = Field(DEFAULT_MAX_STEPS, gt=0, description="duration / dt may not exceed this")
 
 
 class Actuator(Strict):
@@ -157,8 +169,11 @@ class Current(Strict):
 class Scenario(Strict):
     """One experiment: vehicle, actuation, initial state, references, disturbances, gains."""
 
-    name: str = Field(..., min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    name: str = Field(..., min_length=1, max_length=MAX_NAME, pattern=NAME_PATTERN)
     description: str = ""
+    controller: ControllerName | None = Field(
+        None, description="the controller `auvctl run` uses when none is given (a registry name, e.g. hsmc)"
+    )
     vehicle: VehicleParams
     actuated: list[DofName] = Field(..., description="the DOFs that carry a force, in input order")
     duration: FiniteFloat = Field(..., gt=0, description="[s] horizon")
@@ -192,13 +207,7 @@ class Scenario(Strict):
     def _consistent(self) -> Scenario:
         if self.dt > self.duration:
             raise FieldError("dt", f"dt ({self.dt:g} s) must not exceed duration ({self.duration:g} s)")
-        steps = self.steps
-        if steps > self.limits.max_steps:
-            raise FieldError(
-                "duration",
-                f"duration / dt gives {steps} steps, more than limits.max_steps = {self.limits.max_steps}; "
-                "raise limits.max_steps to run it anyway",
-            )
+        steps = checks.horizon(self.duration, self.dt, self.limits.max_steps)
         for dof, act in self.actuators.items():
             if dof not in self.actuated:
                 raise FieldError(
@@ -218,14 +227,25 @@ class Scenario(Strict):
                 f"disturbance.{stray[0]}",
                 f"`{stray[0]}` is not actuated; disturbances act on the actuated inputs ({', '.join(self.actuated)})",
             )
+        c = self.current
+        if c is not None and c.kind == "gauss-markov" and c.mu * self.dt > 1.0:
+            raise FieldError(
+                "current.mu",
+                f"a correlation time 1/mu = {1 / c.mu:g} s is shorter than the step dt = {self.dt:g} s, which the "
+                "Euler step of the Gauss-Markov process, x[k+1] = (1 - mu dt) x[k] + dt w[k], cannot resolve "
+                f"(its factor would be {1 - c.mu * self.dt:g} < 0); use mu <= 1/dt = {1 / self.dt:g} 1/s",
+            )
+        checks.initial_state(self)
+        checks.signals(self, steps)
         return self
 
     @property
     def steps(self) -> int:
-        """Number of RK4 steps: round(duration / dt)."""
+        """Number of RK4 steps: duration / dt (a whole number, within round-off: see checks.horizon)."""
         return round(self.duration / self.dt)
 
     def reference_signal(self, position: str):
+        """The reference of a position DOF (x, y, z, psi): the scenario's, or 0 where it gives none."""
         from auvctl.scenario.signals import Constant
 
         return self.reference.get(position, Constant(value=0.0))

@@ -14,16 +14,24 @@ array of times. In TOML::
     terms = [{kind = "constant", value = -10.0}, {kind = "ramp", slope = 0.1, start = 5.0}]
 
 A bare number stands for ``{kind = "constant", value = number}``.
+
+Each kind also bounds itself (:meth:`bound`): an upper bound on the magnitude of the value or a
+derivative over a horizon, computed with the same floating-point operations as the evaluation,
+so a finite bound proves every evaluated sample finite (rounding is monotone). The scenario
+checks every signal with it before a run (:mod:`auvctl.scenario.checks`).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+from auvctl.scenario.types import Number
+
+FiniteFloat = Number  # the name the scenario models used before auvctl.scenario.types
 
 
 class _Signal(BaseModel):
@@ -34,7 +42,12 @@ class _Signal(BaseModel):
         raise NotImplementedError
 
     def is_constant(self) -> bool:
+        """Whether the signal is the same at every time."""
         return False
+
+    def bound(self, t_end: float, order: int = 0) -> float:
+        """An upper bound on ``|evaluate(t, order)|`` for 0 <= t <= ``t_end`` (inf: may not be finite)."""
+        raise NotImplementedError
 
 
 class Constant(_Signal):
@@ -49,6 +62,9 @@ class Constant(_Signal):
 
     def is_constant(self) -> bool:
         return True
+
+    def bound(self, t_end, order=0):
+        return abs(self.value) if order == 0 else 0.0
 
 
 class Step(_Signal):
@@ -65,6 +81,9 @@ class Step(_Signal):
         if order:
             return np.zeros_like(t)
         return np.where(t < self.time, self.initial, self.final)
+
+    def bound(self, t_end, order=0):
+        return max(abs(self.initial), abs(self.final)) if order == 0 else 0.0
 
 
 class Ramp(_Signal):
@@ -83,6 +102,11 @@ class Ramp(_Signal):
             return np.where(t >= self.start, self.slope, 0.0)
         return np.zeros_like(t)
 
+    def bound(self, t_end, order=0):
+        if order == 0:  # |offset + slope max(t - start, 0)| <= |offset| + |slope| max(t_end - start, 0)
+            return abs(self.offset) + abs(self.slope) * max(t_end - self.start, 0.0)
+        return abs(self.slope) if order == 1 else 0.0
+
 
 class Sine(_Signal):
     """y = offset + amplitude * sin(omega t + phase)   (omega in rad/s, phase in rad)."""
@@ -96,15 +120,25 @@ class Sine(_Signal):
     def _shift(self) -> float:
         return 0.0
 
+    def _scale(self, order: int) -> float:
+        """amplitude omega^order, inf where it overflows (numpy's power; Python's raises)."""
+        with np.errstate(over="ignore", invalid="ignore"):
+            return float(self.amplitude * np.power(np.float64(self.omega), order))
+
     def evaluate(self, t, order=0):
         t = np.asarray(t, dtype=float)
-        a, w = self.amplitude, self.omega
         # d^n/dt^n sin(wt + p) = w^n sin(wt + p + n pi/2)
-        y = a * w**order * np.sin(w * t + self.phase + self._shift() + order * np.pi / 2)
+        y = self._scale(order) * np.sin(self.omega * t + self.phase + self._shift() + order * np.pi / 2)
         return y + self.offset if order == 0 else y
 
     def is_constant(self) -> bool:
         return self.amplitude == 0.0 or self.omega == 0.0
+
+    def bound(self, t_end, order=0):
+        # sin is finite where its argument is: |omega t + phase + shift + n pi/2| <= |omega| t_end + |phase| + 2 pi
+        if not math.isfinite(abs(self.omega) * t_end + abs(self.phase) + 2 * np.pi):
+            return math.inf
+        return abs(self.offset) + abs(self.amplitude) if order == 0 else abs(self._scale(order))
 
 
 class Cosine(Sine):
@@ -132,6 +166,9 @@ class Sum(_Signal):
     def is_constant(self) -> bool:
         return all(term.is_constant() for term in self.terms)
 
+    def bound(self, t_end, order=0):
+        return sum((term.bound(t_end, order) for term in self.terms), 0.0)  # the same order as evaluate
+
 
 def _number_is_constant(value):
     if isinstance(value, (int, float)) and not isinstance(value, bool):
@@ -146,4 +183,5 @@ Signal = Annotated[
 ]
 Sum.model_rebuild()
 
+SIGNAL_TYPES = (Constant, Step, Ramp, Sine, Cosine, Sum)
 SIGNAL_KINDS = ("constant", "step", "ramp", "sine", "cosine", "sum")
