@@ -87,7 +87,9 @@ CASES = [
         scenario_arg="gone.toml",
         setup="symlink_dangling",
     ),
-    Case("empty-file", "an empty file (0 bytes, as /proc pseudo-files report)", "", [], ("bad.toml", "empty", "0 bytes")),
+    Case(
+        "empty-file", "an empty file (0 bytes, as /proc pseudo-files report)", "", [], ("bad.toml", "empty", "0 bytes")
+    ),
     Case(
         "too-large",
         "a file larger than the 1 MiB cap",

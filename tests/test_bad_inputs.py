@@ -33,3 +33,26 @@ def test_the_documented_table_is_what_the_tool_says():
     doc = (ROOT / "docs" / "errors.md").read_text()
     for row in table().splitlines()[2:]:
         assert row in doc, f"docs/errors.md is out of date (regenerate with python -m tests.bad_inputs): {row}"
+
+
+RUN_ONLY = ("--controller", "--out")  # options of `run`, not of `validate`
+# Refused by `run` when it builds the vehicle (auvctl.app.plan.build), which `validate` does only
+# for the controllers a scenario configures: the app layer's side (see the scenario brief's report).
+VALIDATE_GAP = {"singular-m", "indefinite-m", "not-dissipative"}
+
+
+@pytest.mark.parametrize(
+    "case",
+    [c for c in CASES if not c.setup.startswith("out") and not any(a in RUN_ONLY for a in c.args)],
+    ids=lambda c: c.id,
+)
+def test_validate_refuses_what_run_refuses_with_the_same_paragraph(case, tmp_path, request):
+    if case.id in VALIDATE_GAP:  # strict: when validate builds the vehicle too, this fails until the set is emptied
+        reason = "validate builds the vehicle only for the controllers a scenario configures"
+        request.applymarker(pytest.mark.xfail(strict=True, reason=reason))
+    argv, _ = prepare(case, tmp_path)
+    run = CliRunner().invoke(app, argv)
+    sets = [a for i, a in enumerate(case.args) if i > 0 and case.args[i - 1] == "--set"]
+    validate = CliRunner().invoke(app, ["validate", argv[1], *(x for s in sets for x in ("--set", s))])
+    assert run.exit_code == validate.exit_code == 2, (run.stderr, validate.stdout, validate.stderr)
+    assert validate.stderr.strip() == run.stderr.strip()

@@ -183,8 +183,9 @@ def test_an_accepted_signal_is_finite_at_every_sample(reference, force, duration
         return
     # the oracle: every sample of the run's grid (t_k = k dt, as auvctl.sim.inputs.times), every order
     t = np.arange(sc.steps + 1, dtype=np.float64) * sc.dt
-    from auvctl.scenario.signals import Signal
     from pydantic import TypeAdapter
+
+    from auvctl.scenario.signals import Signal
 
     the_force = TypeAdapter(Signal).validate_python(force)
     with np.errstate(all="ignore"):

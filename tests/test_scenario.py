@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -76,3 +78,194 @@ def test_vehicle_path_resolves_relative_to_the_scenario_file(tmp_path):
     f.write_text('name = "mine"\nvehicle = "v/boat.toml"\nactuated = ["surge"]\nduration = 1.0\ndt = 0.1\n')
     sc = load(str(f)).scenario
     assert sc.vehicle.m == 18.5
+
+
+# -- the shipped scenarios: vehicles by name, a default controller -------------------------------
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_scenarios_name_their_vehicle_and_a_default_controller_that_runs_them(name):
+    import tomllib
+
+    from auvctl import controllers
+    from auvctl.app.plan import build
+
+    raw = tomllib.loads((SCENARIOS / f"{name}.toml").read_text())
+    assert raw["vehicle"] == "paper-table2"  # a name, so a copy of the file elsewhere still finds it
+    loaded = load(name)
+    sc = loaded.scenario
+    assert sc.controller in controllers.names()
+    assert sc.controller in sc.controllers  # its gains are the file's, not the defaults
+    plan = build(sc, sc.controller, loaded.file, loaded.text)  # its preconditions hold for this split
+    assert plan.controller_name == sc.controller
+
+
+def test_a_scenario_copied_out_of_scenarios_still_runs(tmp_path, monkeypatch):
+    from auvctl.scenario.library import package_dir
+
+    copy = tmp_path / "elsewhere" / "mine.toml"
+    copy.parent.mkdir()
+    copy.write_text((SCENARIOS / "case1.toml").read_text())
+    monkeypatch.chdir(tmp_path)  # no ./scenarios here
+    monkeypatch.delenv("AUVCTL_SCENARIOS", raising=False)
+    sc = load(str(copy)).scenario
+    assert Path(sc.vehicle.source) == package_dir() / "vehicles" / "paper-table2.toml"
+    assert sc.model_dump(exclude={"vehicle"}) == load("case1").scenario.model_dump(exclude={"vehicle"})
+    assert sc.vehicle.coefficients() == load("case1").scenario.vehicle.coefficients()
+
+
+def _vehicle_file(path: Path, m: float) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = (SCENARIOS / "vehicles" / "paper-table2.toml").read_text().replace("m = 18.5", f"m = {m}")
+    assert f"m = {m}" in text
+    path.write_text(text)
+
+
+def test_vehicle_names_are_looked_up_in_the_package_then_cwd_then_the_environment(tmp_path, monkeypatch):
+    from auvctl.scenario.library import vehicle_dirs
+
+    cwd, env = tmp_path / "cwd", tmp_path / "env"
+    _vehicle_file(cwd / "scenarios" / "vehicles" / "boat.toml", 20.0)
+    _vehicle_file(cwd / "scenarios" / "vehicles" / "paper-table2.toml", 99.0)  # cannot shadow the shipped one
+    _vehicle_file(env / "vehicles" / "boat.toml", 30.0)
+    _vehicle_file(env / "vehicles" / "raft.toml", 40.0)
+    monkeypatch.chdir(cwd)
+    monkeypatch.setenv("AUVCTL_SCENARIOS", str(env))
+    assert [d.resolve() for d in vehicle_dirs()][1:] == [
+        (cwd / "scenarios" / "vehicles").resolve(),
+        (env / "vehicles").resolve(),
+    ]
+    masses = {name: from_document(scenario_doc(vehicle=name)).vehicle.m for name in ("paper-table2", "boat", "raft")}
+    assert masses == {"paper-table2": 18.5, "boat": 20.0, "raft": 40.0}
+    with pytest.raises(ScenarioError, match=r"no vehicle named `bote` \(did you mean `boat`\?\)"):
+        from_document(scenario_doc(vehicle="bote"))
+
+
+def test_a_vehicle_path_is_relative_to_the_scenario_and_a_set_vehicle_to_the_working_directory(tmp_path, monkeypatch):
+    _vehicle_file(tmp_path / "a" / "v" / "boat.toml", 21.0)
+    _vehicle_file(tmp_path / "cwd" / "v" / "boat.toml", 22.0)
+    f = tmp_path / "a" / "mine.toml"
+    f.write_text('name = "mine"\nvehicle = "v/boat.toml"\nactuated = ["surge"]\nduration = 1.0\ndt = 0.1\n')
+    monkeypatch.chdir(tmp_path / "cwd")
+    assert load(str(f)).scenario.vehicle.m == 21.0
+    assert load(str(f), ["vehicle=v/boat.toml"]).scenario.vehicle.m == 22.0
+    assert load(str(f), ["vehicle=paper-table2"]).scenario.vehicle.m == 18.5
+
+
+def test_the_default_controller_is_a_name_or_absent():
+    assert from_document(scenario_doc()).controller is None
+    assert from_document(scenario_doc(controller="hsmc")).controller == "hsmc"
+    assert from_document(scenario_doc(controller="my_plugin.v2")).controller == "my_plugin.v2"  # any entry point
+    for bad in ("", "hs mc", "-x", 3, True, ["hsmc"], "x" * 65):
+        with pytest.raises(ScenarioError, match="`controller`"):
+            from_document(scenario_doc(controller=bad))
+
+
+# -- data, not surprises ------------------------------------------------------------------------
+
+NUMBER_FIELDS = [
+    ("dt", lambda v: {"dt": v}),
+    ("duration", lambda v: {"duration": v}),
+    ("initial.x", lambda v: {"initial": {"x": v}}),
+    ("reference.x.value", lambda v: {"reference": {"x": {"kind": "constant", "value": v}}}),
+    ("noise.std.u", lambda v: {"noise": {"std": {"u": v}}}),
+    ("actuators.surge.max", lambda v: {"actuators": {"surge": {"max": v}}}),
+    ("current.speed", lambda v: {"current": {"speed": v}}),
+    ("limits.max_position", lambda v: {"limits": {"max_position": v}}),
+]
+
+
+@pytest.mark.parametrize("field,make", NUMBER_FIELDS, ids=[f for f, _ in NUMBER_FIELDS])
+def test_booleans_and_strings_are_not_numbers_but_integers_are(field, make):
+    for bad in (True, False, "1", "0.01"):
+        with pytest.raises(ScenarioError) as info:
+            from_document(scenario_doc(**make(bad)))
+        assert f"`{field}`" in str(info.value)
+    sc = from_document(scenario_doc(**make(1)))
+    value = sc
+    for part in field.split("."):
+        value = value.get(part) if isinstance(value, dict) else getattr(value, part)
+    assert type(value) is float and value == 1.0
+
+
+@pytest.mark.parametrize("field", ["limits.max_steps", "noise.seed"])
+def test_integer_fields_take_integers_only(field):
+    section, key = field.split(".")
+    for bad in (True, 1.0, 2e7, "5"):
+        with pytest.raises(ScenarioError, match=f"`{field}`"):
+            from_document(scenario_doc(**{section: {key: bad}}))
+    assert getattr(getattr(from_document(scenario_doc(**{section: {key: 300}})), section), key) == 300
+
+
+def test_negative_zero_is_stored_as_zero():
+    import math
+
+    sc = from_document(scenario_doc(initial={"x": -0.0}, reference={"z": -0.0}))
+    assert math.copysign(1.0, sc.initial.x) == 1.0
+    assert math.copysign(1.0, sc.reference["z"].value) == 1.0
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path):
+    text = (SCENARIOS / "case1.toml").read_text(encoding="utf-8")
+    (tmp_path / "case1.toml").write_bytes(b"\xef\xbb\xbf" + text.encode("utf-8"))
+    with_bom = load(str(tmp_path / "case1.toml"))
+    assert with_bom.scenario == load("case1").scenario
+    assert not with_bom.text.startswith("\ufeff")
+
+
+@pytest.mark.parametrize("assignment", ["dt=0.02\nduration=5", "dt=0.02\rduration=5", "dt\n=0.02"])
+def test_a_line_break_in_a_set_is_an_error(assignment):
+    with pytest.raises(ScenarioError, match="one line"):
+        load("case1", [assignment])
+
+
+def test_nesting_is_capped_wherever_it_comes_from(tmp_path):
+    from auvctl.scenario.files import MAX_DEPTH
+
+    deep_array = "[" * 1000 + "]" * 1000  # deep enough for tomllib itself to hit the recursion limit
+    for n, text in (
+        (1000, f'name = "a"\nx = {deep_array}\n'),
+        (MAX_DEPTH + 1, "[" + ".".join(["t"] * (MAX_DEPTH + 1)) + "]\n"),
+    ):
+        f = tmp_path / f"deep{n}.toml"
+        f.write_text(text)
+        with pytest.raises(ScenarioError, match=f"more than {MAX_DEPTH} levels"):
+            load(str(f))
+    doc: dict = {"x": 1.0}
+    for _ in range(2000):  # a document built in code: iterative checks, no RecursionError
+        doc = {"a": doc}
+    with pytest.raises(ScenarioError, match=f"more than {MAX_DEPTH} levels"):
+        from_document(scenario_doc(limits=doc))
+    with pytest.raises(ScenarioError, match=f"deeper than {MAX_DEPTH}"):
+        load("case1", [".".join(["a"] * 1000) + "=1"])
+    with pytest.raises(ScenarioError, match=f"more than {MAX_DEPTH} levels"):
+        load("case1", [f"limits.x={deep_array}"])
+    # a legitimate sum of sums well within the limit still validates
+    signal: object = 1.0
+    for _ in range(10):
+        signal = {"kind": "sum", "terms": [signal]}
+    assert from_document(scenario_doc(reference={"x": signal})).reference["x"].evaluate(np.zeros(1))[0] == 1.0
+
+
+def test_union_and_tag_names_never_reach_the_message():
+    import tomllib
+
+    from auvctl.app.plan import controller_params
+
+    cases = {  # HSMC's lam is a number > 0 or a list of them: a union to Pydantic
+        "-1": ("`controllers.hsmc.lam`", "Input should be greater than 0"),
+        "[1.0, -1.0]": ("`controllers.hsmc.lam[1]`", "Input should be greater than 0"),
+        '"big"': ("`controllers.hsmc.lam`", "must be a number or a list"),
+    }
+    for value, expected in cases.items():
+        sc = from_document(scenario_doc(controllers={"hsmc": {"lam": tomllib.loads(f"v = {value}")["v"]}}))
+        with pytest.raises(ScenarioError) as info:
+            controller_params(sc, "hsmc")
+        text = str(info.value)
+        assert all(e in text for e in expected) and "constrained" not in text and "list[" not in text, text
+        assert text.count("`controllers.hsmc.lam") == 1, text  # one complaint, not one per union member
+    inner = {"kind": "sum", "terms": [{"kind": "sum", "terms": [{"kind": "sine", "omega": "x"}]}]}
+    with pytest.raises(ScenarioError) as info:
+        from_document(scenario_doc(reference={"x": inner}))
+    text = str(info.value)
+    assert "`reference.x.terms[0].terms[0].omega`" in text and ".sine." not in text and ".sum." not in text, text

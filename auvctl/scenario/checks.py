@@ -156,16 +156,16 @@ def check_signal(field: str, signal, steps: int, dt: float) -> None:
 def signals(scenario: Scenario, steps: int) -> None:
     """Check every signal of the scenario on its time grid (see :func:`check_signal`)."""
     dt = scenario.dt
-    for name, sig in scenario.reference.items():
-        check_signal(f"reference.{name}", sig, steps, dt)
-    for name, sig in scenario.disturbance.items():
-        check_signal(f"disturbance.{name}", sig, steps, dt)
+    for position, sig in scenario.reference.items():
+        check_signal(f"reference.{position}", sig, steps, dt)
+    for dof, sig in scenario.disturbance.items():
+        check_signal(f"disturbance.{dof}", sig, steps, dt)
     force = scenario.controllers.get("openloop", {}).get("force")
     if isinstance(force, dict):
-        for name, raw in force.items():
-            sig = _as_signal(raw)
-            if sig is not None:
-                check_signal(f"controllers.openloop.force.{name}", sig, steps, dt)
+        for key, raw in force.items():
+            signal = _as_signal(raw)
+            if signal is not None:
+                check_signal(f"controllers.openloop.force.{key}", signal, steps, dt)
 
 
 __all__ = ["MAX_LOG_NS", "MIN_DT", "ROUND_OFF", "check_signal", "horizon", "initial_state", "signals"]

@@ -235,7 +235,7 @@ def _message(err: dict, model: Any) -> str:
     elif kind == "string_pattern_mismatch":
         from auvctl.scenario.types import PATTERN_HELP
 
-        msg = PATTERN_HELP.get((err.get("ctx") or {}).get("pattern"), msg)
+        msg = PATTERN_HELP.get(str((err.get("ctx") or {}).get("pattern")), msg)
     elif kind == "union_tag_invalid":
         msg = f"unknown signal kind; allowed: {', '.join(SIGNAL_KINDS)}"
     elif kind == "union_tag_not_found":
@@ -314,7 +314,9 @@ def describe(
     items = []
     for err in _flatten(error):
         walk = _walk(model, err["loc"]) if model is not None else _fallback_walk(err["loc"])
-        walk = walk._replace(loc=tuple(prefix) + walk.loc, union=None if walk.union is None else tuple(prefix) + walk.union)
+        walk = walk._replace(
+            loc=tuple(prefix) + walk.loc, union=None if walk.union is None else tuple(prefix) + walk.union
+        )
         items.append({**err, "walk": walk})
     items = _merge_unions(items)
     parts = []
@@ -338,6 +340,6 @@ def describe(
     more = f" (and {len(items) - 5} more)" if len(items) > 5 else ""
     where = f"{file}: " if file else ""
     message = (where + "; ".join(parts) + more + ".").replace("\n", " ").replace("\r", " ")
-    err = ScenarioError(message, None, None)
-    err.file, err.field, err.line = (str(file) if file else None), first_field, first_line
-    return err
+    out = ScenarioError(message, None, None)
+    out.file, out.field, out.line = (str(file) if file else None), first_field, first_line
+    return out

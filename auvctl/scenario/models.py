@@ -190,7 +190,7 @@ class Scenario(Strict):
         default_factory=dict, description="limits of an actuated input's actuator (none: the paper's plant)"
     )
     current: Current | None = Field(None, description="an ocean current (none: the paper's still water)")
-    limits: Limits = Field(default_factory=Limits)
+    limits: Limits = Field(default_factory=Limits)  # type: ignore[arg-type]  # mypy sees no defaults without the plugin
     controllers: dict[str, dict[str, Any]] = Field(
         default_factory=dict,
         description="gains per controller name (see `auvctl schema`); checked against each controller's own model",
@@ -248,7 +248,7 @@ class Scenario(Strict):
         """The reference of a position DOF (x, y, z, psi): the scenario's, or 0 where it gives none."""
         from auvctl.scenario.signals import Constant
 
-        return self.reference.get(position, Constant(value=0.0))
+        return self.reference.get(position, Constant(value=0.0))  # type: ignore[call-overload]  # any name: 0
 
 
 __all__ = ["DOFS", "POSITIONS", "InitialState", "Limits", "Noise", "Scenario", "VehicleParams"]

@@ -144,7 +144,7 @@ class Sine(_Signal):
 class Cosine(Sine):
     """y = offset + amplitude * cos(omega t + phase)."""
 
-    kind: Literal["cosine"] = "cosine"
+    kind: Literal["cosine"] = "cosine"  # type: ignore[assignment]  # the discriminator: a subclass's own tag
 
     def _shift(self) -> float:
         return np.pi / 2  # cos(x) = sin(x + pi/2)
