@@ -197,12 +197,39 @@ def test_integer_fields_take_integers_only(field):
     assert getattr(getattr(from_document(scenario_doc(**{section: {key: 300}})), section), key) == 300
 
 
-def test_negative_zero_is_stored_as_zero():
-    import math
+ZERO_FIELDS = [
+    {"dt": 0.0},
+    {"duration": 0.0},
+    {"initial": {"x": 0.0, "r": 0.0}},
+    {"reference": {"x": {"kind": "sine", "amplitude": 0.0, "omega": 0.0}}},
+    {"noise": {"std": {"x": 0.0}}},
+    {"actuators": {"surge": {"max": 0.0}}},
+    {"actuators": {"surge": {"time_constant": 0.0}}},
+    {"current": {"speed": 0.0, "direction": 0.0}},
+    {"current": {"kind": "gauss-markov", "speed": 0.0, "mu": 0.0, "sigma": 0.0, "speed_min": 0.0}},
+    {"limits": {"max_position": 0.0}},
+    {"vehicle": {**scenario_doc()["vehicle"], "z_g": 0.0, "Z_0": 0.0}},
+]
 
-    sc = from_document(scenario_doc(initial={"x": -0.0}, reference={"z": -0.0}))
-    assert math.copysign(1.0, sc.initial.x) == 1.0
-    assert math.copysign(1.0, sc.reference["z"].value) == 1.0
+
+def _negated_zeros(value):
+    if isinstance(value, dict):
+        return {k: _negated_zeros(v) for k, v in value.items()}
+    return -0.0 if value == 0.0 and isinstance(value, float) else value
+
+
+@pytest.mark.parametrize("fields", ZERO_FIELDS, ids=lambda f: next(iter(f)))
+def test_negative_zero_validates_as_zero_does(fields):
+    def outcome(doc):
+        try:
+            return ("ok", from_document(doc).model_dump())
+        except ScenarioError as exc:
+            return ("refused", exc.field)
+
+    plus, minus = outcome(scenario_doc(**fields)), outcome(scenario_doc(**_negated_zeros(fields)))
+    assert minus[0] == plus[0] and (plus[0] == "ok" or minus[1] == plus[1])
+    if plus[0] == "ok":
+        assert minus[1] == plus[1]  # equal as numbers (-0.0 == 0.0): the same scenario
 
 
 def test_a_byte_order_mark_is_accepted(tmp_path):

@@ -139,8 +139,7 @@ def check_signal(field: str, signal, steps: int, dt: float) -> None:
     """Refuse a signal whose value or first two derivatives are not finite on the grid k dt, k = 0..steps."""
     t_end = steps * dt
     for order, what in enumerate(ORDERS):
-        with np.errstate(all="ignore"):
-            bound = signal.bound(t_end, order)
+        bound = signal.bound(t_end, order)  # Python floats: overflow gives inf, never an exception
         if math.isfinite(bound):
             continue
         found = _first_non_finite(signal, steps, dt, order)

@@ -157,28 +157,28 @@ def read_text(
         raise _refuse(path, what, message, owner, field) from None
 
 
-def depth(value: Any) -> int:
-    """How deep tables (dicts) and arrays (lists) nest in ``value`` (a scalar: 0); iterative."""
-    deepest, stack = 0, [(value, 0)]
-    while stack:
-        node, level = stack.pop()
-        if isinstance(node, dict):
-            children = list(node.values())
-        elif isinstance(node, list):
-            children = node
-        else:
-            continue
-        level += 1
-        deepest = max(deepest, level)
-        if level > MAX_DEPTH:  # deep enough to refuse; no need to walk the rest
-            return level
-        stack.extend((child, level) for child in children)
-    return deepest
+def too_deep(value: Any, limit: int = MAX_DEPTH) -> bool:
+    """Whether tables (dicts) and arrays (lists) nest more than ``limit`` deep in ``value``.
+
+    Recursive, but never deeper than ``limit`` + 1 calls whatever the input.
+    """
+    if isinstance(value, dict):
+        children: Any = value.values()
+    elif isinstance(value, list):
+        children = value
+    else:
+        return False
+    if limit <= 0:
+        return True
+    for child in children:
+        if isinstance(child, (dict, list)) and too_deep(child, limit - 1):
+            return True
+    return False
 
 
 def check_depth(doc: Any, file: Path | str | None, where: str = "the document") -> None:
     """Refuse a document nested deeper than :data:`MAX_DEPTH`."""
-    if depth(doc) > MAX_DEPTH:
+    if too_deep(doc):
         raise ScenarioError(
             f"{where} nests tables and arrays more than {MAX_DEPTH} levels deep (the limit; a scenario needs "
             "at most a dozen even with sums of sums)",
@@ -215,4 +215,13 @@ def read_toml(
     return parse_toml(text, path, what), text
 
 
-__all__ = ["MAX_BYTES", "MAX_DEPTH", "check_depth", "check_regular", "depth", "parse_toml", "read_text", "read_toml"]
+__all__ = [
+    "MAX_BYTES",
+    "MAX_DEPTH",
+    "check_depth",
+    "check_regular",
+    "parse_toml",
+    "read_text",
+    "read_toml",
+    "too_deep",
+]

@@ -22,6 +22,7 @@ from __future__ import annotations
 import difflib
 import importlib.util
 import os
+from functools import lru_cache
 from pathlib import Path
 
 from auvctl.scenario.errors import ScenarioError
@@ -30,8 +31,10 @@ from auvctl.scenario.files import check_regular
 _CHECKOUT = Path(__file__).resolve().parents[2] / "scenarios"  # a source tree run without installing
 
 
+@lru_cache(maxsize=1)
 def package_dir() -> Path:
-    """The directory of the scenarios shipped with auvctl (the package data ``auvctl.scenarios``)."""
+    """The directory of the scenarios shipped with auvctl (the package data ``auvctl.scenarios``;
+    found once per process, as installed packages do not move)."""
     try:
         spec = importlib.util.find_spec("auvctl.scenarios")
     except (ImportError, ValueError):

@@ -18,7 +18,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from auvctl.scenario.errors import ScenarioError, describe
-from auvctl.scenario.files import MAX_DEPTH, check_depth, depth, read_text, read_toml
+from auvctl.scenario.files import MAX_DEPTH, check_depth, read_text, read_toml, too_deep
 from auvctl.scenario.library import available, find, find_vehicle, package_dir, scenario_dirs, vehicle_dirs
 from auvctl.scenario.models import Scenario
 
@@ -50,7 +50,7 @@ def parse_value(text: str) -> Any:
         return text
     except RecursionError:
         value = None
-    if value is None or depth(value) > MAX_DEPTH:
+    if value is None or too_deep(value):
         raise ScenarioError(f"--set value {text[:40]!r}...: nests more than {MAX_DEPTH} levels deep (the limit)")
     return value
 
@@ -165,7 +165,8 @@ def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), t
     vehicle = _resolve_vehicle(doc, base, where)
     for assignment in overrides:
         apply_override(doc, assignment)
-    check_depth(doc, file, "the scenario after the overrides")
+    if overrides:
+        check_depth(doc, file, "the scenario after the overrides")
     vehicle = _resolve_vehicle(doc, Path.cwd(), where) or vehicle  # --set vehicle=name-or-path
     try:
         return Scenario.model_validate(doc)

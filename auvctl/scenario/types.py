@@ -2,23 +2,19 @@
 
 A scenario is data: ``dt = true`` or ``dt = "0.01"`` is a mistake, not a number, so numbers are
 validated strictly (Pydantic's strict mode: an ``int`` is accepted where a float is expected, a
-``bool`` or a string is not). Numbers must be finite, and ``-0.0`` is stored as ``0.0`` (the
-two compare equal; only the sign would differ in the manifest). Controllers' gain models may use
-these types too (``auvctl.controllers`` may import the scenario layer; not the reverse).
+``bool`` or a string is not). Numbers must be finite. ``-0.0`` is kept as given: every check
+treats it as 0 (``-0.0 > 0`` is false, ``-0.0 >= 0`` true), so it validates and runs as 0 does.
+Controllers' gain models may use these types too (``auvctl.controllers`` may import the
+scenario layer; not the reverse).
 """
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import AfterValidator, Field, Strict
+from pydantic import Field, Strict
 
-
-def _no_negative_zero(value: float) -> float:
-    return value + 0.0  # -0.0 + 0.0 == +0.0; every other float is unchanged
-
-
-Number = Annotated[float, Strict(), Field(allow_inf_nan=False), AfterValidator(_no_negative_zero)]
+Number = Annotated[float, Strict(), Field(allow_inf_nan=False)]
 """A finite float; an int is accepted (and converted), a bool or a string is not."""
 
 PositiveNumber = Annotated[Number, Field(gt=0)]
