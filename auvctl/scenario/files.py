@@ -170,10 +170,7 @@ def too_deep(value: Any, limit: int = MAX_DEPTH) -> bool:
         return False
     if limit <= 0:
         return True
-    for child in children:
-        if isinstance(child, (dict, list)) and too_deep(child, limit - 1):
-            return True
-    return False
+    return any(isinstance(child, (dict, list)) and too_deep(child, limit - 1) for child in children)
 
 
 def check_depth(doc: Any, file: Path | str | None, where: str = "the document") -> None:
