@@ -257,13 +257,6 @@ CASES = [
         ("bad.toml", "`controllers.openloop.force.surge` (line 6)", "value is inf at t = 1.8 s"),
     ),
     Case(
-        "initial-beyond-limits",
-        "an initial state the run would call diverged at t = 0",
-        _scenario("[initial]\nx = 2e4\n"),
-        [],
-        ("bad.toml", "`initial.x` (line 7)", "limits.max_position"),
-    ),
-    Case(
         "markov-too-fast",
         "a Gauss-Markov current faster than the step",
         _scenario('[current]\nkind = "gauss-markov"\nspeed = 0.1\nmu = 1000.0\n'),

@@ -1,4 +1,4 @@
-"""What validates can run: the horizon, the signals on the time grid, the initial state.
+"""What validates can run: the horizon, the signals on the time grid, the current's step.
 
 Oracles: exact rational arithmetic on the floats (``fractions``), the logs' own time conversion
 (``auvctl.sinks.base.time_ns``), and the signals evaluated on every sample of the grid.
@@ -6,7 +6,6 @@ Oracles: exact rational arithmetic on the floats (``fractions``), the logs' own 
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 
 import numpy as np
@@ -141,24 +140,7 @@ def test_the_bound_holds_on_the_grid(order):
     assert np.max(np.abs(s.evaluate(t, order))) <= s.bound(float(t[-1]), order)
 
 
-# -- the initial state and the current ------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "state,limit,value",
-    [
-        ("x", "max_position", 1e308),
-        ("z", "max_position", -1.5e4),
-        ("u", "max_velocity", 2e3),
-        ("r", "max_velocity", -1e4),
-    ],
-)
-def test_an_initial_state_beyond_the_limits_is_refused(state, limit, value):
-    with pytest.raises(ScenarioError) as info:
-        from_document(scenario_doc(initial={state: value}))
-    assert info.value.field == f"initial.{state}" and f"limits.{limit}" in str(info.value)
-    at_the_limit = math.copysign(1e4 if limit == "max_position" else 1e3, value)
-    assert from_document(scenario_doc(initial={state: at_the_limit})).initial.vector()  # within: |x| <= limit
+# -- the current ------------------------------------------------------------
 
 
 def test_a_gauss_markov_current_may_not_be_faster_than_the_step():

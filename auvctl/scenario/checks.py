@@ -1,4 +1,4 @@
-"""The checks that make "it validates" mean "it can run": the horizon, the signals, the state.
+"""The checks that make "it validates" mean "it can run": the horizon and the signals.
 
 Each raises :class:`~auvctl.scenario.errors.FieldError` naming the field at fault, with the
 numbers; :class:`~auvctl.scenario.models.Scenario` calls them after its fields are valid, so
@@ -14,8 +14,9 @@ numbers; :class:`~auvctl.scenario.models.Scenario` calls them after its fields a
   A signal's analytic bound (:meth:`~auvctl.scenario.signals._Signal.bound`) settles this at
   once when it is finite (the usual case); otherwise the signal is evaluated on the grid, in
   blocks, exactly as the run evaluates it, and refused where it is not finite.
-- The initial state (:func:`initial_state`): a state outside ``limits`` would count as diverged
-  at t = 0.
+
+An initial state beyond ``limits`` is not refused: the run starts, records its first sample
+and stops as diverged (what the engine tests of first-sample divergence rely on).
 """
 
 from __future__ import annotations
@@ -86,27 +87,6 @@ def horizon(duration: float, dt: float, max_steps: int) -> int:
     return steps
 
 
-def initial_state(scenario: Scenario) -> None:
-    """Refuse an initial state the run would call diverged at t = 0 (beyond ``limits``)."""
-    lim = scenario.limits
-    for name in ("x", "y", "z"):
-        value = getattr(scenario.initial, name)
-        if abs(value) > lim.max_position:
-            raise FieldError(
-                f"initial.{name}",
-                f"|{name}(0)| = {abs(value):g} m is beyond limits.max_position = {lim.max_position:g} m, so the run "
-                "would count as diverged at t = 0; raise limits.max_position or start closer",
-            )
-    for name in ("u", "v", "w", "r"):
-        value = getattr(scenario.initial, name)
-        if abs(value) > lim.max_velocity:
-            raise FieldError(
-                f"initial.{name}",
-                f"|{name}(0)| = {abs(value):g} is beyond limits.max_velocity = {lim.max_velocity:g} (m/s, rad/s), "
-                "so the run would count as diverged at t = 0; raise limits.max_velocity or start slower",
-            )
-
-
 _signal_adapter: TypeAdapter | None = None
 
 
@@ -167,4 +147,4 @@ def signals(scenario: Scenario, steps: int) -> None:
                 check_signal(f"controllers.openloop.force.{key}", signal, steps, dt)
 
 
-__all__ = ["MAX_LOG_NS", "MIN_DT", "ROUND_OFF", "check_signal", "horizon", "initial_state", "signals"]
+__all__ = ["MAX_LOG_NS", "MIN_DT", "ROUND_OFF", "check_signal", "horizon", "signals"]

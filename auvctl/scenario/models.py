@@ -4,7 +4,7 @@ Every model forbids unknown keys. Numbers are strict and finite (:mod:`auvctl.sc
 ``true`` is not a number). The vehicle may be given inline, by name (``"paper-table2"``, from the
 vehicle library) or as a path to a vehicle file (resolved by :mod:`auvctl.scenario.loading`
 before validation). After the fields, :mod:`auvctl.scenario.checks` makes sure the scenario
-can run: its horizon, its signals on the time grid, its initial state.
+can run: its horizon and its signals on the time grid.
 """
 
 from __future__ import annotations
@@ -235,7 +235,6 @@ class Scenario(Strict):
                 "Euler step of the Gauss-Markov process, x[k+1] = (1 - mu dt) x[k] + dt w[k], cannot resolve "
                 f"(its factor would be {1 - c.mu * self.dt:g} < 0); use mu <= 1/dt = {1 / self.dt:g} 1/s",
             )
-        checks.initial_state(self)
         checks.signals(self, steps)
         return self
 
