@@ -30,6 +30,7 @@ from typing import Any
 
 import numba
 import numba.core.registry
+from numba.core import caching
 
 PACKAGE = Path(__file__).resolve().parent
 # The folders whose code numba compiles (their digest names the cache directory).
@@ -81,6 +82,28 @@ if _CACHE_DIR is not None:
     numba.config.CACHE_DIR = str(_CACHE_DIR)
 
 
+class TolerantIndex(caching.IndexDataCacheFile):
+    """numba's cache file, read so that what it cannot unpickle is a cache miss, not a crash.
+
+    The loop's index holds one entry per law it was compiled for, and an entry's key names the
+    law's gain types. Once a user's controller package is uninstalled (or a file is torn by a
+    full disk), numba's own reader raises on that index for every law; this one treats it as
+    empty (the loop is compiled again and the index rewritten) or the entry as missing.
+    """
+
+    def _load_index(self) -> dict:
+        try:
+            return super()._load_index()
+        except Exception:  # ModuleNotFoundError, AttributeError, UnpicklingError, EOFError, ...
+            return {}
+
+    def load(self, key: Any) -> Any:
+        try:
+            return super().load(key)
+        except Exception:  # as above: a miss
+            return None
+
+
 class InterpretedFromPython(numba.core.registry.CPUDispatcher):
     """A compiled function that Python calls run in the interpreter (its plain Python function).
 
@@ -98,6 +121,9 @@ def _jit(fn: Callable[..., Any] | None, defaults: dict[str, Any], options: dict[
     if fn is None:
         return lambda f: _jit(f, defaults, options)
     compiled = numba.njit(fn, **opts)
+    cache_file = getattr(getattr(compiled, "_cache", None), "_cache_file", None)
+    if type(cache_file) is caching.IndexDataCacheFile:
+        cache_file.__class__ = TolerantIndex
     if opts.get("no_cpython_wrapper") and isinstance(compiled, numba.core.registry.CPUDispatcher):
         compiled.__class__ = InterpretedFromPython
     return compiled
@@ -132,6 +158,7 @@ def python_function(fn: Any) -> Callable[..., Any]:
 __all__ = [
     "CACHE_NOTE",
     "COMPILED_SOURCES",
+    "TolerantIndex",
     "cache_directory",
     "entry",
     "law",

@@ -38,7 +38,7 @@ def test_the_documented_table_is_what_the_tool_says():
 RUN_ONLY = ("--controller", "--out")  # options of `run`, not of `validate`
 # Refused by `run` when it builds the vehicle (auvctl.app.plan.build), which `validate` does only
 # for the controllers a scenario configures: the app layer's side (see the scenario brief's report).
-VALIDATE_GAP = {"singular-m", "indefinite-m", "not-dissipative"}
+VALIDATE_GAP: set[str] = set()  # validate builds the vehicle for every scenario (openloop when none is configured)
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,7 @@ rng = np.random.default_rng(20240331)
 
 def test_table2_inertia_as_printed(paper_vehicle):
     M = paper_vehicle.M
-    # Eq. (3) entries from Table 2 (note section 3)
+    # Eq. (3) entries from Table 2 (docs/reading.md, section 3)
     assert M[0, 0] == pytest.approx(18.5) and M[1, 1] == pytest.approx(18.5 - 0.85)
     assert M[2, 0] == pytest.approx(0.32) and M[0, 2] == pytest.approx(-1.13e-6)
     assert M[3, 1] == pytest.approx(18.5 * 0.15 + 0.32) and M[1, 3] == pytest.approx(18.5 * 0.15)
@@ -136,7 +136,7 @@ def test_the_split_is_the_block_inverse_of_M(paper_vehicle, actuated):
 
 
 def test_reading_a_blocks(paper_vehicle):
-    """Reading A (note section 1): J12 = J21 = 0 and M21 = [[Z_udot, 0], [-m y_g, m x_g + N_vdot]]."""
+    """Reading A (docs/reading.md, section 1): J12 = J21 = 0 and M21 = [[Z_udot, 0], [-m y_g, m x_g + N_vdot]]."""
     split = Split.of(paper_vehicle, ["surge", "sway"])
     _J11, J12, J21, _J22 = split.J_blocks(0.9)
     assert not J12.any() and not J21.any()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -24,9 +25,11 @@ CLI = [sys.executable, "-c", "from auvctl.cli import main; main()"]
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     target = tmp_path_factory.mktemp("site")
+    source = tmp_path_factory.mktemp("source") / "example_controller"
+    shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info"))  # pip builds in place
     subprocess.run(
         [sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation", "--target", str(target),
-         str(EXAMPLE)],
+         str(source)],
         check=True,
         capture_output=True,
         env={**os.environ, "PIP_NO_INDEX": "1"},
@@ -34,9 +37,27 @@ def site(tmp_path_factory):
     return target
 
 
-def _auvctl(site, *args, cwd):
-    env = {**os.environ, "CI": "1", "PYTHONPATH": os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])}
+def _auvctl(site, *args, cwd, cache=None):
+    env = {**os.environ, "CI": "1"}
+    if site is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(site), os.environ.get("PYTHONPATH", "")])
+    if cache is not None:
+        env["XDG_CACHE_HOME"] = str(cache)
     return subprocess.run([*CLI, *args], capture_output=True, text=True, env=env, cwd=cwd, timeout=600)
+
+
+def test_runs_still_start_once_a_cached_controller_is_uninstalled(site, tmp_path):
+    """The compiled loop's cache index names every law it was compiled for, the user's gain types
+    included; with that package gone, numba's own reader raised ModuleNotFoundError on every run."""
+    cache = tmp_path / "cache"
+    args = ("--set", "duration=2", "--no-rerun", "--no-mcap")
+    first = _auvctl(site, "run", "full", "-c", "pd", *args, "--out", "pd", cwd=tmp_path, cache=cache)
+    assert first.returncode == 0, first.stderr
+    indexes = list(cache.rglob("*run_block*.nbi"))
+    assert indexes and any(b"auvctl_example" in p.read_bytes() for p in indexes)  # the user's type is in the index
+    after = _auvctl(None, "run", "full", "-c", "backstepping", *args, "--out", "bs", cwd=tmp_path, cache=cache)
+    assert after.returncode == 0, after.stderr
+    assert json.loads((tmp_path / "bs" / "run.json").read_text())["status"] == "ok"
 
 
 def test_the_installed_controller_is_listed_and_runs_compiled(site, tmp_path):

@@ -25,6 +25,10 @@ from auvctl.sim.loop import Limits
 from auvctl.sim.spec import CurrentSpec, NoiseSpec, RunSpec
 
 
+# What runs when neither the command line nor the scenario names a controller.
+DEFAULT_CONTROLLER = "openloop"
+
+
 @dataclass(frozen=True)
 class Plan:
     """A run ready to start: the validated scenario, its model, its controller and its spec.
@@ -40,6 +44,33 @@ class Plan:
     controller_name: str
     spec: RunSpec
     gains: dict[str, dict[str, Any]] = field(default_factory=dict)
+
+
+def resolve_controller(scenario: Scenario, given: str | None, file: Path | None = None, text: str | None = None) -> str:
+    """The controller to run: ``given`` (the command line's), else the scenario's ``controller``,
+    else ``openloop`` (the plant under the scenario's open-loop forces, if any).
+
+    Raises
+    ------
+    ScenarioError
+        When the scenario's ``controller`` is not registered (naming its line).
+    """
+    if given:
+        return given
+    name = scenario.controller
+    if name is None:
+        return DEFAULT_CONTROLLER
+    if name not in controllers.names():
+        from auvctl.scenario.errors import locate
+
+        line = locate(text, ("controller",)) if text else None
+        raise ScenarioError(
+            f"unknown controller {name!r}; available: {', '.join(controllers.names())}",
+            file=file,
+            field="controller",
+            line=line,
+        )
+    return name
 
 
 def controller_params(
@@ -155,4 +186,14 @@ def build(scenario: Scenario, controller_name: str, file: Path | None = None, te
     return Plan(scenario, vehicle, split, controller, controller_name, spec, gains)
 
 
-__all__ = ["Plan", "actuators", "build", "build_controller", "check_gains", "controller_params", "run_spec"]
+__all__ = [
+    "DEFAULT_CONTROLLER",
+    "Plan",
+    "actuators",
+    "build",
+    "build_controller",
+    "check_gains",
+    "controller_params",
+    "resolve_controller",
+    "run_spec",
+]

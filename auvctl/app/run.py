@@ -38,7 +38,7 @@ import numpy as np
 from auvctl.app import budget
 from auvctl.app.files import OutputError, disk_full, output_dir, release
 from auvctl.app.manifest import Manifest, software, utc_iso, utc_stamp
-from auvctl.app.plan import Plan, build
+from auvctl.app.plan import Plan, build, resolve_controller
 from auvctl.app.signals import Interrupted, Signals
 from auvctl.scenario import Loaded, ScenarioError
 from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
@@ -178,15 +178,15 @@ class _Outcome:
     traceback: str = ""
 
 
-def execute(loaded: Loaded, controller_name: str, options: RunOptions | None = None) -> RunResult:
+def execute(loaded: Loaded, controller_name: str | None = None, options: RunOptions | None = None) -> RunResult:
     """Run one scenario with one controller into a run directory (see the module docstring).
 
     Parameters
     ----------
     loaded : Loaded
         The validated scenario, with its file and overrides.
-    controller_name : str
-        A registered controller.
+    controller_name : str, optional
+        A registered controller; default: the scenario's ``controller``.
     options : RunOptions, optional
 
     Returns
@@ -200,6 +200,7 @@ def execute(loaded: Loaded, controller_name: str, options: RunOptions | None = N
     """
     options = options or RunOptions()
     t0 = time.perf_counter()
+    controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
     plan, sim = prepare(loaded, controller_name, options)
     sc = plan.scenario
     run_dir = output_dir(options.out, f"{sc.name}-{controller_name}-{utc_stamp()}", options.root, options.force,

@@ -18,8 +18,11 @@ def register(app: typer.Typer) -> None:
 def run(
     scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
     controller: Annotated[
-        str, typer.Option("--controller", "-c", help="openloop, backstepping, hsmc, ...")
-    ] = "openloop",
+        str | None,
+        typer.Option(
+            "--controller", "-c", help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`)"
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
         typer.Option("--out", "-o", help="run directory (default logs/<scenario>-<controller>-<UTC time>/)"),

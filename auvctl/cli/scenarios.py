@@ -42,14 +42,19 @@ def validate(
     as_json: Annotated[bool, typer.Option("--json", help="print the resolved scenario as JSON")] = False,
 ) -> None:
     """Check scenario files; print each one's resolved form (--json) or a one-line verdict."""
-    from auvctl.app.plan import build
+    from auvctl.app.plan import build, resolve_controller
     from auvctl.scenario import load
 
     for item in files:
         with user_errors():
             loaded = load(item, set_ or [])
             sc = loaded.scenario
-            for name in sc.controllers:  # gains valid and preconditions met for every configured controller
+            # gains valid and preconditions met for every configured controller (and the default one);
+            # openloop when there is none, so the vehicle and the split are built either way
+            names = dict.fromkeys([*sc.controllers, *([sc.controller] if sc.controller else [])]) or {"openloop": None}
+            for name in names:
+                if name == sc.controller:
+                    resolve_controller(sc, None, loaded.file, loaded.text)
                 build(sc, name, loaded.file, loaded.text)
         if as_json:
             typer.echo(json.dumps(sc.model_dump(mode="json"), indent=2))

@@ -17,8 +17,11 @@ def register(app: typer.Typer) -> None:
 def sweep(
     scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
     controller: Annotated[
-        str, typer.Option("--controller", "-c", help="openloop, backstepping, hsmc, ...")
-    ] = "openloop",
+        str | None,
+        typer.Option(
+            "--controller", "-c", help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`)"
+        ),
+    ] = None,
     runs: Annotated[int, typer.Option("--runs", "-n", min=1, help="draws per grid point")] = 100,
     seed: Annotated[int, typer.Option("--seed", min=0, help="seed of the generator every draw comes from")] = 0,
     vary: Annotated[
@@ -105,8 +108,11 @@ def sweep(
         TimeRemainingColumn,
     )
 
+    from auvctl.app.plan import resolve_controller
+
     with user_errors():
         loaded = load(scenario, set_ or [])
+        controller = resolve_controller(loaded.scenario, controller, loaded.file, loaded.text)
         options = SweepOptions(
             runs=runs, seed=seed, vary=tuple(vary or ()), grid=tuple(grid or ()), distribution=distribution,
             noise_seed=noise_seed_v, metrics=metrics, band=band, chunk_size=chunk_size, threads=threads,

@@ -25,7 +25,7 @@ from typing import Any
 from auvctl.app.executor import Executor, chunk_size, executor
 from auvctl.app.files import output_dir, release, write_json_atomic
 from auvctl.app.manifest import Manifest, software, utc_iso, utc_stamp
-from auvctl.app.plan import build
+from auvctl.app.plan import build, resolve_controller
 from auvctl.app.signals import Interrupted, Signals
 from auvctl.app.sweep import files, stats
 from auvctl.app.sweep.execute import run_chunk
@@ -119,7 +119,7 @@ def _dask_version(info: dict[str, Any]) -> dict[str, str]:
 
 
 def run_sweep(
-    loaded: Loaded, controller: str, options: SweepOptions, progress: Callable[[int], None] | None = None
+    loaded: Loaded, controller: str | None, options: SweepOptions, progress: Callable[[int], None] | None = None
 ) -> SweepOutcome:
     """Plan, run and summarise a sweep (see the module docstring).
 
@@ -131,6 +131,7 @@ def run_sweep(
     """
     if options.metrics not in ("full", "light"):
         raise SweepError(f"--metrics must be full or light, got {options.metrics!r}", field="--metrics")
+    controller = resolve_controller(loaded.scenario, controller, loaded.file, loaded.text)
     nominal = loaded.scenario.model_dump(mode="json")
     vary = resolve_vary([VarySpec.parse(v) for v in options.vary], nominal)
     grid = [GridSpec.parse(g) for g in options.grid]
