@@ -24,7 +24,6 @@ from auvctl.scenario.errors import describe
 from auvctl.sim.loop import Limits
 from auvctl.sim.spec import CurrentSpec, NoiseSpec, RunSpec
 
-
 # What runs when neither the command line nor the scenario names a controller.
 DEFAULT_CONTROLLER = "openloop"
 
