@@ -354,6 +354,20 @@ CASES = [
         [],
         ("bad.toml", "controllers.hsmc.lamda", "did you mean `lam`"),
     ),
+    Case(
+        "boolean-gain",
+        "a gain given as a boolean",
+        _scenario("[controllers.hsmc]\nlam = true\n"),
+        ["-c", "hsmc"],
+        ("bad.toml", "controllers.hsmc.lam", "number"),
+    ),
+    Case(
+        "non-finite-m",
+        "coefficients so large that M overflows",
+        _scenario(),
+        ["--set", "vehicle.x_g=1e308"],
+        ("vehicle", "not finite"),
+    ),
     Case("set-syntax", "a bad --set (no value)", _scenario(), ["--set", "dt"], ("--set", "dotted.path=value")),
     Case(
         "set-newline",

@@ -56,6 +56,9 @@ def test_bad_specs_are_reported(nominal):
         sw.resolve_vary([sw.VarySpec.parse("initial.x=10%")], nominal)
     with pytest.raises(sw.SweepError):
         sw.VarySpec.parse("vehicle.m")
+    for path in ("dt", "duration"):  # a drawn time grid is almost never whole steps: --grid it
+        with pytest.raises(sw.SweepError, match="--grid"):
+            sw.resolve_vary([sw.VarySpec.parse(f"{path}=10%")], nominal)
 
 
 def test_local_sweep_equals_dask_sweep(nominal):

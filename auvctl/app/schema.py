@@ -25,7 +25,16 @@ def scenario_schema() -> dict[str, Any]:
         "properties": props,
         "additionalProperties": False,
     }
-    # A vehicle may also be a path to a vehicle file, relative to the scenario file.
+    # A vehicle may also be a name from the vehicle library or a path to a vehicle file.
     vehicle = schema["properties"]["vehicle"]
-    schema["properties"]["vehicle"] = {"anyOf": [vehicle, {"type": "string", "description": "path to a vehicle file"}]}
+    schema["properties"]["vehicle"] = {
+        "anyOf": [
+            vehicle,
+            {
+                "type": "string",
+                "description": "a vehicle name from the library (e.g. paper-table2) or a path to a vehicle file, "
+                "relative to the scenario file",
+            },
+        ]
+    }
     return schema

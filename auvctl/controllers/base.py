@@ -23,15 +23,16 @@ Python, numpy in and out, for analyses and tests. docs/controllers.md shows how 
 from __future__ import annotations
 
 import typing
-from typing import Annotated, Any, ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict
 
 from auvctl.jit import python_function
 from auvctl.model import Split
 from auvctl.model.plant import Plant
 from auvctl.model.vec import ZERO, Vec4, as_array, store_all, vec4, width
+from auvctl.scenario.types import NonNegativeNumber, PositiveNumber
 
 
 class Gains(BaseModel):
@@ -44,8 +45,9 @@ class PreconditionError(ValueError):
     """The controller cannot be built for this split (the message names the matrix and equation)."""
 
 
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+# Strict numbers, as everywhere in a scenario: `true` is not a gain (auvctl.scenario.types).
+PositiveFloat = PositiveNumber
+NonNegative = NonNegativeNumber
 # One gain per axis, or one scalar for every axis.
 PerAxis = PositiveFloat | list[PositiveFloat]
 NonNegativePerAxis = NonNegative | list[NonNegative]

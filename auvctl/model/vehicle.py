@@ -181,6 +181,8 @@ def check_inertia(M: np.ndarray) -> None:
     ModelError
         Naming which property fails, with the numbers.
     """
+    if not np.all(np.isfinite(M)):  # before LAPACK, which would complain on stderr
+        raise ModelError("the inertia matrix M of Eq. (3) has entries that are not finite (coefficients too large)")
     cond = np.linalg.cond(M)
     if not np.isfinite(cond) or cond > 1e12:
         raise ModelError(f"the inertia matrix M of Eq. (3) is singular (condition number {cond:.3g})")

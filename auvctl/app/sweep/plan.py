@@ -163,10 +163,21 @@ def lookup(doc: Any, path: str) -> Any:
     return node
 
 
+# Fields that set the time grid: drawn at random they would not give whole steps (--grid them).
+TIME_GRID = ("dt", "duration")
+
+
 def resolve_vary(specs: Sequence[VarySpec], nominal_doc: dict[str, Any]) -> list[VarySpec]:
     """Attach each spec's nominal value, read from the validated nominal scenario."""
     out = []
     for s in specs:
+        if s.path in TIME_GRID:
+            raise SweepError(
+                f"--vary {s.text()}: `{s.path}` sets the time grid, and a drawn value would almost never make "
+                "duration a whole number of steps; give the values with --grid instead "
+                f"(e.g. --grid dt=0.02,0.01,0.005)",
+                field="--vary",
+            )
         try:
             value = lookup(nominal_doc, s.path)
         except KeyError:
