@@ -28,8 +28,9 @@ def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console 
         f"[{STATUS_STYLE.get(status, 'white')}]{status}[/]"
         + (f" ({manifest['message']})" if manifest["message"] else "")
     )
+    plural = "" if manifest["samples"] == 1 else "s"
     console.print(
-        f"  {manifest['samples']} samples to t = {manifest['t_end']:.6g} s of {sc['duration']:g} s "
+        f"  {manifest['samples']} sample{plural} to t = {manifest['t_end']:.6g} s of {sc['duration']:g} s "
         f"(dt {sc['dt']:g} s), {manifest.get('engine', 'reference')} engine, wall time {manifest['wall_time_s']:.3f} s"
     )
     note = (manifest.get("model") or {}).get("note")

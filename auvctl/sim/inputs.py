@@ -150,7 +150,8 @@ class InputStream:
         else:
             return _signals.get(key, lambda: self._evaluate(k0, n))
         if self.noise_rng is not None:
-            U[:, loop.NOISE : loop.NOISE + 8] = self.noise_rng.standard_normal((n, 8)) * self.noise_std
+            with np.errstate(over="ignore"):  # an overflow is a non-finite measurement: the loop stops on it
+                U[:, loop.NOISE : loop.NOISE + 8] = self.noise_rng.standard_normal((n, 8)) * self.noise_std
         if self.current is not None:
             U[:, loop.CURRENT : loop.CURRENT + 2] = self.current.block(n)
         return U
