@@ -122,3 +122,27 @@ def test_help_is_complete():
 
     version = runner.invoke(app, ["--version"])
     assert version.exit_code == 0 and version.stdout.strip() == f"auvctl {__version__}"
+
+
+def test_controllers_lists_the_registry_and_each_ones_gains():
+    from auvctl import controllers
+
+    listing = runner.invoke(app, ["controllers"], env={"COLUMNS": "200"})
+    assert listing.exit_code == 0, listing.stderr
+    for name in controllers.names():
+        assert name in listing.stdout and controllers.get(name).summary in listing.stdout
+    gains = runner.invoke(app, ["controllers", "hsmc"], env={"COLUMNS": "200"})
+    assert gains.exit_code == 0, gains.stderr
+    rows = {line.split()[0]: line.split()[1] for line in gains.stdout.splitlines()[2:] if line.strip()}
+    params = controllers.get("hsmc").Params()
+    assert set(rows) == set(type(params).model_fields)
+    assert rows["k1"] == str(params.k1) and rows["switching"] == params.switching.value
+    unknown = runner.invoke(app, ["controllers", "hsmcc"])
+    assert unknown.exit_code == 2 and "available" in unknown.stderr
+
+
+def test_run_without_a_controller_uses_the_scenarios(tmp_path):
+    result = runner.invoke(app, ["run", "case1", "--json", "--no-rerun", "--no-mcap", "--out", str(tmp_path / "r"),
+                                 "--set", "duration=1"])  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout)["controller"]["name"] == "hsmc"  # case1.toml: controller = "hsmc"

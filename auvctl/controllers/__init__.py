@@ -46,6 +46,16 @@ def names() -> list[str]:
     return list(_targets())
 
 
+def origin(name: str) -> str:
+    """Where controller ``name`` comes from: ``built in``, or the module an entry point names."""
+    if name in _BUILTIN:
+        return "built in"
+    target = _targets().get(name)
+    if target is None:
+        raise UnknownController(name)
+    return target.partition(":")[0]
+
+
 def get(name: str) -> type[Controller]:
     """The controller class registered under ``name``."""
     target = _targets().get(name)
@@ -63,4 +73,5 @@ __all__ = [
     "UnknownController",
     "get",
     "names",
+    "origin",
 ]
