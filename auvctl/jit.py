@@ -83,7 +83,7 @@ if _CACHE_DIR is not None:
 
 
 class TolerantIndex(caching.IndexDataCacheFile):
-    """numba's cache file, read so that what it cannot unpickle is a cache miss, not a crash.
+    """numba's cache file, read so that what it cannot read back is a cache miss, not a crash.
 
     The loop's index holds one entry per law it was compiled for, and an entry's key names the
     law's gain types. Once a user's controller package is uninstalled (or a file is torn by a
@@ -94,7 +94,7 @@ class TolerantIndex(caching.IndexDataCacheFile):
     def _load_index(self) -> dict:
         try:
             return super()._load_index()
-        except Exception:  # ModuleNotFoundError, AttributeError, UnpicklingError, EOFError, ...
+        except Exception:  # a module gone (ModuleNotFoundError), a torn file (EOFError), ...
             return {}
 
     def load(self, key: Any) -> Any:
@@ -102,6 +102,38 @@ class TolerantIndex(caching.IndexDataCacheFile):
             return super().load(key)
         except Exception:  # as above: a miss
             return None
+
+
+def _memoise_addresses() -> None:
+    """Look up a law's machine-code addresses once per process, not once per call of the loop.
+
+    The loop takes the law as a first-class function; each call from Python unboxes it through
+    numba's ``_get_wrapper_address`` and ``_get_jit_address``, which match the signature against
+    the law's overloads and ask LLVM for the symbol: about 0.3 ms a call, a tenth of a 10,000-step
+    run. For a given compiled law and signature the address never changes, so it is remembered
+    (keyed by the objects themselves, held alive with it). If numba's internals change shape, this
+    does nothing and the loop is only slower to enter.
+    """
+    from numba.experimental import function_type
+
+    for name in ("_get_wrapper_address", "_get_jit_address"):
+        original = getattr(function_type, name, None)
+        if original is None or getattr(original, "_auvctl_memo", False):
+            continue
+
+        def lookup(func: Any, sig: Any, _original: Any = original, _memo: dict = {}) -> Any:  # noqa: B006
+            hit = _memo.get((id(func), id(sig)))
+            if hit is not None and hit[0] is func and hit[1] is sig:
+                return hit[2]
+            addr = _original(func, sig)
+            _memo[(id(func), id(sig))] = (func, sig, addr)
+            return addr
+
+        lookup._auvctl_memo = True  # type: ignore[attr-defined]
+        setattr(function_type, name, lookup)
+
+
+_memoise_addresses()
 
 
 class InterpretedFromPython(numba.core.registry.CPUDispatcher):

@@ -159,7 +159,7 @@ def loop_only(spec, repeat: int) -> float:
     sim = Simulation(spec, block_size=spec.samples)
     p = sim.prepared
     U = InputStream(spec).block(0, spec.samples)
-    R = np.empty((spec.samples, loop.RECORD_COLUMNS + spec.controller.info_width()))
+    R = np.empty((loop.RECORD_CHANNELS + spec.controller.info_width(), spec.samples))
     done = np.zeros(1, dtype=np.int64)
 
     def once():

@@ -44,7 +44,7 @@ def test_default_run_directory_is_under_logs_and_never_reused(tmp_path, monkeypa
     second = runner.invoke(app, args)
     assert first.exit_code == 0 and second.exit_code == 0
     runs = sorted((tmp_path / "logs").iterdir())
-    assert len(runs) == 2 and all(r.name.startswith("case1-openloop-") for r in runs)
+    assert len(runs) == 2 and all(r.name.startswith("case1-hsmc-") for r in runs)  # case1.toml names hsmc
     assert sorted(p.name for p in tmp_path.iterdir()) == ["logs"]  # nothing written elsewhere
 
 
@@ -65,6 +65,8 @@ def test_divergence_exits_3_with_a_truthful_manifest(tmp_path):
         [
             "run",
             "case1",
+            "-c",
+            "openloop",
             "--no-rerun",
             "--no-mcap",
             "--out",

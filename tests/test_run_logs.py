@@ -29,6 +29,7 @@ runner = CliRunner()
 
 
 def _run(out: Path, *args: str) -> tuple[int, dict]:
+    args = args if "-c" in args else ("-c", "openloop", *args)
     result = runner.invoke(app, ["run", "case1", "--out", str(out), *args])
     return result.exit_code, json.loads((out / "run.json").read_text())
 

@@ -23,6 +23,7 @@ Python, numpy in and out, for analyses and tests. docs/controllers.md shows how 
 from __future__ import annotations
 
 import typing
+from functools import lru_cache
 from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
@@ -113,6 +114,15 @@ def scalars(*fields: str) -> Diagnostic:
     return Diagnostic(tuple(fields), tuple((f, None) for f in fields))
 
 
+@lru_cache(maxsize=256)
+def _info_width(info: type) -> int:
+    return sum(width(ann) for ann in typing.get_type_hints(info).values())
+
+
+# (controller class, actuated DOFs, unactuated DOFs) -> Controller.info_columns
+_INFO_COLUMNS: dict[tuple, dict[str, tuple[tuple[str, ...], np.ndarray]]] = {}
+
+
 class Controller:
     """Base class; a subclass sets ``name``, ``summary``, ``Params``, ``Info`` and ``law`` and
     implements :meth:`make_gains` (and :meth:`check`, :meth:`diagnostics` where it has any)."""
@@ -156,11 +166,20 @@ class Controller:
     @classmethod
     def info_width(cls) -> int:
         """Floats in one row of the law's Info."""
-        return sum(width(ann) for ann in typing.get_type_hints(cls.Info).values())
+        return _info_width(cls.Info)
 
     @classmethod
     def info_columns(cls, split: Split) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
-        """Name -> (labels, indices into a row of Info) for every diagnostic."""
+        """Name -> (labels, indices into a row of Info) for every diagnostic (computed once per
+        controller class and split; the result is shared: do not modify it)."""
+        key = (cls, split.a, split.b)
+        found = _INFO_COLUMNS.get(key)
+        if found is None:
+            found = _INFO_COLUMNS[key] = cls._info_columns(split)
+        return found
+
+    @classmethod
+    def _info_columns(cls, split: Split) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
         offsets, at = {}, 0
         for name, ann in typing.get_type_hints(cls.Info).items():
             offsets[name] = at
@@ -203,10 +222,10 @@ class Controller:
         ref = ref if ref is not None else Reference(ZERO, ZERO, ZERO, ZERO)
         model = model if model is not None else self.split.vehicle.plant
         tau, info = python_function(type(self).law)(float(t), vec4(x[:4]), vec4(x[4:]), ref, model, self.gains)
-        row = np.zeros((1, self.info_width()))
-        store_all(row, 0, 0, tuple(info))
+        sample = np.zeros((self.info_width(), 1))  # one sample, a row per number (as the loop records)
+        store_all(sample, 0, 0, tuple(info))
         cols = self.info_columns(self.split)
-        return as_array(tau)[list(self.split.a)], {name: row[0, idx] for name, (_, idx) in cols.items()}
+        return as_array(tau)[list(self.split.a)], {name: sample[idx, 0] for name, (_, idx) in cols.items()}
 
 
 __all__ = [

@@ -275,22 +275,23 @@ def diag(v: Vec4) -> Mat4:
 
 
 def store(out: np.ndarray, k: int, j: int, value: Any) -> int:
-    """Write a float or a :class:`Vec4` into ``out[k, j:]``; return the next free column.
+    """Write a float or a :class:`Vec4` into column ``k`` of ``out`` from row ``j`` on
+    (``out[j:, k]``); return the next free row.
 
     The simulation loop uses it to lay a controller's diagnostics (a named tuple of floats and
-    Vec4s) out as one row of numbers.
+    Vec4s) out as one sample's column of numbers (one row per channel).
     """
     if isinstance(value, tuple):
         for i in range(4):
-            out[k, j + i] = value[i]
+            out[j + i, k] = value[i]
         return j + 4
-    out[k, j] = value
+    out[j, k] = value
     return j + 1
 
 
 def store_all(out: np.ndarray, k: int, at: int, values: tuple) -> int:
-    """Write every float and :class:`Vec4` of ``values`` into row ``k`` of ``out`` from column
-    ``at`` on, in order; return the next free column."""
+    """Write every float and :class:`Vec4` of ``values`` into column ``k`` of ``out`` from row
+    ``at`` on, in order; return the next free row."""
     j = at
     for value in values:
         j = store(out, k, j, value)
@@ -477,17 +478,17 @@ def _typed_store(out, k, j, value):
     if _is(value, Vec4):
 
         def store_vec(out, k, j, value):
-            out[k, j] = float(value[0])
-            out[k, j + 1] = float(value[1])
-            out[k, j + 2] = float(value[2])
-            out[k, j + 3] = float(value[3])
+            out[j, k] = float(value[0])
+            out[j + 1, k] = float(value[1])
+            out[j + 2, k] = float(value[2])
+            out[j + 3, k] = float(value[3])
             return j + 4
 
         return store_vec
     if isinstance(value, types.Number):
 
         def store_number(out, k, j, value):
-            out[k, j] = value
+            out[j, k] = value
             return j + 1
 
         return store_number

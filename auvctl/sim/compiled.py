@@ -58,7 +58,7 @@ _types: dict[Any, Any] = {}
 def _shape(value: Any) -> Any:
     """What numba's type of a value depends on: its class and, for tuples, its items' shapes."""
     if isinstance(value, tuple):
-        return (type(value), tuple(_shape(v) for v in value))
+        return (type(value), tuple([_shape(v) if isinstance(v, tuple) else type(v) for v in value]))
     return type(value)
 
 
@@ -79,15 +79,16 @@ def law_argument_types(controller: Controller) -> tuple:
     return (types.float64, vec, vec, ref, typeof(controller.split.vehicle.plant), typeof(controller.gains))
 
 
-def prepare(controller: Controller, loop_types: tuple, engine: Engine = Engine.AUTO) -> Prepared:
+def prepare(controller: Controller, loop_values: tuple, engine: Engine = Engine.AUTO) -> Prepared:
     """The law of ``controller`` and the loop for it (see the module docstring).
 
     Parameters
     ----------
     controller : Controller
         A built controller (its ``gains`` and ``split`` give the law's argument types).
-    loop_types : tuple
-        numba types of :func:`~auvctl.sim.loop.run_block`'s arguments after ``law, gains``.
+    loop_values : tuple
+        The values of :func:`~auvctl.sim.loop.run_block`'s arguments ``plant, model, act,
+        limits, carry`` (their types, with the fixed types of the others, select the loop).
     engine : Engine
         ``AUTO``, ``COMPILED`` or ``PYTHON``.
 
@@ -97,12 +98,22 @@ def prepare(controller: Controller, loop_types: tuple, engine: Engine = Engine.A
         ``COMPILED`` was asked and numba cannot compile the law (the message has numba's reason).
     """
     law = type(controller).law
-    argtys = law_argument_types(controller)
-    key = (python_function(law), argtys, tuple(loop_types), Engine(engine))
+    # the key is made of Python classes, cheap to hash (a batch asks once per run); numba's types follow
+    key = (python_function(law), _shape(controller.gains), _shape(controller.split.vehicle.plant),
+           _shape(loop_values), Engine(engine))  # fmt: skip
     with _lock:
-        if key not in _prepared:
-            _prepared[key] = _prepare(controller, law, argtys, tuple(loop_types), Engine(engine))
-        return _prepared[key]
+        found = _prepared.get(key)
+        if found is None:
+            argtys = law_argument_types(controller)
+            plant, model, act, limits, carry = (typeof(v) for v in loop_values)
+            loop_types = (plant, model, act, limits, types.float64, types.int64, types.int64, carry,
+                          _MATRIX, _MATRIX, _COUNTER)  # fmt: skip
+            found = _prepared[key] = _prepare(controller, law, argtys, loop_types, Engine(engine))
+        return found
+
+
+_MATRIX = types.float64[:, ::1]  # U and R: C-contiguous 2-D float64
+_COUNTER = types.int64[::1]  # done
 
 
 def _prepare(controller: Controller, law: Any, argtys: tuple, loop_types: tuple, engine: Engine) -> Prepared:

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
-import numba
 import numpy as np
 
 from auvctl.jit import python_function
@@ -48,8 +47,18 @@ def stop_message(stop: int, value: float, t: float, spec: RunSpec) -> str:
     return ""
 
 
+def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
+    """Rows of R holding one diagnostic: a slice (a view) when they are contiguous."""
+    cols = loop.INFO + np.asarray(idx, dtype=np.int64)
+    if len(cols) and np.all(np.diff(cols) == 1):
+        return slice(int(cols[0]), int(cols[-1]) + 1)
+    return cols
+
+
 def _cols(a: np.ndarray, at: int, width: int = 4) -> np.ndarray:
-    return a[:, at : at + width]
+    """Channels at .. at + width - 1 as an (n, width) array (a view, Fortran-ordered: each
+    channel's series contiguous)."""
+    return a[at : at + width].T
 
 
 class Simulation:
@@ -69,8 +78,9 @@ class Simulation:
         ctrl = spec.controller
         self.info_columns = ctrl.info_columns(ctrl.split)
         self.info_labels = {name: labels for name, (labels, _) in self.info_columns.items()}
+        self._info_at = {name: _as_slice(idx) for name, (_, idx) in self.info_columns.items()}
         self._info_width = ctrl.info_width()
-        self.prepared = compiled.prepare(ctrl, self._loop_types(), engine)
+        self.prepared = compiled.prepare(ctrl, self._loop_values(), engine)
         self.engine = self.prepared.engine
         if block_size is None:  # the Python path takes ~0.3 ms a sample: small blocks keep it responsive
             block_size = BLOCK_SIZE if self.engine is Engine.COMPILED else PYTHON_BLOCK_SIZE
@@ -83,23 +93,9 @@ class Simulation:
         self.samples = 0
         self.partial: Block | None = None  # the unfinished block when an exception ended the run
 
-    def _loop_types(self) -> tuple:
+    def _loop_values(self) -> tuple:
         sp = self.spec
-        ty = compiled.typeof
-        matrix = numba.typeof(np.zeros((1, 1)))
-        return (
-            ty(sp.plant),
-            ty(sp.model),
-            ty(sp.actuators),
-            ty(sp.limits),
-            numba.types.float64,
-            numba.types.int64,
-            numba.types.int64,
-            ty(self._initial_carry()),
-            matrix,
-            matrix,
-            numba.typeof(np.zeros(1, dtype=np.int64)),
-        )
+        return (sp.plant, sp.model, sp.actuators, sp.limits, self._initial_carry())
 
     def _initial_carry(self) -> Carry:
         sp = self.spec
@@ -107,11 +103,11 @@ class Simulation:
         return Carry(sp.eta0, sp.nu0, ZERO, ZERO, int(pending), float(value))
 
     def _block(self, k0: int, U: np.ndarray, R: np.ndarray, rows: int) -> Block:
-        U, R = U[:rows], R[:rows]
+        U, R = U[:, :rows], R[:, :rows]
         t = times(k0, rows, self.spec.dt)
         eta, ref = _cols(R, loop.ETA), _cols(U, loop.ETA_D)
         tau_act, tau_dist = _cols(R, loop.TAU_ACT), _cols(U, loop.TAU_DIST)
-        info = {name: R[:, loop.INFO + idx] for name, (_, idx) in self.info_columns.items()}
+        info = {name: R[at].T for name, at in self._info_at.items()}
         return Block(
             start=k0,
             t=t,
@@ -140,7 +136,7 @@ class Simulation:
             n = min(self.block_size, n_total - k0)
             self.t_now = k0 * sp.dt
             U = stream.block(k0, n)
-            R = np.empty((n, loop.RECORD_COLUMNS + self._info_width))  # the loop writes every column of a row
+            R = np.empty((loop.RECORD_CHANNELS + self._info_width, n))  # the loop writes every row of a column
             done = np.zeros(1, dtype=np.int64)
             try:
                 stop, rows, carry = p.entry(

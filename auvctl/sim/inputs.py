@@ -92,11 +92,10 @@ class _SignalCache:
 _signals = _SignalCache()
 
 
-def _stack(signals: dict[int, Any], t: np.ndarray, order: int) -> np.ndarray:
-    out = np.zeros((len(t), 4))
+def _fill(U: np.ndarray, at: int, signals: dict[int, Any], t: np.ndarray, order: int) -> None:
+    """Channels at .. at + 3 of U: the signal of each DOF that has one (its derivative of ``order``)."""
     for i, signal in signals.items():
-        out[:, i] = signal.evaluate(t, order)
-    return out
+        U[at + i] = signal.evaluate(t, order)
 
 
 class InputStream:
@@ -128,18 +127,16 @@ class InputStream:
         """The columns made of signals (references, feed-forward, disturbance); zeros elsewhere."""
         sp = self.spec
         t = times(k0, n, sp.dt)
-        U = np.zeros((n, loop.INPUT_COLUMNS))
-        for col, order in ((loop.ETA_D, 0), (loop.ETA_D_DOT, 1), (loop.ETA_D_DDOT, 2)):
-            U[:, col : col + 4] = _stack(self.reference, t, order)
-        if self.feedforward:
-            U[:, loop.TAU_FF : loop.TAU_FF + 4] = _stack(self.feedforward, t, 0)
-        if sp.disturbance:
-            U[:, loop.TAU_DIST : loop.TAU_DIST + 4] = _stack(sp.disturbance, t, 0)
+        U = np.zeros((loop.INPUT_CHANNELS, n))
+        for at, order in ((loop.ETA_D, 0), (loop.ETA_D_DOT, 1), (loop.ETA_D_DDOT, 2)):
+            _fill(U, at, self.reference, t, order)
+        _fill(U, loop.TAU_FF, self.feedforward, t, 0)
+        _fill(U, loop.TAU_DIST, sp.disturbance, t, 0)
         return U
 
     def block(self, k0: int, n: int) -> np.ndarray:
-        """The inputs of samples k0 .. k0 + n - 1 as one array, columns as :mod:`auvctl.sim.loop`
-        lays them out (call with consecutive blocks). Without noise and current, runs with the
+        """The inputs of samples k0 .. k0 + n - 1 as one array of shape (channels, n), as
+        :mod:`auvctl.sim.loop` lays them out (call with consecutive blocks). Without noise and current, runs with the
         same signals share one read-only array."""
         key = self._signal_key(k0, n)
         random = self.noise_rng is not None or self.current is not None
@@ -151,9 +148,9 @@ class InputStream:
             return _signals.get(key, lambda: self._evaluate(k0, n))
         if self.noise_rng is not None:
             with np.errstate(over="ignore"):  # an overflow is a non-finite measurement: the loop stops on it
-                U[:, loop.NOISE : loop.NOISE + 8] = self.noise_rng.standard_normal((n, 8)) * self.noise_std
+                U[loop.NOISE : loop.NOISE + 8] = (self.noise_rng.standard_normal((n, 8)) * self.noise_std).T
         if self.current is not None:
-            U[:, loop.CURRENT : loop.CURRENT + 2] = self.current.block(n)
+            U[loop.CURRENT : loop.CURRENT + 2] = self.current.block(n).T
         return U
 
 

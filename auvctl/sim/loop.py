@@ -68,7 +68,8 @@ class Carry(NamedTuple):
     pending_value: float  # the number that Stop is about
 
 
-# A block's inputs are one array U, a row per sample, with these columns:
+# A block's inputs are one array U of shape (INPUT_CHANNELS, n): a row per scalar input (a channel),
+# a column per sample, so that each channel's series is contiguous. Its rows:
 ETA_D = 0  # eta_d, the reference (4)
 ETA_D_DOT = 4  # d/dt eta_d (4)
 ETA_D_DDOT = 8  # d^2/dt^2 eta_d (4)
@@ -76,15 +77,16 @@ TAU_FF = 12  # feed-forward force (the open loop's signals) (4)
 TAU_DIST = 16  # disturbance on the actuated inputs, Section 4 (4)
 NOISE = 20  # measurement noise on eta (4), then on nu (4)
 CURRENT = 28  # ocean current V_c in the world frame, x and y [m/s] (2)
-INPUT_COLUMNS = 30
+INPUT_CHANNELS = 30
 
-# What the loop records is one array R, a row per sample, with these columns:
+# What the loop records is one array R of shape (RECORD_CHANNELS + the law's Info width, n), a
+# column per sample; each channel's series is contiguous, as the sinks and metrics read them. Its rows:
 ETA = 0  # true position and heading (4)
 NU = 4  # true body velocity over ground (4)
 TAU_CMD = 8  # the controller's command (4)
 TAU_ACT = 12  # the actuator output (4)
-INFO = 16  # the law's diagnostics, as many columns as its Info has numbers
-RECORD_COLUMNS = 16  # before the diagnostics
+INFO = 16  # the law's diagnostics, as many rows as its Info has numbers
+RECORD_CHANNELS = 16  # before the diagnostics
 
 
 @njit
@@ -121,15 +123,17 @@ def rk4_step(
 
 @njit(inline="always")
 def _row(a: np.ndarray, j: int, at: int) -> Vec4:
-    return Vec4(a[j, at], a[j, at + 1], a[j, at + 2], a[j, at + 3])
+    """Channels at .. at + 3 of sample j."""
+    return Vec4(a[at, j], a[at + 1, j], a[at + 2, j], a[at + 3, j])
 
 
 @njit(inline="always")
 def _put(a: np.ndarray, j: int, at: int, v: Vec4) -> None:
-    a[j, at] = v[0]
-    a[j, at + 1] = v[1]
-    a[j, at + 2] = v[2]
-    a[j, at + 3] = v[3]
+    """Write v into channels at .. at + 3 of sample j."""
+    a[at, j] = v[0]
+    a[at + 1, j] = v[1]
+    a[at + 2, j] = v[2]
+    a[at + 3, j] = v[3]
 
 
 @entry
@@ -148,9 +152,9 @@ def run_block(
     R: np.ndarray,
     done: np.ndarray,
 ) -> tuple[int, int, Carry]:
-    """Advance one run through samples k0 .. k0 + n - 1 (n = rows of the block's inputs ``U``).
+    """Advance one run through samples k0 .. k0 + n - 1 (n = columns of the block's inputs ``U``).
 
-    Writes the samples into ``R`` (columns ETA .. INFO) and the count so far into ``done[0]``
+    Writes the samples into the columns of ``R`` (channels ETA .. INFO) and the count so far into ``done[0]``
     (read after an exception inside a law). Returns ``(stop, rows, carry)``: the :class:`Stop`
     (``NONE`` unless the run diverged in this block), the rows written, and the state to
     continue from. ``k_last`` is the run's last sample (no step is taken after it); a block
@@ -158,7 +162,7 @@ def run_block(
     """
     eta, nu, tau_act, tau_lim_prev, pending, pending_value = carry
     step = act.rate * dt
-    n = U.shape[0]
+    n = U.shape[1]
     for j in range(n):
         k = k0 + j
         ref = Reference(_row(U, j, ETA_D), _row(U, j, ETA_D_DOT), _row(U, j, ETA_D_DDOT), _row(U, j, TAU_FF))
@@ -179,7 +183,7 @@ def run_block(
             return 4, j + 1, Carry(eta, nu, tau_act, tau_lim, 4, math.nan)
         if k == k_last:
             break
-        V_c = Vec4(U[j, CURRENT], U[j, CURRENT + 1], 0.0, 0.0)
+        V_c = Vec4(U[CURRENT, j], U[CURRENT + 1, j], 0.0, 0.0)
         eta_n, nu_n, act_n = rk4_step(plant, act, eta, nu, tau_act, tau_lim, _row(U, j, TAU_DIST), V_c, dt)
         if not (all_finite(eta_n) and all_finite(nu_n) and all_finite(act_n)):
             return 5, j + 1, Carry(eta, nu, tau_act, tau_lim, 5, math.nan)
@@ -195,10 +199,10 @@ __all__ = [
     "ETA_D_DDOT",
     "ETA_D_DOT",
     "INFO",
-    "INPUT_COLUMNS",
+    "INPUT_CHANNELS",
     "NOISE",
     "NU",
-    "RECORD_COLUMNS",
+    "RECORD_CHANNELS",
     "TAU_ACT",
     "TAU_CMD",
     "TAU_DIST",

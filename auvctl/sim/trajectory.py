@@ -106,10 +106,17 @@ class Trajectory(Block):
         if len(blocks) == 1:  # nothing to join: the block's arrays are the run's
             b = blocks[0]
             return cls(start=b.start, info=dict(b.info), **{name: getattr(b, name) for name in ("t", *COLUMNS)}, **kw)
-        arrays = {name: np.concatenate([getattr(b, name) for b in blocks]) for name in ("t", *COLUMNS)}
+        arrays = {name: _join([getattr(b, name) for b in blocks]) for name in ("t", *COLUMNS)}
         keys = blocks[0].info.keys()
-        info = {k: np.concatenate([b.info[k] for b in blocks]) for k in keys}
+        info = {k: _join([b.info[k] for b in blocks]) for k in keys}
         return cls(start=blocks[0].start, info=info, **arrays, **kw)
+
+
+def _join(parts: list[np.ndarray]) -> np.ndarray:
+    """Blocks joined in time, each channel's series kept contiguous (Fortran order, as recorded)."""
+    if parts[0].ndim == 1:
+        return np.concatenate(parts)
+    return np.concatenate([p.T for p in parts], axis=1).T
 
 
 __all__ = ["CHANNELS", "COLUMNS", "Block", "Channel", "Trajectory"]
