@@ -18,7 +18,7 @@ from auvctl.sim import Simulation
 
 def test_case1_heave_invariant_and_rank_deficiency():
     sc = load("case1").scenario
-    rep = analyze(sc)
+    rep = analyze(sc).to_json()  # the JSON form of `auvctl analyze --json`: its keys are the contract
     assert rep["linearisation"]["kalman_rank"] == 6 and rep["linearisation"]["n"] == 8
     heave = next(i for i in rep["invariants"] if i["dof"] == "heave")
     assert heave["invariant"] and heave["quantity"] == "M31 u + M33 w + d_w z"
@@ -51,7 +51,7 @@ def test_cli_prints_the_invariant_and_json_parses():
 
 
 def test_reading_b_sway_cannot_follow_y_and_backstepping_refuses():
-    rep = analyze(load("case1-quv").scenario)
+    rep = analyze(load("case1-quv").scenario).to_json()
     assert rep["linearisation"]["kalman_rank"] == 6
     sway = rep["held_heading"][0]
     assert sway["dof"] == "sway" and sway["world_component"] == "y"
@@ -64,7 +64,7 @@ def test_reading_b_sway_cannot_follow_y_and_backstepping_refuses():
 
 
 def test_fully_actuated_is_controllable():
-    rep = analyze(load("full").scenario)
+    rep = analyze(load("full").scenario).to_json()
     assert rep["linearisation"]["kalman_rank"] == 8 and rep["invariants"] == [] and rep["held_heading"] == []
 
 
@@ -76,7 +76,7 @@ def test_analytic_linearisation_matches_the_numerical_jacobian(paper_vehicle):
         np.testing.assert_allclose(An, A, atol=1e-6)
         np.testing.assert_allclose(Bn, B, atol=1e-6)
     A, B = linearisation(Split.of(paper_vehicle, ["surge", "sway"]))
-    assert controllability(A, B)["kalman_rank"] == 6
+    assert controllability(A, B).kalman_rank == 6
 
 
 def invariant_along(traj, vehicle: Vehicle) -> np.ndarray:
@@ -109,3 +109,88 @@ def test_heave_invariant_is_conserved_along_an_openloop_run(quadratic):
     # c^T f = 0), so with linear damping the drift is round-off; with Z_ww the corrected I is
     # conserved to the trapezoid's O(dt^2) error on a rate of order Z_ww w^2 ~ 1e-8.
     assert np.abs(I - I[0]).max() < (1e-9 if quadratic else 1e-12)
+
+
+# -- the records ------------------------------------------------------------------------------------
+
+
+def test_case1_unreachable_axis_is_z_because_of_the_heave_invariant():
+    from auvctl.analysis import Because, Invariant
+
+    sc = load("case1").scenario
+    v = sc.vehicle
+    a = analyze(sc)
+    (u,) = a.unreachable_axes()
+    assert u.axis == "z" and u.axes == ("z",) and u.because is Because.INVARIANT
+    assert isinstance(u.reason, Invariant) and u.reason.dof == "heave" and u.reason.holds
+    c = u.reason.constant_reference
+    assert c is not None and c.reference == -10.0 and not c.at_rest_possible
+    # closed form (note section 2): from rest I = 0, so holding z = -10 needs Z_udot u = -Z_w z
+    speed = abs(v.Z_w) * 10.0 / v.Z_udot
+    assert c.steady_velocity_needed == pytest.approx({"u": speed})
+    # the steady surge force that speed costs against surge damping, Eq. (5): |X_u| u + |X_uu| u^2
+    assert c.force_to_sustain == pytest.approx({"surge": abs(v.X_u) * speed + abs(v.X_uu) * speed**2})
+    assert a.reason_for("z") == u and a.reason_for("x") is None and a.reason_for("y") is None
+    assert "142.8 m/s" in u.text() and u.to_json()["because"] == "invariant"
+
+
+def test_case1_quv_y_cannot_follow_y_d_with_the_heading_held():
+    from auvctl.analysis import Because, HeldHeading
+
+    a = analyze(load("case1-quv").scenario)
+    assert [x.axis for x in a.unreachable_axes()] == ["y"]  # heave is actuated in reading B: z is reachable
+    (u,) = a.unreachable_axes()
+    assert u.because is Because.HELD_HEADING and isinstance(u.reason, HeldHeading)
+    hh = u.reason
+    assert hh.dof == "sway" and hh.psi_d == 0.0 and hh.direction == (0.0, 1.0) and hh.axes == ("y",)
+    # from rest y stays 0 while y_d = 2 cos(0.01 t) (Section 4, case 1): the gap peaks at 2 m at t = 0
+    assert hh.initial_component == 0.0 and hh.max_drift_from_initial_velocity == 0.0
+    assert hh.reference_gap_max == pytest.approx(2.0) and hh.t_end == pytest.approx(100.0)
+    assert a.reason_for("y") == u and a.reason_for("z") is None
+
+
+def test_a_reachable_reference_is_not_listed():
+    """Starting at z = -10, I(0) = d_w z(0) is what holding z = -10 at rest needs: no obstruction."""
+    a = analyze(load("case1", ["initial.z=-10.0"]).scenario)
+    heave = next(i for i in a.invariants if i.dof == "heave")
+    assert heave.holds and heave.constant_reference is not None and heave.constant_reference.at_rest_possible
+    assert heave.constant_reference.steady_velocity_needed == {} and not heave.forbids_reference
+    assert a.unreachable_axes() == ()
+    assert analyze(load("full").scenario).unreachable_axes() == ()
+
+
+def test_sentences_are_rendered_from_the_records():
+    import dataclasses
+
+    a = analyze(load("case1").scenario)
+    heave = next(i for i in a.invariants if i.dof == "heave")
+    assert heave.constant_reference is not None
+    c = dataclasses.replace(heave.constant_reference, reference=-20.0)
+    moved = dataclasses.replace(heave, constant_reference=c)
+    # the sentence follows the record, not a stored string: d_w z = 4.57 * -20 = -91.4
+    assert "z = -20 at rest needs I = -91.4" in moved.to_json()["implication"]["text"]
+    assert "z = -10 at rest needs I = -45.7" in heave.to_json()["implication"]["text"]
+    assert any("M31 u + M33 w + d_w z is conserved" in f for f in a.findings())
+
+
+def test_records_are_frozen_and_json_is_strict():
+    import dataclasses
+
+    a = analyze(load("case1-quv").scenario)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        a.scenario = "other"  # type: ignore[misc]
+    with pytest.raises(ValueError):
+        a.inertia.M[0, 0] = 1.0  # read-only array
+    for name in ("case1", "case1-quv", "case2", "full"):
+        json.dumps(analyze(load(name).scenario).to_json(), allow_nan=False)
+    # a translation without damping drifts without bound: inf in the record, null in JSON
+    hh = dataclasses.replace(a.held_heading[0], max_drift_from_initial_velocity=float("inf"))
+    assert hh.to_json()["max_drift_from_initial_velocity"] is None
+
+
+def test_cli_names_the_unreachable_axis():
+    res = CliRunner().invoke(app, ["analyze", "case1-quv"])
+    assert res.exit_code == 0, res.output
+    assert "unreachable: y cannot follow its reference" in " ".join(res.output.split())
+    data = json.loads(CliRunner().invoke(app, ["analyze", "case1", "--json"]).output)
+    assert [(u["axis"], u["because"], u["dof"]) for u in data["unreachable_axes"]] == [("z", "invariant", "heave")]

@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import json
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from auvctl.cli.common import user_errors
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from auvctl.analysis import Analysis
 
 
 def register(app: typer.Typer) -> None:
@@ -29,13 +34,13 @@ def analyze(
     with user_errors():
         loaded = load(scenario, set_ or [])
         try:
-            report = run_analysis(loaded.scenario)
+            result = run_analysis(loaded.scenario)
         except ModelError as exc:
             raise ScenarioError(str(exc), file=loaded.file) from None
     if as_json:
-        typer.echo(json.dumps(report, indent=2))
+        typer.echo(json.dumps(result.to_json(), indent=2))
         return
-    print_report(report)
+    print_report(result)
 
 
 def _mat(A) -> str:
@@ -46,64 +51,84 @@ def _mat(A) -> str:
     )
 
 
-def print_report(report: dict, console=None) -> None:
-    """The human form of :func:`auvctl.analysis.analyze`'s dict."""
+def print_report(result: Analysis, console: Console | None = None) -> None:
+    """Print the human form of an :class:`~auvctl.analysis.Analysis`.
+
+    Parameters
+    ----------
+    result : Analysis
+        What :func:`auvctl.analysis.analyze` returned.
+    console : rich.console.Console, optional
+        Where to print (default: a new console on stdout).
+    """
     from rich.console import Console
     from rich.table import Table
 
+    from auvctl.analysis import Because, text
+
     con = console or Console()
-    sp, ine, lin = report["split"], report["inertia"], report["linearisation"]
+    sp, ine, lin = result.split, result.inertia, result.linearisation
+    ctrb = lin.controllability
     con.print(
-        f"[bold]{report['scenario']}[/]: actuated {', '.join(sp['actuated'])}; "
-        f"unactuated {', '.join(sp['unactuated']) or 'none'}"
+        f"[bold]{result.scenario}[/]: actuated {', '.join(sp.actuated)}; "
+        f"unactuated {', '.join(sp.unactuated) or 'none'}"
     )
     yes = lambda b: "[green]yes[/]" if b else "[yellow]no[/]"  # noqa: E731
     con.print(
-        f"  M (Eq. 3): symmetric {yes(ine['symmetric'])}"
-        + ("" if ine["symmetric"] else f" (max |M - M^T| = {ine['asymmetry_max_abs']:.3g})")
-        + f"; symmetric part positive definite {yes(ine['symmetric_part_positive_definite'])}"
-        + f" (min eigenvalue {min(ine['symmetric_part_eigenvalues']):.3g}); cond(M) = {ine['condition_number']:.3g}"
+        f"  M (Eq. 3): symmetric {yes(ine.symmetric)}"
+        + ("" if ine.symmetric else f" (max |M - M^T| = {ine.asymmetry_max_abs:.3g})")
+        + f"; symmetric part positive definite {yes(ine.symmetric_part_positive_definite)}"
+        + f" (min eigenvalue {min(ine.symmetric_part_eigenvalues):.3g}); cond(M) = {ine.condition_number:.3g}"
     )
-    lab = sp["labels"]
+    lab = sp.labels
     con.print(
         f"  split (Eqs. 6-11): eta1 = ({', '.join(lab['eta1'])}), nu1 = ({', '.join(lab['nu1'])}); "
         f"eta2 = ({', '.join(lab['eta2'])}), nu2 = ({', '.join(lab['nu2'])}); "
-        f"J12 = J21 = 0 for every psi: {yes(sp['J12_J21_zero_for_every_psi'])}"
+        f"J12 = J21 = 0 for every psi: {yes(sp.J12_J21_zero_for_every_psi)}"
     )
     table = Table(box=None, padding=(0, 2), show_header=True)
     table.add_column("block")
     table.add_column("rank", justify="right")
     table.add_column("value")
     for name in ("M21", "M22", "Mbar", "g1", "g2"):
-        if sp[name] and sp[name][0]:
-            table.add_row(name, str(sp["rank"].get(name, "")) if name in sp["rank"] else "", _mat(sp[name]))
+        block = sp.blocks[name]
+        if block.size:
+            table.add_row(name, str(sp.ranks[name]) if name in sp.ranks else "", _mat(block))
     con.print(table)
-    for name, c in report["controllers"].items():
+    for c in result.controllers:
         extra = ""
-        if name == "hsmc" and c.get("rank_G") is not None:
-            extra = f" (rank G = {c['rank_G']}, cond G = {c['cond_G']:.3g}"
-            if c["G_singular_at_beta_over_lam"]:
-                extra += "; G singular at beta/lam = " + ", ".join(f"{v:.4g}" for v in c["G_singular_at_beta_over_lam"])
+        if c.cond_G is not None:
+            extra = f" (rank G = {c.ranks['G']}, cond G = {c.cond_G:.3g}"
+            if c.G_singular_at_beta_over_lam:
+                extra += "; G singular at beta/lam = " + ", ".join(f"{v:.4g}" for v in c.G_singular_at_beta_over_lam)
             extra += ")"
-        verdict = "[green]preconditions hold[/]" if c["ok"] else f"[red]refuses[/]: {c['message']}"
-        con.print(f"  {name}: {verdict}{extra}")
-    rank_style = "green" if lin["kalman_rank"] == lin["n"] else "yellow"
+        verdict = "[green]preconditions hold[/]" if c.ok else f"[red]refuses[/]: {c.message}"
+        con.print(f"  {c.name}: {verdict}{extra}")
+    rank_style = "green" if ctrb.controllable else "yellow"
     con.print(
-        f"  linearisation at rest: Kalman rank [{rank_style}]{lin['kalman_rank']} of {lin['n']}[/]"
-        f" (analytic A, B; numerical Jacobian agrees to {lin['max_abs_diff_numerical_jacobian']:.1e})"
+        f"  linearisation at rest: Kalman rank [{rank_style}]{ctrb.kalman_rank} of {ctrb.n}[/]"
+        f" (analytic A, B; numerical Jacobian agrees to {lin.max_abs_diff_numerical_jacobian:.1e})"
     )
-    for d in lin["uncontrollable_directions"]:
+    for d in ctrb.uncontrollable_directions:
         terms = " ".join(f"{'-' if v < 0 else '+'} {abs(v):.4g} {k}" for k, v in d.items()).lstrip("+ ")
         con.print(f"    invariant of the linearisation: {terms}")
-    for inv in report["invariants"]:
-        if inv.get("invariant"):
-            con.print(f"  [bold]{inv['dof']}[/]: {inv['equation']}")
+    for inv in result.invariants:
+        if inv.holds:
+            con.print(f"  [bold]{inv.dof}[/]: {text.invariant_equation(inv)}")
             con.print(
-                f"    so I = {inv['quantity']} is conserved {inv['conserved']} (I(0) = {inv['initial_value']:.4g})"
+                f"    so I = {text.invariant_quantity(inv)} is conserved {text.conserved(inv)}"
+                f" (I(0) = {inv.initial_value:.4g})"
             )
-            if "implication" in inv:
-                con.print(f"    [yellow]{inv['implication']['text']}[/]")
+            if inv.constant_reference is not None:
+                con.print(f"    [yellow]{text.constant_reference(inv)}[/]")
         else:
-            con.print(f"  {inv['dof']}: no such invariant ({inv['why_not']})")
-    for hh in report["held_heading"]:
-        con.print(f"  [bold]{hh['dof']}[/]: [yellow]{hh['text']}[/]")
+            con.print(f"  {inv.dof}: no such invariant ({'; '.join(inv.why_not)})")
+    for hh in result.held_heading:
+        con.print(f"  [bold]{hh.dof}[/]: [yellow]{text.held_heading(hh)}[/]")
+    for u in result.unreachable_axes():
+        why = (
+            f"cannot be held at its reference (the {u.reason.dof} invariant above)"
+            if u.because is Because.INVARIANT
+            else f"cannot follow its reference (unactuated {u.reason.dof} with the heading held, above)"
+        )
+        con.print(f"  [bold]unreachable[/]: {u.axis} {why}")

@@ -1,0 +1,205 @@
+"""The whole structural analysis of a scenario: :func:`analyze` -> :class:`Analysis`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+from auvctl.analysis import text
+from auvctl.analysis.invariants import HeldHeading, Invariant, heave_like_invariants, held_heading
+from auvctl.analysis.linear import LinearisationFacts, linearisation_report
+from auvctl.analysis.structure import (
+    ControllerFacts,
+    InertiaFacts,
+    SplitFacts,
+    controllers_report,
+    inertia_report,
+    split_report,
+)
+from auvctl.model import Split, Vehicle
+from auvctl.scenario.models import Scenario
+
+
+class Because(StrEnum):
+    """The kind of structural fact that keeps an axis off its reference."""
+
+    INVARIANT = "invariant"  # a conserved quantity forbids the constant reference at rest
+    HELD_HEADING = "held_heading"  # a translation cannot move while the heading is held
+
+
+@dataclass(frozen=True)
+class UnreachableAxis:
+    """A position axis the model structurally cannot hold at its reference, and the record why.
+
+    Attributes
+    ----------
+    axis : str
+        The position symbol (``z``), or the world component (``+0.707 x +0.707 y``) when the
+        fixed quantity mixes axes.
+    axes : tuple of str
+        The position symbols involved (what a tuner leaves out of its cost).
+    reason : Invariant or HeldHeading
+        The structural fact: a conserved quantity that forbids the constant reference at rest,
+        or a translation that cannot move while the heading is held.
+    """
+
+    axis: str
+    axes: tuple[str, ...]
+    reason: Invariant | HeldHeading
+
+    @property
+    def because(self) -> Because:
+        """Which kind of fact :attr:`reason` is."""
+        return Because.INVARIANT if isinstance(self.reason, Invariant) else Because.HELD_HEADING
+
+    def text(self) -> str:
+        """The reason in one sentence (:func:`auvctl.analysis.text.unreachable`)."""
+        return text.unreachable(self)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON form (an entry of ``unreachable_axes``)."""
+        return {
+            "axis": self.axis,
+            "axes": list(self.axes),
+            "because": self.because.value,
+            "dof": self.reason.dof,
+            "text": self.text(),
+        }
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """The structural report of one scenario: what the model and the split allow, before any run.
+
+    Attributes
+    ----------
+    scenario : str
+        The scenario's name.
+    inertia : InertiaFacts
+        M of Eq. (3): symmetric? positive definite?
+    split : SplitFacts
+        The blocks of Eqs. (6)-(11) and their ranks.
+    controllers : tuple of ControllerFacts
+        One per built-in closed-loop controller (backstepping, hsmc).
+    linearisation : LinearisationFacts
+        Eq. (1) at rest and its Kalman rank.
+    invariants : tuple of Invariant
+        One per unactuated DOF (``holds`` False with the reason when there is no invariant).
+    held_heading : tuple of HeldHeading
+        Unactuated surge/sway that cannot move with the heading held (empty unless psi_d is constant).
+    """
+
+    scenario: str
+    inertia: InertiaFacts
+    split: SplitFacts
+    controllers: tuple[ControllerFacts, ...]
+    linearisation: LinearisationFacts
+    invariants: tuple[Invariant, ...]
+    held_heading: tuple[HeldHeading, ...]
+
+    def controller(self, name: str) -> ControllerFacts:
+        """The preconditions of controller ``name``.
+
+        Parameters
+        ----------
+        name : str
+            ``backstepping`` or ``hsmc``.
+
+        Returns
+        -------
+        ControllerFacts
+
+        Raises
+        ------
+        KeyError
+            ``name`` is not one of the analysed controllers.
+        """
+        for c in self.controllers:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+    def unreachable_axes(self) -> tuple[UnreachableAxis, ...]:
+        """The position axes this model structurally cannot hold at their reference, each with why.
+
+        An axis is listed when an invariant of its DOF forbids holding its constant reference at
+        rest (:attr:`Invariant.forbids_reference`), or when a held heading pins the world
+        component a reference moves (:attr:`HeldHeading.blocks_reference`). Tracking cost on
+        such an axis measures the structure, not the controller.
+
+        Returns
+        -------
+        tuple of UnreachableAxis
+            In DOF order, invariants first.
+        """
+        out = [UnreachableAxis(inv.position, (inv.position,), inv) for inv in self.invariants if inv.forbids_reference]
+        out += [UnreachableAxis(hh.world_component.lstrip("-"), hh.axes, hh) for hh in self.held_heading
+                if hh.blocks_reference]  # fmt: skip
+        return tuple(out)
+
+    def reason_for(self, axis: str) -> UnreachableAxis | None:
+        """The structural reason position ``axis`` cannot follow its reference.
+
+        Parameters
+        ----------
+        axis : str
+            A position symbol: ``x``, ``y``, ``z`` or ``psi``.
+
+        Returns
+        -------
+        UnreachableAxis or None
+            The first of :meth:`unreachable_axes` that involves ``axis``; None if there is none.
+        """
+        return next((u for u in self.unreachable_axes() if axis in u.axes), None)
+
+    def findings(self) -> list[str]:
+        """The report in a few sentences, most important first (:func:`auvctl.analysis.text.findings`)."""
+        return text.findings(self)
+
+    def to_json(self) -> dict[str, Any]:
+        """The JSON form of ``auvctl analyze --json`` (and of ``structural_facts`` in report.json)."""
+        return {
+            "scenario": self.scenario,
+            "inertia": self.inertia.to_json(),
+            "split": self.split.to_json(),
+            "controllers": {c.name: c.to_json() for c in self.controllers},
+            "linearisation": self.linearisation.to_json(),
+            "invariants": [i.to_json() for i in self.invariants],
+            "held_heading": [h.to_json() for h in self.held_heading],
+            "unreachable_axes": [u.to_json() for u in self.unreachable_axes()],
+            "findings": self.findings(),
+        }
+
+
+def analyze(scenario: Scenario) -> Analysis:
+    """The structural analysis of ``scenario``, derived from its numbers before any simulation.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario (its vehicle, split, gains, initial state and references are used).
+
+    Returns
+    -------
+    Analysis
+
+    Raises
+    ------
+    auvctl.model.ModelError
+        The vehicle's coefficients do not make a usable M (e.g. singular).
+    """
+    vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
+    split = Split.of(vehicle, scenario.actuated)
+    return Analysis(
+        scenario=scenario.name,
+        inertia=inertia_report(vehicle),
+        split=split_report(split),
+        controllers=controllers_report(scenario, split),
+        linearisation=linearisation_report(split),
+        invariants=heave_like_invariants(scenario, split),
+        held_heading=held_heading(scenario, split),
+    )
+
+
+__all__ = ["Analysis", "Because", "UnreachableAxis", "analyze"]

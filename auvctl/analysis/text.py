@@ -1,0 +1,129 @@
+"""The English sentences of the analysis, rendered from its records (never parsed back).
+
+``auvctl analyze`` prints them, ``--json`` carries them beside the numbers (``equation``,
+``quantity``, ``text``...), and the report quotes them where a claim cannot hold.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from auvctl.analysis.common import UNITS
+from auvctl.dofs import VELOCITIES
+
+if TYPE_CHECKING:
+    from auvctl.analysis.invariants import HeldHeading, Invariant
+    from auvctl.analysis.scenario import Analysis, UnreachableAxis
+
+
+def invariant_terms(inv: Invariant) -> str:
+    """The inertia terms of I: ``M31 u + M33 w``."""
+    i = inv.index + 1
+    return " + ".join(f"M{i}{VELOCITIES.index(v) + 1} {v}" for v in inv.inertia_terms)
+
+
+def invariant_quantity(inv: Invariant) -> str:
+    """I written out: ``M31 u + M33 w + d_w z``."""
+    return f"{invariant_terms(inv)} + d_{inv.velocity} {inv.position}"
+
+
+def invariant_equation(inv: Invariant) -> str:
+    """The row of Eq. (1) that makes I conserved, with why it reduces so."""
+    i, vel = inv.index + 1, inv.velocity
+    return (
+        f"d/dt({invariant_terms(inv)}) = -d_{vel}({vel}) {vel}   (row {i} of Eq. 1: no input, "
+        f"no restoring force, row {i} of C(nu) identically zero)"
+    )
+
+
+def conserved(inv: Invariant) -> str:
+    """``exactly``, or how the quadratic damping makes I drift."""
+    if inv.exact:
+        return "exactly"
+    return f"up to the quadratic damping: d/dt I = -{inv.d_quad:.3g} |{inv.velocity}| {inv.velocity}"
+
+
+def constant_reference(inv: Invariant) -> str:
+    """What I implies for the DOF's constant reference (empty when the reference is not constant)."""
+    c = inv.constant_reference
+    if c is None:
+        return ""
+    pos, I0 = inv.position, inv.initial_value
+    if c.at_rest_possible:
+        return f"{pos} = {c.reference:g} at rest is compatible with I = {I0:.4g}"
+    out = (
+        f"{pos} = {c.reference:g} at rest needs I = {inv.d_lin * c.reference:.4g}, but I = {I0:.4g} from the "
+        f"initial state: holding {pos} = {c.reference:g} at rest is impossible"
+    )
+    if not c.steady_velocity_needed:
+        return out + "; no other velocity couples into it"
+    out += "; holding it needs a steady " + ", ".join(
+        f"{k} = {val:.4g} {UNITS[k]}" for k, val in c.steady_velocity_needed.items()
+    )
+    if len(c.steady_velocity_needed) == 1:
+        (v,) = c.steady_velocity_needed
+        out += f" (= {c.required_coupling:.4g} / M{inv.index + 1}{VELOCITIES.index(v) + 1})"
+        for dof, force in c.force_to_sustain.items():
+            out += f", whose damping alone costs {force:.4g} N of {dof} force"
+    return out
+
+
+def held_heading(hh: HeldHeading) -> str:
+    """Why the translation stays put with the heading held, and how far the reference moves away."""
+    j, vel, comp = hh.index + 1, VELOCITIES[hh.index], hh.world_component
+    drift = hh.max_drift_from_initial_velocity
+    return (
+        f"{hh.dof} is unactuated and, with psi held at psi_d = {hh.psi_d:g} (r = 0), row {j} of Eq. (1) "
+        f"reduces to M{j}{j} {vel}_dot = -d_{vel}({vel}) {vel}: {vel} decays, and {comp} = "
+        f"{hh.initial_component:g}{'' if drift == 0 else f' + at most {drift:.3g}'} for ever; the reference's "
+        f"{comp} moves up to {hh.reference_gap_max:.3g} m away from it ({hh.reference_gap_final:.3g} m at "
+        f"t = {hh.t_end:g} s)"
+    )
+
+
+def unreachable(u: UnreachableAxis) -> str:
+    """One sentence: the fact that keeps ``u.axis`` off its reference."""
+    from auvctl.analysis.invariants import Invariant
+
+    r = u.reason
+    if isinstance(r, Invariant):
+        return f"{invariant_quantity(r)} is conserved; {constant_reference(r)}"
+    return held_heading(r)
+
+
+def findings(a: Analysis) -> list[str]:
+    """The analysis in a few sentences, most important first."""
+    out = []
+    ctrb = a.linearisation.controllability
+    if not ctrb.controllable:
+        out.append(
+            f"the linearisation at rest has controllability rank {ctrb.kalman_rank} of {ctrb.n}: "
+            f"{ctrb.n - ctrb.kalman_rank} direction(s) of the state cannot be steered near rest"
+        )
+    for inv in a.invariants:
+        if inv.holds:
+            line = f"{inv.dof}: {invariant_quantity(inv)} is conserved ({conserved(inv)})"
+            if inv.constant_reference is not None:
+                line += "; " + constant_reference(inv)
+            out.append(line)
+    out.extend(held_heading(hh) for hh in a.held_heading)
+    out.extend(f"{c.name}: " + ("preconditions hold" if c.ok else "refuses: " + c.message) for c in a.controllers)
+    ine = a.inertia
+    if not ine.symmetric:
+        out.append(
+            f"M (Eq. 3) as printed is not symmetric (max |M - M^T| = {ine.asymmetry_max_abs:.3g}); "
+            f"its symmetric part is {'' if ine.symmetric_part_positive_definite else 'not '}positive definite"
+        )
+    return out
+
+
+__all__ = [
+    "conserved",
+    "constant_reference",
+    "findings",
+    "held_heading",
+    "invariant_equation",
+    "invariant_quantity",
+    "invariant_terms",
+    "unreachable",
+]
