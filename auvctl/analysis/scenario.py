@@ -134,8 +134,11 @@ class Analysis:
             In DOF order, invariants first.
         """
         out = [UnreachableAxis(inv.position, (inv.position,), inv) for inv in self.invariants if inv.forbids_reference]
-        out += [UnreachableAxis(hh.world_component.lstrip("-"), hh.axes, hh) for hh in self.held_heading
-                if hh.blocks_reference]  # fmt: skip
+        out += [
+            UnreachableAxis(hh.world_component.lstrip("-"), hh.axes, hh)
+            for hh in self.held_heading
+            if hh.blocks_reference
+        ]
         return tuple(out)
 
     def reason_for(self, axis: str) -> UnreachableAxis | None:

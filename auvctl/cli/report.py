@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from auvctl.cli.common import fail, user_errors
+from auvctl.cli.common import user_errors
+from auvctl.report.bands import DEFAULT_BAND
 
 
 def register(app: typer.Typer) -> None:
@@ -15,43 +16,51 @@ def register(app: typer.Typer) -> None:
 
 
 def report(
-    run_dirs: Annotated[
-        list[Path], typer.Argument(help="one or more run directories (with run.json and run.mcap)", show_default=False)
+    inputs: Annotated[
+        list[Path],
+        typer.Argument(
+            help="run directories (with run.json and run.mcap), or one comparison directory (auvctl compare's)",
+            show_default=False,
+        ),
     ],
     out: Annotated[
-        Path | None, typer.Option("--out", "-o", help="report directory (default <first run dir>/report/)")
+        Path | None,
+        typer.Option("--out", "-o", help="report directory (default: a new report-<scenario>-<UTC>/ beside the runs)"),
     ] = None,
     force: Annotated[
-        bool, typer.Option("--force", help="replace the report's files in an existing report directory")
+        bool, typer.Option("--force", help="replace the report's files in an existing --out directory")
     ] = False,
     band: Annotated[
         float,
-        typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (default 0.05, the paper's 5 %)"),
-    ] = 0.05,
+        typer.Option(
+            "--band",
+            min=0.0,
+            max=1.0,
+            help=f"settling band as a fraction (default {DEFAULT_BAND:g}, as auvctl run/compare/sweep; "
+            "case 2's claims are checked at the paper's 0.05 whatever this is)",
+        ),
+    ] = DEFAULT_BAND,
     no_html: Annotated[bool, typer.Option("--no-html", help="write report.md only")] = False,
 ) -> None:
-    """Write report.md, report.html and PNG figures mirroring the paper's Figs. 5-18 for RUN_DIRs.
+    """Write report.md, report.html and PNG figures mirroring the paper's Figs. 5-18 for the runs.
 
-    For case1/case2 (and -quv) the paper's claimed settling times, overshoots and error ratios are
-    set beside the measured ones. Exit codes: 0 written, 2 invalid input (or the report exists).
+    INPUTS are run directories, or a comparison directory (`auvctl compare` writes one run
+    directory per controller into it). For case1/case2 (and -quv) the paper's claimed settling
+    times, overshoots and error ratios are set beside the measured ones. Exit codes: 0 written,
+    2 invalid input (or an existing --out).
     """
-    from auvctl.app.recorded import CompareError
-    from auvctl.report.build import build_report
+    from auvctl.app.report import build_report
 
     with user_errors():
-        try:
-            res = build_report(run_dirs, out=out, force=force, band=band, html_too=not no_html)
-        except CompareError as exc:
-            fail(str(exc), 2)
+        res = build_report(inputs, out=out, force=force, band=band, html_too=not no_html)
     typer.echo(f"report: {res.out_dir / 'report.md'}")
     for name in res.files:
         if name != "report.md":
             typer.echo(f"  {name}")
     for w in res.comparison.warnings:
         typer.echo(f"warning: {w}", err=True)
-    if res.claims:
+    if res.checks:
         counts: dict[str, int] = {}
-        for c in res.claims:
-            key = c["verdict"].split(":")[0].split(" (")[0]
-            counts[key] = counts.get(key, 0) + 1
+        for c in res.checks:
+            counts[c.verdict.words] = counts.get(c.verdict.words, 0) + 1
         typer.echo("  paper claims: " + ", ".join(f"{n} {k}" for k, n in counts.items()) + " (see report.md)")

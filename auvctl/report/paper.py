@@ -4,11 +4,16 @@ Source: Vu, Bui, Dang, Dinh (2024), IJTDI 8(1), Section 4 (``/work/shared/seed``
 reading note, section 4, lists these claims). The numbers are the paper's; which controller a
 claim is about is taken literally from the sentence (``None``: "the system", i.e. not said).
 
-Kinds of claim:
+Kinds of claim (:class:`ClaimKind`):
 
 - ``settling_time`` of a position axis [s] ("grabs the x-axis position after about 18 seconds");
 - ``overshoot`` of a position axis [%];
 - ``ratio``: a figure of backstepping over the same figure of HSMC (``metric`` names it).
+
+The settling band: the paper states one, "a deviation of less than 5 %", in the paragraph of
+case 2 (:data:`BAND_SENTENCE`); the settling claims of case 2 carry it (``band = PAPER_BAND``).
+Case 1's sentence states none (``band = None``): it is checked at the report's band (2 % by
+default, :data:`auvctl.report.bands.DEFAULT_BAND`), and the report says so.
 
 A claim is matched to a scenario by its base name: ``case1`` and ``case1-quv`` (the reading-B
 variant) carry the claims of case 1, ``case2`` and ``case2-quv`` those of case 2.
@@ -17,6 +22,7 @@ variant) carry the claims of case 1, ``case2`` and ``case2-quv`` those of case 2
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 
 CASE1_SENTENCE = (
     "The Backstepping AUV controller grabs the x-axis position after about 18 seconds (Figure 5), "
@@ -41,30 +47,71 @@ AVG_ERROR_SENTENCE = (
 )
 ERROR_3D_SENTENCE = "The asymptotic points around the origin of BCS is also twice that of HSMC (Figure 18)."
 
-# The paper's settling band for case 2 ("a deviation of less than 5 %"): the report's default band.
+# The paper's settling band, stated once, for case 2 ("a deviation of less than 5 %": BAND_SENTENCE).
 PAPER_BAND = 0.05
+
+
+class ClaimKind(StrEnum):
+    """What a claim is about (see the module docstring)."""
+
+    SETTLING_TIME = "settling_time"
+    OVERSHOOT = "overshoot"
+    RATIO = "ratio"
 
 
 @dataclass(frozen=True)
 class Claim:
+    """One number the paper claims, with where it comes from.
+
+    Attributes
+    ----------
+    id : str
+        ``case1.x.settling``, ``case2.avg_error_ratio``...
+    case : int
+        1 or 2.
+    kind : ClaimKind
+    value : float
+        The paper's number, in ``unit``.
+    unit : str
+        ``s``, ``%`` or ``x`` (a ratio).
+    figure : str
+        The paper's figure it refers to, e.g. ``Fig. 5``.
+    source : str
+        The sentence, verbatim from the paper's text.
+    dof : str or None
+        The position axis of a settling time or overshoot.
+    controller : str or None
+        Whom the sentence is about; None: "the system" (not said): every run is checked.
+    metric : str or None
+        For a ratio: the dotted key into the metrics dict.
+    approx : bool
+        The sentence says "about" or "within".
+    note : str
+        How an undefined term of the sentence is read here.
+    band : float or None
+        The settling band the sentence states (a fraction); None: it states none.
+    """
+
     id: str
-    case: int  # 1 or 2
-    kind: str  # "settling_time" | "overshoot" | "ratio"
+    case: int
+    kind: ClaimKind
     value: float
-    unit: str  # "s", "%", "x"
-    figure: str  # e.g. "Fig. 5"
-    source: str  # the sentence, verbatim from the paper's text
-    dof: str | None = None  # position axis for settling_time / overshoot
-    controller: str | None = None  # whom the sentence is about; None: "the system" (not said)
-    metric: str | None = None  # for "ratio": dotted key into the metrics dict
-    approx: bool = True  # "about", "within"
+    unit: str
+    figure: str
+    source: str
+    dof: str | None = None
+    controller: str | None = None
+    metric: str | None = None
+    approx: bool = True
     note: str = ""
+    band: float | None = None
 
     def describe(self) -> str:
+        """The claim in a few words (the first column of the report's claims table)."""
         who = self.controller or "either controller"
-        if self.kind == "settling_time":
+        if self.kind is ClaimKind.SETTLING_TIME:
             return f"{self.dof} settles in about {self.value:g} s ({who})"
-        if self.kind == "overshoot":
+        if self.kind is ClaimKind.OVERSHOOT:
             return f"{self.dof} overshoot {self.value:g} % ({who})"
         return f"backstepping / HSMC {self.metric} ~ {self.value:g}"
 
@@ -85,7 +132,7 @@ def _ratio_claims(case: int) -> list[Claim]:
         Claim(
             f"case{case}.avg_error_ratio",
             case,
-            "ratio",
+            ClaimKind.RATIO,
             2.0,
             "x",
             "Fig. 17",
@@ -96,7 +143,7 @@ def _ratio_claims(case: int) -> list[Claim]:
         Claim(
             f"case{case}.error_3d_ratio",
             case,
-            "ratio",
+            ClaimKind.RATIO,
             2.0,
             "x",
             "Fig. 18",
@@ -107,22 +154,33 @@ def _ratio_claims(case: int) -> list[Claim]:
     ]
 
 
+_ST, _OS = ClaimKind.SETTLING_TIME, ClaimKind.OVERSHOOT
+
+
+def _case1_settling(axis: str, value: float, figure: str) -> Claim:
+    """A case-1 settling claim: about backstepping, no band stated."""
+    return Claim(
+        f"case1.{axis}.settling", 1, _ST, value, "s", figure, CASE1_SENTENCE, dof=axis, controller="backstepping"
+    )
+
+
+def _case2_settling(axis: str, value: float, figure: str) -> Claim:
+    """A case-2 settling claim: "the system", at the band its paragraph states (5 %)."""
+    return Claim(
+        f"case2.{axis}.settling", 2, _ST, value, "s", figure, CASE2_SETTLING_SENTENCE, dof=axis, band=PAPER_BAND
+    )
+
+
 CLAIMS: tuple[Claim, ...] = (
-    Claim(
-        "case1.x.settling", 1, "settling_time", 18.0, "s", "Fig. 5", CASE1_SENTENCE, dof="x", controller="backstepping"
-    ),
-    Claim(
-        "case1.y.settling", 1, "settling_time", 25.0, "s", "Fig. 6", CASE1_SENTENCE, dof="y", controller="backstepping"
-    ),
-    Claim(
-        "case1.z.settling", 1, "settling_time", 18.0, "s", "Fig. 7", CASE1_SENTENCE, dof="z", controller="backstepping"
-    ),
+    _case1_settling("x", 18.0, "Fig. 5"),
+    _case1_settling("y", 25.0, "Fig. 6"),
+    _case1_settling("z", 18.0, "Fig. 7"),
     *_ratio_claims(1),
-    Claim("case2.x.settling", 2, "settling_time", 18.0, "s", "Fig. 10", CASE2_SETTLING_SENTENCE, dof="x"),
-    Claim("case2.y.settling", 2, "settling_time", 30.0, "s", "Fig. 11", CASE2_SETTLING_SENTENCE, dof="y"),
-    Claim("case2.z.settling", 2, "settling_time", 16.0, "s", "Fig. 12", CASE2_SETTLING_SENTENCE, dof="z"),
-    Claim("case2.x.overshoot", 2, "overshoot", 3.25, "%", "Fig. 10", CASE2_OVERSHOOT_SENTENCE, dof="x", approx=False),
-    Claim("case2.y.overshoot", 2, "overshoot", 3.67, "%", "Fig. 11", CASE2_OVERSHOOT_SENTENCE, dof="y", approx=False),
+    _case2_settling("x", 18.0, "Fig. 10"),
+    _case2_settling("y", 30.0, "Fig. 11"),
+    _case2_settling("z", 16.0, "Fig. 12"),
+    Claim("case2.x.overshoot", 2, _OS, 3.25, "%", "Fig. 10", CASE2_OVERSHOOT_SENTENCE, dof="x", approx=False),
+    Claim("case2.y.overshoot", 2, _OS, 3.67, "%", "Fig. 11", CASE2_OVERSHOOT_SENTENCE, dof="y", approx=False),
     *_ratio_claims(2),
 )
 
@@ -134,7 +192,18 @@ UNQUANTIFIABLE: tuple[tuple[str, str], ...] = (
 
 
 def case_of(scenario_name: str | None) -> int | None:
-    """1 for ``case1``/``case1-quv``, 2 for ``case2``/``case2-quv``, else None."""
+    """The paper's case a scenario reproduces.
+
+    Parameters
+    ----------
+    scenario_name : str or None
+        A scenario's name.
+
+    Returns
+    -------
+    int or None
+        1 for ``case1`` and its variants (``case1-quv``...), 2 for ``case2``..., else None.
+    """
     if not scenario_name:
         return None
     base = scenario_name.split("-")[0]
@@ -142,5 +211,16 @@ def case_of(scenario_name: str | None) -> int | None:
 
 
 def claims_for(scenario_name: str | None) -> list[Claim]:
+    """The paper's claims a scenario carries (those of its case; none for other scenarios).
+
+    Parameters
+    ----------
+    scenario_name : str or None
+        A scenario's name.
+
+    Returns
+    -------
+    list of Claim
+    """
     case = case_of(scenario_name)
     return [c for c in CLAIMS if c.case == case] if case else []

@@ -1,0 +1,119 @@
+"""A :class:`~auvctl.report.document.Document` as CommonMark, with GitHub-flavoured tables.
+
+Plain text is escaped so that it reads as written under any CommonMark renderer: the characters
+that could open emphasis, code, links or HTML are backslash-escaped, ``_`` only where it could
+delimit emphasis (not inside a word such as ``psi_d``), ``|`` inside table cells, and a leading
+``#``, ``-``, ``+``, ``>`` or ``1.`` that would start another block. A better table cell is
+``**bold**`` (CommonMark's strong emphasis). tests/test_report.py renders the output with
+markdown-it-py and checks the tags that come out.
+"""
+
+from __future__ import annotations
+
+import re
+
+from auvctl.report.document import (
+    Align,
+    Block,
+    BulletList,
+    Cell,
+    Code,
+    Document,
+    Figure,
+    Heading,
+    Inline,
+    Paragraph,
+    Quote,
+    Table,
+)
+
+_ALWAYS = re.compile(r"([\\`*\[\]<>~])")
+_UNDERSCORE = re.compile(r"(?<![0-9A-Za-z])_|_(?![0-9A-Za-z])")
+_BLOCK_START = re.compile(r"^(\s*)([#>+-]|\d+[.)])")
+
+
+def escape(text: str, start: bool = True) -> str:
+    """``text`` as literal CommonMark inline content.
+
+    Parameters
+    ----------
+    text : str
+        Plain text (newlines become spaces).
+    start : bool
+        The text starts a block: escape what would make it a heading, list or quote.
+
+    Returns
+    -------
+    str
+    """
+    s = " ".join(text.split("\n"))
+    s = _ALWAYS.sub(r"\\\1", s)
+    s = _UNDERSCORE.sub(r"\\_", s)
+    if start:
+        s = _BLOCK_START.sub(lambda m: m.group(1) + "\\" + m.group(2), s, count=1)
+    return s
+
+
+def code_span(text: str) -> str:
+    """``text`` as a code span, fenced by more backticks than it contains in a row."""
+    run = max((len(m) for m in re.findall(r"`+", text)), default=0)
+    fence = "`" * (run + 1)
+    pad = " " if text.startswith("`") or text.endswith("`") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
+
+
+def inlines(parts: tuple[Inline, ...]) -> str:
+    """A run of text and code spans."""
+    out = []
+    for i, p in enumerate(parts):
+        out.append(code_span(p.text) if isinstance(p, Code) else escape(p, start=i == 0))
+    return "".join(out)
+
+
+def _cell(c: Cell) -> str:
+    s = escape(c.text, start=False).replace("|", "\\|")
+    return f"**{s}**" if c.better and s else s
+
+
+def _table(t: Table) -> str:
+    rule = {Align.LEFT: "---", Align.RIGHT: "---:"}
+    lines = [
+        "| " + " | ".join(escape(h, start=False).replace("|", "\\|") for h in t.head) + " |",
+        "|" + "|".join(rule[a] for a in t.align) + "|",
+    ]
+    lines.extend("| " + " | ".join(_cell(c) for c in row) + " |" for row in t.rows)
+    return "\n".join(lines)
+
+
+def block(b: Block) -> str:
+    """One block as Markdown (without the blank line that separates blocks)."""
+    if isinstance(b, Heading):
+        return "#" * b.level + " " + escape(b.text, start=False)
+    if isinstance(b, Paragraph):
+        return inlines(b.parts)
+    if isinstance(b, Quote):
+        return "> " + escape(b.text)
+    if isinstance(b, BulletList):
+        return "\n".join("- " + inlines(item) for item in b.items)
+    if isinstance(b, Table):
+        return _table(b)
+    if isinstance(b, Figure):
+        return f"![{escape(b.alt, start=False)}]({b.src})"
+    raise TypeError(f"not a block: {type(b).__name__}")
+
+
+def render_markdown(doc: Document) -> str:
+    """The document as Markdown: blocks separated by blank lines, ending with a newline.
+
+    Parameters
+    ----------
+    doc : Document
+
+    Returns
+    -------
+    str
+    """
+    return "\n\n".join(block(b) for b in doc.blocks) + "\n"
+
+
+__all__ = ["block", "code_span", "escape", "inlines", "render_markdown"]
