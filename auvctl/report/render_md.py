@@ -29,7 +29,7 @@ from auvctl.report.document import (
 
 _ALWAYS = re.compile(r"([\\`*\[\]<>~])")
 _UNDERSCORE = re.compile(r"(?<![0-9A-Za-z])_|_(?![0-9A-Za-z])")
-_BLOCK_START = re.compile(r"^(\s*)([#>+-]|\d+[.)])")
+_BLOCK_START = re.compile(r"^(?:([#>+-])|(\d+)([.)]))")
 
 
 def escape(text: str, start: bool = True) -> str:
@@ -49,8 +49,8 @@ def escape(text: str, start: bool = True) -> str:
     s = " ".join(text.split("\n"))
     s = _ALWAYS.sub(r"\\\1", s)
     s = _UNDERSCORE.sub(r"\\_", s)
-    if start:
-        s = _BLOCK_START.sub(lambda m: m.group(1) + "\\" + m.group(2), s, count=1)
+    if start:  # leading spaces would make an indented code block; a marker, another block
+        s = _BLOCK_START.sub(lambda m: f"\\{m[1]}" if m[1] else f"{m[2]}\\{m[3]}", s.lstrip(), count=1)
     return s
 
 
