@@ -8,6 +8,8 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from auvctl.report.bands import band_label
+
 STATUS_STYLE = {"ok": "green", "diverged": "yellow", "interrupted": "yellow", "error": "red"}
 
 
@@ -20,6 +22,17 @@ def _fmt(value: Any, digits: int = 4) -> str:
 
 
 def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console | None = None) -> None:
+    """Print what ``auvctl run`` ended with: status, samples, the per-axis errors, the files.
+
+    Parameters
+    ----------
+    manifest : dict
+        The run's run.json content.
+    run_dir : Path
+        The run directory.
+    console : rich.console.Console, optional
+        Where to print (default: a new console on stdout).
+    """
     console = console or Console()
     status = manifest["status"]
     sc = manifest["scenario"]
@@ -44,13 +57,16 @@ def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console 
             for k in ("final_abs_error", "max_abs_error", "rmse", "settling_time", "overshoot")
             if any(k in v for v in per_axis.values())
         ]
+        band = metrics.get("band")
         table.add_column("axis")
         for k in keys:
-            table.add_column(k.replace("_", " "), justify="right")
+            title = k.replace("_", " ")
+            if k == "settling_time" and band is not None:
+                title += f" ({band_label(band)})"  # the band beside every settling figure
+            table.add_column(title, justify="right")
         for axis, vals in per_axis.items():
             table.add_row(axis, *(_fmt(vals.get(k)) for k in keys))
         console.print(table)
-        band = metrics.get("band")
         if band is not None:
             console.print(
                 f"  settling: band {band:g} x |initial error| (floor per axis); '-' = not settled or undefined"
