@@ -16,12 +16,14 @@ import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from auvctl.analysis import Analysis, UnreachableAxis
 from auvctl.report.comparison import RunRecord, metrics_of
 from auvctl.report.paper import Claim, ClaimKind
 from auvctl.report.table import lookup
+
+if TYPE_CHECKING:  # the records only: importing auvctl.analysis loads the model
+    from auvctl.analysis import Analysis, UnreachableAxis
 
 # A measured figure "agrees" with an approximate claim when within this fraction of the claimed value:
 # our tolerance for the paper's "about" (not in the paper: chosen as loose enough for "about 18 s"

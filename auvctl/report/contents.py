@@ -10,8 +10,8 @@ figure it mirrors.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
-from auvctl.analysis import Analysis
 from auvctl.report.bands import band_label
 from auvctl.report.claims import AGREE_TOL, ClaimCheck
 from auvctl.report.comparison import Comparison
@@ -32,6 +32,9 @@ from auvctl.report.document import (
 from auvctl.report.figures import PIXELS, FigureSpec
 from auvctl.report.paper import BAND_SENTENCE, PAPER_BAND, UNQUANTIFIABLE, ClaimKind, case_of, claims_for
 from auvctl.report.table import format_row, table_data
+
+if TYPE_CHECKING:  # the records only: importing auvctl.analysis loads the model
+    from auvctl.analysis import Analysis
 
 L, R = Align.LEFT, Align.RIGHT
 
