@@ -1,4 +1,4 @@
-"""``auvctl analyze``: the structural facts of the reading note (section 2), derived from the numbers."""
+"""``auvctl analyze``: the structural facts of docs/reading.md (section 2), derived from the numbers."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def test_case1_heave_invariant_and_rank_deficiency():
     assert heave["coefficients"] == pytest.approx({"u": v.Z_udot, "w": v.m + v.Z_wdot, "z": abs(v.Z_w)})
     imp = heave["implication"]
     assert imp["at_rest_possible"] is False
-    # -Z_w z / M31 with z = -10: 4.57 * 10 / 0.32 = 142.8 m/s (note section 2)
+    # -Z_w z / M31 with z = -10: 4.57 * 10 / 0.32 = 142.8 m/s (docs/reading.md, section 2)
     assert imp["steady_velocity_needed"]["u"] == pytest.approx(abs(v.Z_w) * 10.0 / v.Z_udot)
     assert 140 < imp["steady_velocity_needed"]["u"] < 145
     assert next(i for i in rep["invariants"] if i["dof"] == "yaw")["invariant"] is False  # C row 4 is not zero
@@ -125,7 +125,7 @@ def test_case1_unreachable_axis_is_z_because_of_the_heave_invariant():
     assert isinstance(u.reason, Invariant) and u.reason.dof == "heave" and u.reason.holds
     c = u.reason.constant_reference
     assert c is not None and c.reference == -10.0 and not c.at_rest_possible
-    # closed form (note section 2): from rest I = 0, so holding z = -10 needs Z_udot u = -Z_w z
+    # closed form (docs/reading.md, section 2): from rest I = 0, so holding z = -10 needs Z_udot u = -Z_w z
     speed = abs(v.Z_w) * 10.0 / v.Z_udot
     assert c.steady_velocity_needed == pytest.approx({"u": speed})
     # the steady surge force that speed costs against surge damping, Eq. (5): |X_u| u + |X_uu| u^2

@@ -247,7 +247,7 @@ def _constant_reference(scenario: Scenario, split: Split, i: int, I0: float) -> 
         v = need * m / (m @ m)  # the smallest steady velocities that could make up the difference
         steady = {VELOCITIES[j]: float(vj) for j, vj in zip(others, v)}
         if len(others) == 1:
-            # the force that velocity costs against its own damping (Eq. 5, note section 3)
+            # the force that velocity costs against its own damping (Eq. 5, docs/reading.md section 3)
             j, vj = others[0], float(v[0])
             force = {DOFS[j]: float(V.d_lin[j] * abs(vj) + V.d_quad[j] * vj * vj)}
     return ConstantReference(POSITIONS[i], c, float(need), bool(possible), frozen_map(steady), frozen_map(force))
