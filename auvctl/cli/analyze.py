@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl analyze`` to ``app``."""
     app.command("analyze")(analyze)
 
 

@@ -12,6 +12,7 @@ from auvctl.report.bands import DEFAULT_BAND
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl report`` to ``app``."""
     app.command("report")(report)
 
 
