@@ -182,7 +182,7 @@ def facts_blocks(analysis: Analysis | None, why_not: str) -> list[Block]:
     blocks.append(BulletList(tuple((f,) for f in analysis.findings())))
     unreachable = analysis.unreachable_axes()
     if unreachable:
-        blocks.append(para("Axes this model cannot hold at their reference, whatever the controller:"))
+        blocks.append(para("Axes the model structurally cannot hold at their reference, each with its reason:"))
         blocks.append(BulletList(tuple((f"{u.axis}: {u.text()}",) for u in unreachable)))
     return blocks
 
