@@ -1,0 +1,147 @@
+"""best.toml: the tuned scenario as a file that runs as is (``auvctl run <dir>/best.toml -c NAME``).
+
+It is the original scenario file edited with tomlkit (a style-preserving TOML library: every
+comment saying where a number comes from survives):
+
+- the vehicle file the scenario names is inlined as its ``[vehicle]`` table, with its comments and
+  ``source`` set to its absolute path, so the file works from any directory;
+- the ``--set`` overrides of the tune call are applied, as the loader applies them;
+- each tuned gain is written into ``[controllers.NAME]`` with the comment "tuned by auvctl tune,
+  objective ..., seed ..." (the comment that explained the scenario's own value, and the indented
+  comment lines continuing it, are dropped: they spoke of a value no longer there);
+- a header says where the file comes from.
+
+Floats are written by ``repr`` (shortest round-trip), so the file holds the trial's gains
+bit for bit. Before anything is written, the text is read back with ``tomllib`` and validated as
+a scenario, and must equal the tuned scenario (the nominal one with the trial's gains).
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import tomlkit
+
+from auvctl.scenario.loading import apply_override, from_document
+
+MARK = "tuned by auvctl tune"
+
+
+def _vehicle_table(path: Path):
+    """The vehicle file ``path`` as a tomlkit table (its comments kept), ``source`` its absolute path."""
+    vdoc = tomlkit.parse(path.read_text(encoding="utf-8"))
+    table = tomlkit.table()
+    table.add(tomlkit.comment(f"inlined from {path} by auvctl tune, so that this file runs from any directory"))
+    for key, item in vdoc.body:
+        if key is None:  # the file's header comments and blank lines
+            text = item.as_string().strip()
+            if text.startswith("#"):
+                table.add(tomlkit.comment(text.lstrip("#").strip()))
+            continue
+        table.add(key, item)
+    if "source" not in table:
+        table.add("source", str(path))
+    return table
+
+
+def _inline_vehicle(doc, base: Path) -> None:
+    vehicle = doc.get("vehicle")
+    if isinstance(vehicle, str):
+        vpath = Path(vehicle) if Path(vehicle).is_absolute() else (base / vehicle).resolve()
+        doc["vehicle"] = _vehicle_table(vpath)
+
+
+def _fmt(v: Any) -> str:
+    return repr(v) if isinstance(v, float) else str(v)
+
+
+def tuned_document(text: str, file: Path | None, overrides, controller: str, gains: dict[str, Any], note: str):
+    """The scenario source ``text`` with the vehicle inlined, ``overrides`` applied and ``gains`` written in."""
+    doc = tomlkit.parse(text)
+    base = file.resolve().parent if file else Path.cwd()
+    _inline_vehicle(doc, base)
+    for assignment in overrides:
+        apply_override(doc, assignment)
+    _inline_vehicle(doc, Path.cwd())  # --set vehicle=PATH resolves from the working directory, as the loader does
+    if "controllers" not in doc:
+        doc.add("controllers", tomlkit.table(is_super_table=True))
+    if controller not in doc["controllers"]:
+        doc["controllers"][controller] = tomlkit.table()
+    table = doc["controllers"][controller]
+    for gain, value in gains.items():
+        old = table.get(gain)
+        was = f"the scenario had {_fmt(old.unwrap() if hasattr(old, 'unwrap') else old)}" if old is not None else (
+            "the scenario left the default"
+        )
+        item = tomlkit.item(value)
+        item.comment(f"{MARK}: {note}; {was}")
+        table[gain] = item
+    return doc
+
+
+def _drop_stale_comments(text: str) -> str:
+    """Drop the indented comment lines that continued a tuned key's old comment."""
+    out, after_tuned = [], False
+    for line in text.splitlines():
+        if after_tuned and re.match(r"^\s+#", line):
+            continue
+        after_tuned = MARK in line and not line.lstrip().startswith("#")
+        out.append(line)
+    return "\n".join(out) + "\n"
+
+
+def best_text(result, trial) -> tuple[str, Any]:
+    """best.toml's text for ``trial``, and the tuned scenario it must validate to."""
+    from auvctl import __version__
+
+    setup = result.setup
+    s = setup.settings
+    loaded = setup.loaded
+    gains = setup.space.tuned_gains(trial.params)
+    objective = " / ".join(o.text() for o in setup.objectives)
+    note = f"objective {objective}, seed {s.seed}, {setup.sampler.value}, trial {trial.number}"
+    source = loaded.text if loaded.text is not None else tomlkit.dumps(setup.problem.nominal_doc)
+    doc = tuned_document(source, loaded.file, loaded.overrides, s.controller, gains, note)
+    description = f"{loaded.scenario.description} [gains tuned by auvctl tune, trial {trial.number}]".strip()
+    doc["description"] = description
+    values = ", ".join(f"{v:.6g}" for v in trial.values)
+    robust = (
+        f"# Scored over {len(setup.problem.draws)} draws ({', '.join(v.text() for v in setup.robust) or 'seeds'}, "
+        f"{setup.aggregate.text()}); this file is the nominal scenario.\n"
+        if len(setup.problem.draws) > 1
+        else ""
+    )
+    header = (
+        f"# Written by auvctl tune {__version__}: {loaded.file or loaded.scenario.name}"
+        + (f" with --set {' --set '.join(loaded.overrides)}" if loaded.overrides else "")
+        + f", controller {s.controller},\n# the gains of trial {trial.number} of study `{setup.study_name}` "
+        f"(objective {objective} = {values}; axes {', '.join(setup.axes)}).\n"
+        + robust
+        + f"# Run it as is: auvctl run {'<this file>'} -c {s.controller}\n\n"
+    )
+    text = header + _drop_stale_comments(tomlkit.dumps(doc))
+    sc = loaded.scenario
+    controllers = {**sc.controllers, s.controller: {**sc.controllers.get(s.controller, {}), **gains}}
+    expected = sc.model_copy(update={"controllers": controllers, "description": description})
+    return text, expected
+
+
+def write_best(path: Path, result, trial) -> None:
+    """Write best.toml after checking that it reads back as the tuned scenario.
+
+    Raises
+    ------
+    RuntimeError
+        The text does not read back as the tuned scenario (a bug: nothing is written).
+    """
+    text, expected = best_text(result, trial)
+    back = from_document(tomllib.loads(text), file=path)
+    if back.model_dump(mode="json") != expected.model_dump(mode="json"):
+        raise RuntimeError("best.toml does not read back as the tuned scenario; not written")
+    path.write_text(text.replace("<this file>", str(path)), encoding="utf-8")
+
+
+__all__ = ["MARK", "best_text", "tuned_document", "write_best"]

@@ -1,0 +1,236 @@
+"""Scoring candidates: every candidate x draw run built, simulated in one batch, measured where it ran.
+
+A :class:`Problem` is plain data (the validated nominal scenario as a document, the controller's
+name, the draws, the axes), so the same :func:`evaluate` runs in this process or as a Dask task
+and gives the same numbers. Building a run goes through the app layer
+(:func:`auvctl.app.plan.build_controller`, :func:`~auvctl.app.plan.run_spec`): a candidate whose
+gains the parameter model rejects, or whose controller's preconditions fail (for instance "G =
+lambda g1 + beta g2 ... has rank 1 of 2"), comes back with that reason instead of runs.
+
+Draws (``--robust``): draw ``d`` is the nominal scenario with the drawn values applied as
+``--set``-style overrides, drawn as :func:`auvctl.sweep.plan` draws them (one seeded generator,
+uniform within +-spread or normal with the spread as standard deviation), so ``auvctl sweep`` with
+the same ``--vary``, ``--seed`` and ``--runs K`` simulates the same K vehicles. The same draws
+score every candidate (common random numbers), so candidates differ only by their gains.
+
+Which model the controller is built on (``model``): ``drawn`` (default, as ``auvctl run`` and
+``auvctl sweep`` do) builds the controller from the drawn scenario, so its internal model follows
+the drawn plant; ``nominal`` builds it once from the nominal scenario and simulates it on the drawn
+plant (``RunSpec.model`` nominal, ``RunSpec.plant`` drawn): robustness to model error.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+from auvctl.scenario.errors import ScenarioError
+from auvctl.tune.objective import Terms, objective_terms
+
+
+class ModelChoice(StrEnum):
+    """Which vehicle the controller's law is built on in a robust study (see the module docstring)."""
+
+    DRAWN = "drawn"
+    NOMINAL = "nominal"
+
+
+@dataclass(frozen=True)
+class Draw:
+    """One draw of the uncertain parameters: its index, generator seed and values."""
+
+    index: int
+    seed: int | None
+    values: dict[str, float] = field(default_factory=dict)  # dotted path -> drawn value
+    noise_seed: int | None = None
+
+    def overrides(self) -> list[str]:
+        """The draw as ``--set``-style assignments."""
+        out = [f"{p}={v!r}" for p, v in self.values.items()]
+        if self.noise_seed is not None:
+            out.append(f"noise.seed={self.noise_seed}")
+        return out
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Everything needed to score a candidate, as plain data (cheap to ship to a Dask worker)."""
+
+    nominal_doc: dict[str, Any]  # the validated nominal scenario, model_dump(mode="json")
+    controller: str
+    draws: tuple[Draw, ...]
+    axes: tuple[str, ...]
+    actuated: tuple[str, ...]
+    model: ModelChoice = ModelChoice.DRAWN
+
+    def digest(self) -> str:
+        """A digest of the problem (what a worker caches its built draws under)."""
+        text = json.dumps(
+            [self.nominal_doc, self.controller, [d.overrides() for d in self.draws], self.model.value],
+            sort_keys=True,
+            default=str,
+        )
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A candidate's result: the terms of each draw, or why it could not run (``reason``)."""
+
+    terms: tuple[Terms, ...] = ()
+    reason: str = ""
+
+    @property
+    def pruned(self) -> bool:
+        return bool(self.reason)
+
+
+@dataclass
+class _Built:
+    scenario: Any
+    vehicle: Any
+    split: Any
+
+
+def vehicle_split(scenario) -> tuple[Any, Any]:
+    """The vehicle and split of ``scenario``, as :func:`auvctl.app.plan.build` makes them.
+
+    Raises
+    ------
+    ScenarioError
+        The vehicle's M is unusable, or the split is refused (field ``vehicle`` or ``actuated``).
+    """
+    from auvctl.model import ModelError, Split, Vehicle
+
+    try:
+        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
+    except ModelError as exc:
+        raise ScenarioError(str(exc), field="vehicle") from None
+    try:
+        split = Split.of(vehicle, scenario.actuated)
+    except ModelError as exc:
+        raise ScenarioError(str(exc), field="actuated") from None
+    return vehicle, split
+
+
+def _build(doc: dict[str, Any], overrides: Sequence[str] = ()) -> _Built:
+    from auvctl.scenario.loading import from_document
+
+    scenario = from_document(doc, overrides=list(overrides))
+    vehicle, split = vehicle_split(scenario)
+    return _Built(scenario, vehicle, split)
+
+
+class Evaluator:
+    """Scores candidates of one :class:`Problem`; builds the nominal scenario and the draws once.
+
+    Raises
+    ------
+    ScenarioError
+        A draw does not validate (for instance a drawn mass below 0): the study cannot be scored.
+    """
+
+    def __init__(self, problem: Problem):
+        self.problem = problem
+        self.nominal = _build(problem.nominal_doc)
+        self.draws: list[_Built] = []
+        for d in problem.draws:
+            try:
+                self.draws.append(_build(problem.nominal_doc, d.overrides()))
+            except ScenarioError as exc:
+                raise ScenarioError(
+                    f"draw {d.index} ({', '.join(d.overrides()) or 'nominal'}) is not a valid scenario: {exc.detail}",
+                    field=exc.field or "--robust",
+                ) from None
+
+    def _controller(self, built: _Built, gains: dict[str, Any]):
+        from auvctl.app.plan import build_controller
+
+        sc = built.scenario.model_copy(update={"controllers": {**built.scenario.controllers, self.problem.controller: gains}})
+        return build_controller(sc, self.problem.controller, built.split)
+
+    def specs(self, gains: dict[str, Any]) -> list:
+        """One RunSpec per draw for the gains ``gains``.
+
+        Raises
+        ------
+        ScenarioError
+            The parameter model rejects the gains, or the controller's preconditions fail.
+        """
+        from auvctl.app.plan import run_spec
+
+        out = []
+        if self.problem.model is ModelChoice.NOMINAL:
+            ctrl = self._controller(self.nominal, gains)
+            for b in self.draws:
+                out.append(run_spec(b.scenario, b.vehicle, ctrl))
+            return out
+        for d, b in zip(self.problem.draws, self.draws):
+            try:
+                ctrl = self._controller(b, gains)
+            except ScenarioError as exc:
+                raise ScenarioError(f"draw {d.index}: {exc}") from None
+            out.append(run_spec(b.scenario, b.vehicle, ctrl))
+        return out
+
+    def evaluate(self, candidates: Sequence[dict[str, Any]], threads: int | None = None) -> list[Outcome]:
+        """Score every candidate (a controller's whole gain table) over every draw, in one batch."""
+        from auvctl.sim.batch import simulate_batch
+
+        outcomes: list[Outcome | None] = [None] * len(candidates)
+        specs, owner = [], []
+        for i, gains in enumerate(candidates):
+            try:
+                s = self.specs(gains)
+            except ScenarioError as exc:
+                outcomes[i] = Outcome(reason=str(exc))
+                continue
+            specs.extend(s)
+            owner.extend([i] * len(s))
+        axes, actuated = self.problem.axes, self.problem.actuated
+
+        def measure(traj) -> dict[str, Any]:
+            return {"terms": objective_terms(traj, axes, actuated)}
+
+        if specs:
+            try:
+                res = simulate_batch(specs, threads=threads, reduce=measure)
+                terms = [row["terms"] for row in res.rows or []]
+            except Exception:  # a law that raised: run one by one, so only its own runs fail
+                terms = [_one(sp, measure) for sp in specs]
+            per: dict[int, list[Terms]] = {}
+            for i, t in zip(owner, terms):
+                per.setdefault(i, []).append(t)
+            for i, ts in per.items():
+                outcomes[i] = Outcome(terms=tuple(ts))
+        return [o if o is not None else Outcome(reason="not evaluated") for o in outcomes]
+
+
+def _one(spec, measure) -> Terms:
+    from auvctl.sim.batch import simulate_batch
+
+    try:
+        res = simulate_batch([spec], threads=1, reduce=measure)
+        return (res.rows or [{}])[0]["terms"]
+    except Exception as exc:
+        return Terms(float("nan"), float("nan"), float("nan"), False, f"error: {type(exc).__name__}: {exc}")
+
+
+_CACHE: dict[str, Evaluator] = {}
+
+
+def evaluate(problem: Problem, candidates: Sequence[dict[str, Any]], threads: int | None = None) -> list[Outcome]:
+    """:meth:`Evaluator.evaluate` with the evaluator built once per process (the Dask task)."""
+    key = problem.digest()
+    ev = _CACHE.get(key)
+    if ev is None:
+        _CACHE.clear()  # one study at a time per process
+        ev = _CACHE[key] = Evaluator(problem)
+    return ev.evaluate(candidates, threads)
+
+
+__all__ = ["Draw", "Evaluator", "ModelChoice", "Outcome", "Problem", "evaluate", "vehicle_split"]

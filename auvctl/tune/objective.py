@@ -1,0 +1,258 @@
+"""What ``auvctl tune`` minimises: the terms of one run, their weighted sums, and the robust aggregate.
+
+Terms of one run (docs/tune.md, section "Objectives"; T = t[n-1] - t[0], the run's horizon)::
+
+    tracking   = (1/T) int_0^T sum_{i in axes} e_i(t)^2 dt        trapezoid over the samples   [m^2, rad^2]
+    effort     = (1/T) sum_{k<n-1} sum_{j in actuated} tau_j[k]^2 dt_k   (zero-order hold)   [N^2, (N m)^2]
+    chattering = (1/T) sum_{k<n-2} sum_{j in actuated} |tau_j[k+1] - tau_j[k]|               [N/s, N m/s]
+
+``e = eta - eta_d`` (the heading error is not wrapped, as in :mod:`auvctl.metrics`), ``tau`` the
+controller's command ``tau_cmd``, which is held over each step and whose last sample is never
+applied (:mod:`auvctl.sim.trajectory`). ``axes`` are the position axes the model can reach
+(:func:`reachable_axes`). effort is ``int_tau_sq`` and chattering ``total_variation`` of
+:func:`auvctl.metrics.tracking.control_metrics`, summed over the inputs and divided by T.
+
+This module computes the terms itself with numpy behind :func:`objective_terms`, a small interface
+the metrics helper's ``objective_terms(traj, axes, actuated, limits)`` can replace at merge.
+
+An objective is a weighted sum of terms (``tracking=1,effort=1e-4``); one objective gives a
+scalar study, two a Pareto front. Over the K draws of a robust study, a candidate's value of each
+objective is ``aggregate(values of the draws that finished) + penalty * (draws that did not)``
+(:func:`combine`): a run that diverges (or fails) on any draw costs at least ``penalty``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+from auvctl.dofs import DOFS, POSITIONS
+from auvctl.scenario.errors import ScenarioError
+
+
+class Term(StrEnum):
+    """The terms an objective may weigh (see the module docstring)."""
+
+    TRACKING = "tracking"
+    EFFORT = "effort"
+    CHATTERING = "chattering"
+
+
+# A draw that diverged or failed adds this to every objective (docs/tune.md, "Robustness").
+DEFAULT_PENALTY = 1e6
+
+
+class ObjectiveError(ScenarioError):
+    """A malformed --objective or --aggregate option (exit 2)."""
+
+
+@dataclass(frozen=True)
+class Terms:
+    """The terms of one run, and whether it reached the horizon (``finished``: status ok)."""
+
+    tracking: float
+    effort: float
+    chattering: float
+    finished: bool
+    status: str = "ok"
+    t_end: float = 0.0
+
+    def get(self, term: Term) -> float:
+        return float(getattr(self, str(term)))
+
+
+def objective_terms(traj, axes: Sequence[str], actuated: Sequence[str]) -> Terms:
+    """The terms of one run (see the module docstring).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        Any object with ``t`` (n,), ``error`` and ``tau_cmd`` (n, 4), ``status`` and ``t_end``.
+    axes : sequence of str
+        Position axes of the tracking term (names from :data:`auvctl.dofs.POSITIONS`).
+    actuated : sequence of str
+        The inputs of the effort and chattering terms (names from :data:`auvctl.dofs.DOFS`).
+
+    Returns
+    -------
+    Terms
+        ``finished`` is False unless the run's status is ``ok``; the terms are then over the
+        samples recorded (the aggregate replaces them by the penalty).
+    """
+    t = np.asarray(traj.t, dtype=float)
+    status = str(getattr(traj, "status", "ok"))
+    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    if span <= 0:
+        return Terms(math.nan, math.nan, math.nan, False, status, float(getattr(traj, "t_end", 0.0)))
+    dt = np.diff(t)
+    e = np.asarray(traj.error, dtype=float)[:, [POSITIONS.index(a) for a in axes]]
+    e2 = np.sum(e * e, axis=1)
+    tracking = float(np.sum(dt * (e2[1:] + e2[:-1]) / 2.0)) / span  # trapezoid
+    tau = np.asarray(traj.tau_cmd, dtype=float)[:, [DOFS.index(j) for j in actuated]]
+    applied = tau[:-1]  # tau[k] acts over [t[k], t[k+1]); the last sample is never applied
+    effort = float(np.sum(dt[:, None] * applied * applied)) / span  # zero-order hold, exact
+    chattering = float(np.sum(np.abs(np.diff(applied, axis=0)))) / span
+    finished = status == "ok" and all(math.isfinite(x) for x in (tracking, effort, chattering))
+    return Terms(tracking, effort, chattering, finished, status, float(getattr(traj, "t_end", t[-1])))
+
+
+@dataclass(frozen=True)
+class Objective:
+    """A weighted sum of terms, e.g. ``tracking=1,effort=1e-4``."""
+
+    weights: tuple[tuple[Term, float], ...]
+
+    @classmethod
+    def parse(cls, text: str) -> Objective:
+        """Parse ``TERM[=WEIGHT],...`` (a term without a weight has weight 1)."""
+        out: dict[Term, float] = {}
+        for part in [p.strip() for p in text.split(",") if p.strip()]:
+            name, sep, raw = part.partition("=")
+            name = name.strip()
+            try:
+                term = Term(name)
+            except ValueError:
+                raise ObjectiveError(
+                    f"--objective {text!r}: unknown term `{name}`; terms: {', '.join(t.value for t in Term)}",
+                    field="--objective",
+                ) from None
+            try:
+                w = float(raw) if sep else 1.0
+            except ValueError:
+                raise ObjectiveError(f"--objective {text!r}: weight {raw!r} is not a number", field="--objective") from None
+            if not math.isfinite(w) or w < 0:
+                raise ObjectiveError(f"--objective {text!r}: weights must be finite and >= 0", field="--objective")
+            if term in out:
+                raise ObjectiveError(f"--objective {text!r}: `{name}` is given twice", field="--objective")
+            out[term] = w
+        if not out or all(w == 0 for w in out.values()):
+            raise ObjectiveError(
+                f"--objective {text!r}: give at least one term with a positive weight, e.g. tracking=1,effort=1e-4",
+                field="--objective",
+            )
+        return cls(tuple(out.items()))
+
+    def value(self, terms: Terms) -> float:
+        """sum_i w_i term_i of one run."""
+        return float(sum(w * terms.get(t) for t, w in self.weights if w != 0))
+
+    def text(self) -> str:
+        return ",".join(f"{t.value}={w:g}" for t, w in self.weights)
+
+
+@dataclass(frozen=True)
+class Aggregate:
+    """How the draws of a candidate combine: their mean, or their q-th percentile (``p90``)."""
+
+    q: float | None = None  # None: the mean
+
+    @classmethod
+    def parse(cls, text: str) -> Aggregate:
+        text = text.strip().lower()
+        if text == "mean":
+            return cls(None)
+        if text.startswith("p"):
+            try:
+                q = float(text[1:])
+            except ValueError:
+                q = -1.0
+            if 0 <= q <= 100:
+                return cls(q)
+        raise ObjectiveError(f"--aggregate {text!r}: give mean or pQ with 0 <= Q <= 100 (e.g. p90)", field="--aggregate")
+
+    def __call__(self, values: Sequence[float]) -> float:
+        """The aggregate of ``values`` (numpy's percentile, linear interpolation)."""
+        a = np.asarray(values, dtype=float)
+        return float(a.mean() if self.q is None else np.percentile(a, self.q))
+
+    def text(self) -> str:
+        return "mean" if self.q is None else f"p{self.q:g}"
+
+
+def combine(
+    objectives: Sequence[Objective], draws: Sequence[Terms], aggregate: Aggregate, penalty: float
+) -> tuple[list[float], int]:
+    """The values a candidate is scored with, over its draws (see the module docstring).
+
+    Returns
+    -------
+    values : list of float
+        One per objective: ``aggregate(finished draws) + penalty * failed`` (0 + penalty * K
+        when no draw finished).
+    failed : int
+        Draws that diverged or failed.
+    """
+    done = [d for d in draws if d.finished]
+    failed = len(draws) - len(done)
+    values = []
+    for obj in objectives:
+        base = aggregate([obj.value(d) for d in done]) if done else 0.0
+        values.append(base + penalty * failed)
+    return values, failed
+
+
+# -- the axes the model can reach --------------------------------------------------------------------
+
+
+def reachable_axes(scenario) -> tuple[list[str], dict[str, str]]:
+    """The position axes the tracking term covers, and why each other axis is left out.
+
+    From :func:`auvctl.analysis.analyze`: an axis is left out when an invariant of its
+    unactuated DOF makes its constant reference impossible to hold at rest (e.g. case 1's
+    z = -10 m), or when, with the heading held, an unactuated surge or sway cannot move the
+    world axis its body axis points along (``held_heading``).
+
+    Returns
+    -------
+    axes : list of str
+        In the order x, y, z, psi.
+    left_out : dict of str to str
+        Axis -> the analysis's sentence.
+    """
+    from auvctl.analysis import analyze
+
+    report = analyze(scenario)
+    left: dict[str, str] = {}
+    for inv in report["invariants"]:
+        imp = inv.get("implication") or {}
+        if inv.get("invariant") and imp.get("at_rest_possible") is False:
+            left[POSITIONS[DOFS.index(inv["dof"])]] = imp["text"]
+    for hh in report["held_heading"]:
+        n = np.abs(np.asarray(hh["direction"], dtype=float))
+        for i, axis in enumerate(("x", "y")):
+            if n[i] > 1e-9:  # the world axis (or both, for an oblique heading) the body axis moves
+                left.setdefault(axis, hh["text"])
+    return [p for p in POSITIONS if p not in left], left
+
+
+def json_terms(t: Terms) -> dict[str, Any]:
+    """A run's terms as JSON (None for a non-finite value)."""
+    return {
+        k: (v if not isinstance(v, float) or math.isfinite(v) else None)
+        for k, v in (
+            ("tracking", t.tracking),
+            ("effort", t.effort),
+            ("chattering", t.chattering),
+            ("status", t.status),
+            ("t_end", t.t_end),
+        )
+    }
+
+
+__all__ = [
+    "DEFAULT_PENALTY",
+    "Aggregate",
+    "Objective",
+    "ObjectiveError",
+    "Term",
+    "Terms",
+    "combine",
+    "json_terms",
+    "objective_terms",
+    "reachable_axes",
+]

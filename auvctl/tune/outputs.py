@@ -1,0 +1,269 @@
+"""What a tune call leaves in its directory: tune.json, trials.csv, best.toml and the figures.
+
+- ``tune.json``: the settings, the axes used (and why the others were left out), the space, the
+  draws, the starting and the best gains with their objective values, trial counts by state,
+  versions, times;
+- ``trials.csv``: one row per trial of the study (this call's and earlier ones'), floats by repr;
+- ``best.toml``: the scenario file with the best gains written in (:mod:`auvctl.tune.best_toml`);
+- ``history.png``: objective value per trial and the best so far; ``pareto.png`` (two objectives):
+  every finished trial and the Pareto front, the gains of best.toml marked.
+
+For two objectives "best" is one point of the Pareto front: the one nearest the front's utopia
+point once each objective is scaled to [0, 1] over the front (:func:`compromise`); every trial
+of the front is listed in tune.json and flagged in trials.csv.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+from auvctl.tune.tuner import TuneResult
+
+STATE_NAMES = ("COMPLETE", "PRUNED", "FAIL", "RUNNING", "WAITING")
+
+
+def _f(x: Any) -> Any:
+    return x if not isinstance(x, float) or math.isfinite(x) else None
+
+
+def complete_trials(study) -> list:
+    from optuna.trial import TrialState
+
+    return list(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+
+
+def compromise(front: list) -> Any:
+    """The trial of the Pareto front ``front`` nearest the utopia point (see the module docstring)."""
+    if not front:
+        return None
+    n = len(front[0].values)
+    lo = [min(t.values[i] for t in front) for i in range(n)]
+    hi = [max(t.values[i] for t in front) for i in range(n)]
+
+    def dist(t) -> tuple[float, int]:
+        z = [(t.values[i] - lo[i]) / (hi[i] - lo[i]) if hi[i] > lo[i] else 0.0 for i in range(n)]
+        return math.sqrt(sum(v * v for v in z)), t.number
+
+    return min(front, key=dist)
+
+
+def best_trial(result: TuneResult):
+    """The trial whose gains best.toml holds (None when no trial completed)."""
+    study = result.study
+    if not complete_trials(study):
+        return None
+    if len(result.setup.objectives) == 1:
+        return study.best_trial
+    return compromise(list(study.best_trials))
+
+
+def _trial_summary(result: TuneResult, t) -> dict[str, Any]:
+    space = result.setup.space
+    return {
+        "trial": t.number,
+        "values": [_f(v) for v in t.values] if t.values else None,
+        "gains": space.tuned_gains(t.params),
+        "terms": {k: _f(v) for k, v in (t.user_attrs.get("terms") or {}).items()},
+        "failed_draws": t.user_attrs.get("failed_draws", 0),
+    }
+
+
+def manifest(result: TuneResult, command: list[str], started: str, finished: str, files: list[str]) -> dict[str, Any]:
+    """The content of tune.json (JSON-ready)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from auvctl.manifest import software
+
+    setup, s, study = result.setup, result.setup.settings, result.study
+    trials = study.get_trials(deepcopy=False)
+    counts = {name: sum(1 for t in trials if t.state.name == name) for name in STATE_NAMES}
+    this_call = trials[result.n_before :]
+    best = best_trial(result)
+    start = next((t for t in trials if t.user_attrs.get("start")), None)
+    versions = software()
+    for pkg in ("optuna", "cmaes", "tomlkit"):
+        try:
+            versions[pkg] = version(pkg)
+        except PackageNotFoundError:
+            versions[pkg] = "not installed"
+    out: dict[str, Any] = {
+        "kind": "tune",
+        "status": "interrupted" if result.interrupted else "done",
+        "command": command,
+        "scenario": setup.loaded.scenario.name,
+        "scenario_file": str(setup.loaded.file) if setup.loaded.file else None,
+        "overrides": list(setup.loaded.overrides),
+        "controller": s.controller,
+        "settings": {
+            "trials_asked": s.trials,
+            "seed": s.seed,
+            "sampler": setup.sampler.value,
+            "sampler_seed": result.sampler_seed,
+            "batch": s.batch,
+            "objectives": [o.text() for o in setup.objectives],
+            "aggregate": setup.aggregate.text(),
+            "penalty": s.penalty,
+            "robust": [v.text() for v in setup.robust],
+            "draws": len(setup.problem.draws),
+            "distribution": s.distribution,
+            "model": setup.problem.model.value,
+            "storage": s.storage,
+            "study": setup.study_name,
+        },
+        "axes": {"used": setup.axes, "left_out": setup.left_out, "from": setup.axes_source},
+        "inputs": list(setup.problem.actuated),
+        "space": setup.space.describe(),
+        "draws": [
+            {"draw": d.index, "seed": d.seed, "values": d.values, "noise_seed": d.noise_seed} for d in setup.problem.draws
+        ],
+        "start": None
+        if start is None
+        else {**_trial_summary(result, start), "state": start.state.name, "clipped": start.user_attrs.get("clipped")},
+        "best": None if best is None else _trial_summary(result, best),
+        "trials": {
+            "this_call": len(this_call),
+            "in_study": len(trials),
+            "before_this_call": result.n_before,
+            "by_state": counts,
+            "trials_with_failed_draws": sum(1 for t in trials if t.user_attrs.get("failed_draws")),
+            "failed_draws": sum(int(t.user_attrs.get("failed_draws") or 0) for t in trials),
+        },
+        "executor": result.executor,
+        "software": versions,
+        "started_utc": started,
+        "finished_utc": finished,
+        "wall_time_s": round(result.wall_time_s, 4),
+        "files": files,
+    }
+    if len(setup.objectives) == 2:
+        out["pareto_front"] = [_trial_summary(result, t) for t in sorted(study.best_trials, key=lambda t: t.number)]
+    finite = [v for t in complete_trials(study) for v in t.values if v < s.penalty]
+    if finite and max(finite) > s.penalty / 10:
+        out["warnings"] = [
+            f"a finished trial scored {max(finite):.4g}, within a factor 10 of --penalty {s.penalty:g}: raise --penalty "
+            "so that a failed draw still costs more than any finished one"
+        ]
+    return out
+
+
+def write_trials_csv(path: Path, result: TuneResult) -> None:
+    """trials.csv: one row per trial (see the module docstring)."""
+    setup, study = result.setup, result.study
+    dims = [d.name for d in setup.space.dimensions]
+    n_obj = len(setup.objectives)
+    value_cols = ["value"] if n_obj == 1 else [f"value_{i}" for i in range(n_obj)]
+    front = {t.number for t in study.best_trials} if n_obj == 2 and complete_trials(study) else set()
+    cols = ["trial", "state", *value_cols, *(["pareto"] if n_obj == 2 else [])]
+    cols += ["start", *dims, "tracking", "effort", "chattering", "draws", "failed_draws", "reason"]
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for t in study.get_trials(deepcopy=False):
+            terms = t.user_attrs.get("terms") or {}
+            values = list(t.values) if t.values else [None] * n_obj
+            row: list[Any] = [t.number, t.state.name.lower(), *values]
+            if n_obj == 2:
+                row.append(t.number in front)
+            row.append(bool(t.user_attrs.get("start")))
+            row += [t.params.get(d) for d in dims]
+            row += [terms.get(k) for k in ("tracking", "effort", "chattering")]
+            row += [t.user_attrs.get("draws"), t.user_attrs.get("failed_draws"), t.user_attrs.get("reason", "")]
+            w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
+
+
+def plot_history(path: Path, result: TuneResult) -> None:
+    """history.png: each objective's value per trial (failed draws marked) and its best so far."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    setup, penalty = result.setup, result.setup.settings.penalty
+    done = complete_trials(result.study)
+    n_obj = len(setup.objectives)
+    fig, axes = plt.subplots(1, n_obj, figsize=(6.4 * n_obj, 3.8), squeeze=False)
+    for i, ax in enumerate(axes[0]):
+        xs = [t.number for t in done]
+        ys = [t.values[i] for t in done]
+        ok = [(x, y) for x, y in zip(xs, ys) if y < penalty]
+        bad = [x for x, y in zip(xs, ys) if y >= penalty]
+        if ok:
+            ax.plot(*zip(*ok), ".", color="0.6", label="trial")
+            best, bx, by = math.inf, [], []
+            for x, y in ok:
+                best = min(best, y)
+                bx.append(x)
+                by.append(best)
+            ax.step(bx, by, where="post", color="C0", label="best so far")
+            if min(y for _, y in ok) > 0:
+                ax.set_yscale("log")
+        for x in bad:
+            ax.axvline(x, color="C3", alpha=0.25, lw=0.8)
+        if bad:
+            ax.plot([], [], color="C3", alpha=0.5, label="a draw failed (penalised)")
+        ax.set_xlabel("trial")
+        ax.set_ylabel(setup.objectives[i].text())
+        ax.legend(fontsize="small")
+    fig.suptitle(f"{setup.loaded.scenario.name} x {setup.settings.controller}: tune history", fontsize="medium")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_pareto(path: Path, result: TuneResult) -> None:
+    """pareto.png: the finished trials of a two-objective study, its Pareto front, best.toml's point."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    setup, penalty = result.setup, result.setup.settings.penalty
+    done = [t for t in complete_trials(result.study) if max(t.values) < penalty]
+    front = sorted((t for t in result.study.best_trials if max(t.values) < penalty), key=lambda t: t.values[0])
+    chosen = best_trial(result)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    if done:
+        ax.plot([t.values[0] for t in done], [t.values[1] for t in done], ".", color="0.7", label="trial")
+    if front:
+        ax.plot([t.values[0] for t in front], [t.values[1] for t in front], "o-", color="C0", label="Pareto front")
+    if chosen is not None and max(chosen.values) < penalty:
+        ax.plot([chosen.values[0]], [chosen.values[1]], "*", ms=14, color="C3", label=f"best.toml (trial {chosen.number})")
+    if done and min(min(t.values) for t in done) > 0:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel(setup.objectives[0].text())
+    ax.set_ylabel(setup.objectives[1].text())
+    ax.legend(fontsize="small")
+    ax.set_title(f"{setup.loaded.scenario.name} x {setup.settings.controller}: Pareto front", fontsize="medium")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_all(out: Path, result: TuneResult, command: list[str], started: str, plots: bool = True) -> list[str]:
+    """Write every file of the tune directory ``out``; returns their names (tune.json last)."""
+    from auvctl.manifest import utc_iso, write_json_atomic
+    from auvctl.sweep import json_safe
+    from auvctl.tune.best_toml import write_best
+
+    files = ["trials.csv"]
+    write_trials_csv(out / "trials.csv", result)
+    best = best_trial(result)
+    if best is not None:
+        write_best(out / "best.toml", result, best)
+        files.append("best.toml")
+    if plots and complete_trials(result.study):
+        plot_history(out / "history.png", result)
+        files.append("history.png")
+        if len(result.setup.objectives) == 2:
+            plot_pareto(out / "pareto.png", result)
+            files.append("pareto.png")
+    files.append("tune.json")
+    write_json_atomic(out / "tune.json", json_safe(manifest(result, command, started, utc_iso(), files)))
+    return files
+
+
+__all__ = ["best_trial", "compromise", "manifest", "plot_history", "plot_pareto", "write_all", "write_trials_csv"]

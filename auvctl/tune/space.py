@@ -1,0 +1,607 @@
+"""The search space of ``auvctl tune``: which gains are tuned, over which range, on which scale.
+
+The space comes from the controller's own parameter model (``controllers.get(name).Params``):
+
+- the bounds of a gain's ``Field`` (``gt``/``ge``/``lt``/``le``) are hard limits no range may cross;
+- :data:`RANGES` gives each built-in gain a sensible range and scale, with its reason (listed in
+  docs/tune.md); a gain of another controller with a positive lower bound gets two decades either
+  side of the scenario's value, log scale; anything else is held unless ``--space`` gives a range;
+- a per-axis gain (a float or a list with one value per axis) is tuned per axis: one dimension
+  per axis of the split (``k1.x``, ``k1.y``), the axes named as the controller's equations do;
+- gains the split does not use (subsystem 2's on a fully actuated split, the boundary layer with
+  ``sign`` switching) and discrete ones (``switching``) are held at the scenario's value unless
+  ``--space`` names them.
+
+``--space`` (repeatable) overrides one gain, or one axis of a per-axis gain::
+
+    controllers.hsmc.k=0.1:10:log     a range, log scale (":linear" or nothing: linear)
+    controllers.hsmc.k1.y=0.2:2       one axis of a per-axis gain
+    controllers.hsmc.lam=1.0          held at this value (a list holds every axis)
+    controllers.hsmc.switching=sign,sat,tanh   a categorical choice
+
+The ``controllers.NAME.`` prefix may be left out; if given, NAME must be the controller tuned.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import typing
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import annotated_types
+from pydantic.fields import FieldInfo
+
+from auvctl.model import Split
+from auvctl.scenario.errors import ScenarioError
+from auvctl.scenario.loading import parse_value
+
+
+class SpaceError(ScenarioError):
+    """A malformed ``--space`` option, or a gain that cannot be tuned as asked (exit 2)."""
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A built-in gain's default range and how it applies.
+
+    ``axes``: the split's label group of a per-axis gain (``eta1``, ``eta2``, ``nu1``, ``nu2``,
+    or ``actuated``); ``needs_subsystem2``: unused on a fully actuated split; ``held``: not
+    tuned unless ``--space`` names it, for the reason ``held`` says; ``with_boundary_layer``:
+    used only with ``sat``/``tanh`` switching.
+    """
+
+    low: float
+    high: float
+    log: bool
+    reason: str
+    axes: str | None = None
+    needs_subsystem2: bool = False
+    held: str = ""
+    with_boundary_layer: bool = False
+
+
+_TIME_CONSTANT = (
+    "time constants from 100 s (a case's horizon) down to 0.1 s (ten steps of dt = 0.01 s); three decades, so log"
+)
+
+# Every range's reason is repeated in docs/tune.md (section "The space").
+RANGES: dict[str, dict[str, Rule]] = {
+    "hsmc": {
+        "k1": Rule(0.01, 10.0, True, f"on S1 = 0, e1 decays as exp(-k1 t) (Eq. 22): {_TIME_CONSTANT}", axes="eta1"),
+        "k2": Rule(
+            0.01, 10.0, True, f"on S2 = 0, e3 decays as exp(-k2 t) (Eq. 22): {_TIME_CONSTANT}", "eta2", True
+        ),
+        "lam": Rule(
+            0.1,
+            10.0,
+            True,
+            "a decade either side of 1",
+            axes="actuated",
+            held=(
+                "scaling lambda_j and beta_j by c leaves tau_eq and the k S term of Eq. (26) unchanged and divides "
+                "delta_j's term by c (exactly for sgn; for sat/tanh up to the boundary layer), so with beta and delta "
+                "tuned, lambda adds nothing: held at the scenario's value (name it in --space to tune it)"
+            ),
+        ),
+        "beta": Rule(
+            1e-4,
+            1.0,
+            True,
+            "beta/lambda weighs S2 against S1 (Eq. 22): from 1e-4 (subsystem 2 all but ignored) to 1 (equal "
+            "weight); G = lambda g1 + beta g2 may turn singular inside (for Table 2, at beta/lambda = 0.51), where "
+            "the precondition check prunes the candidate; four decades, so log",
+            "actuated",
+            True,
+        ),
+        "k": Rule(
+            0.01,
+            10.0,
+            True,
+            f"reaching rate of S_dot = -k S - delta sw(S) (Eq. 27): {_TIME_CONSTANT} (the Field allows k = 0, "
+            "which a log scale cannot hold: --space controllers.hsmc.k=0:10 for a linear range from 0)",
+            "actuated",
+        ),
+        "delta": Rule(
+            1e-3,
+            10.0,
+            True,
+            "switching gain of Eq. (26): it must dominate the disturbance's image G Delta in S_dot (|G Delta| <= 1.08 "
+            "for case 1's Delta); from 1e-3 (no margin) to 10 (ten times case 1's need); four decades, so log",
+            "actuated",
+        ),
+        "boundary_layer": Rule(
+            1e-3,
+            1.0,
+            True,
+            "phi of sat(S/phi), tanh(S/phi): from 1e-3 (all but sgn) to 1 (S held only to within about phi); "
+            "three decades, so log",
+            with_boundary_layer=True,
+        ),
+    },
+    "backstepping": {
+        "c1": Rule(
+            0.01,
+            10.0,
+            True,
+            f"alpha1 = J11^-1(-c1 e1 + eta1d_dot) (Eq. 16): {_TIME_CONSTANT}; Table 3's 0.15, 0.12 inside",
+            "eta1",
+        ),
+        "c2": Rule(
+            0.01,
+            100.0,
+            True,
+            "rate of the velocity loop e2 (Eq. 16): Table 3's 90 inside; the top keeps c2 dt <= 1 at dt = 0.01 s, "
+            "inside RK4's stability interval (|lambda dt| < 2.78); four decades, so log",
+            "nu1",
+        ),
+        "c3": Rule(
+            0.01,
+            10.0,
+            True,
+            f"alpha2 = J22^-1(-c3 e3 + eta2d_dot) (Eq. 17): {_TIME_CONSTANT}; Table 3's 0.2 inside",
+            "eta2",
+            True,
+        ),
+        "c4": Rule(
+            0.01,
+            100.0,
+            True,
+            "rate of the velocity loop e4 (Eq. 17): Table 3's 0.1 inside; the top as for c2; four decades, so log",
+            "nu2",
+            True,
+        ),
+        "alpha": Rule(0.1, 10.0, True, "weight of tau1 (Eq. 15): 1 applies Eq. (16) as derived; a decade either side"),
+        "beta": Rule(
+            1e-4,
+            1.0,
+            True,
+            "weight of tau2 (Eq. 15): g2^-1 is about 80 times g1^-1 for Table 2 (scenarios/case1.toml), so about "
+            "0.01 puts both subsystems' forces on one scale; 1e-4 to 1, four decades, so log",
+            needs_subsystem2=True,
+        ),
+    },
+}
+
+GENERIC_DECADES = 2.0  # a gain outside RANGES with a positive lower bound: value * 10^(+-2), log
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The hard limits of a gain from its Field constraints (None: unbounded on that side)."""
+
+    low: float | None = None
+    low_open: bool = False  # gt (True) or ge (False)
+    high: float | None = None
+    high_open: bool = False
+
+    def admits(self, x: float) -> bool:
+        """Whether ``x`` satisfies the constraints."""
+        if self.low is not None and (x <= self.low if self.low_open else x < self.low):
+            return False
+        return not (self.high is not None and (x >= self.high if self.high_open else x > self.high))
+
+    def text(self) -> str:
+        parts = []
+        if self.low is not None:
+            parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+        if self.high is not None:
+            parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+        return " and ".join(parts) or "any finite number"
+
+
+@dataclass(frozen=True)
+class GainKind:
+    """What the parameter model says of one gain: a float (per axis or not), a choice, or other."""
+
+    kind: str  # "float", "choice" or "other"
+    per_axis: bool = False
+    bounds: Bounds = Bounds()
+    choices: tuple[Any, ...] = ()
+
+
+def _bounds_of(metadata: list[Any]) -> Bounds:
+    low = high = None
+    low_open = high_open = False
+    for m in metadata:
+        if isinstance(m, FieldInfo):
+            inner = _bounds_of(list(m.metadata))
+            low, low_open = (inner.low, inner.low_open) if inner.low is not None else (low, low_open)
+            high, high_open = (inner.high, inner.high_open) if inner.high is not None else (high, high_open)
+        elif isinstance(m, annotated_types.Gt):
+            low, low_open = float(m.gt), True  # type: ignore[arg-type]
+        elif isinstance(m, annotated_types.Ge):
+            low, low_open = float(m.ge), False  # type: ignore[arg-type]
+        elif isinstance(m, annotated_types.Lt):
+            high, high_open = float(m.lt), True  # type: ignore[arg-type]
+        elif isinstance(m, annotated_types.Le):
+            high, high_open = float(m.le), False  # type: ignore[arg-type]
+    return Bounds(low, low_open, high, high_open)
+
+
+def gain_kind(info: FieldInfo) -> GainKind:
+    """Read a gain's type and constraints from its Pydantic field (see the module docstring)."""
+    ann = info.annotation
+    if isinstance(ann, type) and issubclass(ann, Enum):
+        return GainKind("choice", choices=tuple(m.value for m in ann))
+    if ann is bool:
+        return GainKind("choice", choices=(False, True))
+    if typing.get_origin(ann) is typing.Literal:
+        return GainKind("choice", choices=typing.get_args(ann))
+    if ann in (float, int):
+        return GainKind("float", bounds=_bounds_of(list(info.metadata)))
+    args = typing.get_args(ann)
+    scalars = [a for a in args if typing.get_origin(a) is typing.Annotated and typing.get_args(a)[0] in (float, int)]
+    lists = [a for a in args if typing.get_origin(a) is list]
+    if typing.get_origin(ann) is typing.Annotated and typing.get_args(ann)[0] in (float, int):
+        return GainKind("float", bounds=_bounds_of(list(ann.__metadata__) + list(info.metadata)))
+    if scalars:
+        return GainKind("float", per_axis=bool(lists), bounds=_bounds_of(list(scalars[0].__metadata__)))
+    return GainKind("other")
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One tuned coordinate: an Optuna parameter (``name``) and where it goes (``gain``, ``axis``)."""
+
+    name: str  # "k1.x", or "k" for a scalar gain
+    gain: str
+    axis: str | None
+    low: float = 0.0
+    high: float = 0.0
+    log: bool = False
+    choices: tuple[Any, ...] = ()  # non-empty: categorical
+    source: str = "table"  # "table", "--space" or "field constraints"
+    reason: str = ""
+
+    def suggest(self, trial) -> Any:
+        """The value Optuna's ``trial`` suggests for this dimension."""
+        if self.choices:
+            return trial.suggest_categorical(self.name, list(self.choices))
+        return trial.suggest_float(self.name, self.low, self.high, log=self.log)
+
+    def clip(self, value: Any) -> tuple[Any, bool]:
+        """``value`` moved into the range (for the starting trial), and whether it had to move."""
+        if self.choices:
+            return (value, False) if value in self.choices else (self.choices[0], True)
+        x = min(max(float(value), self.low), self.high)
+        return x, x != float(value)
+
+    def describe(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name, "gain": self.gain, "axis": self.axis}
+        if self.choices:
+            out["choices"] = list(self.choices)
+        else:
+            out.update(low=self.low, high=self.high, scale="log" if self.log else "linear")
+        return out | {"source": self.source, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class Slot:
+    """A tuned gain: one part per axis (per-axis gain) or one part, each a Dimension or a held value."""
+
+    gain: str
+    axes: tuple[str, ...] | None
+    parts: tuple[Any, ...]
+
+    def value(self, params: dict[str, Any]) -> Any:
+        vals = [params[p.name] if isinstance(p, Dimension) else p for p in self.parts]
+        return vals if self.axes is not None else vals[0]
+
+
+@dataclass(frozen=True)
+class Space:
+    """The whole search space of one controller on one split (see the module docstring)."""
+
+    controller: str
+    slots: tuple[Slot, ...]
+    held: dict[str, Any]  # gains not tuned -> their value (JSON-ready)
+    held_reasons: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def dimensions(self) -> tuple[Dimension, ...]:
+        return tuple(p for s in self.slots for p in s.parts if isinstance(p, Dimension))
+
+    def suggest(self, trial) -> dict[str, Any]:
+        """Ask ``trial`` for every dimension, in a fixed order; returns the Optuna parameters."""
+        return {d.name: d.suggest(trial) for d in self.dimensions}
+
+    def gains(self, params: dict[str, Any]) -> dict[str, Any]:
+        """The controller's whole parameter table for the Optuna parameters ``params``."""
+        return {**self.held, **{s.gain: s.value(params) for s in self.slots}}
+
+    def tuned_gains(self, params: dict[str, Any]) -> dict[str, Any]:
+        """Only the gains that have a tuned part (what best.toml rewrites)."""
+        return {s.gain: s.value(params) for s in self.slots}
+
+    def start(self, gains: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
+        """The Optuna parameters of the gains ``gains`` (the scenario's), clipped into the space.
+
+        Returns the parameters and the names of those that had to be clipped.
+        """
+        params, clipped = {}, []
+        for s in self.slots:
+            value = gains[s.gain]
+            for i, p in enumerate(s.parts):
+                if not isinstance(p, Dimension):
+                    continue
+                v = value[i] if isinstance(value, list) else value
+                params[p.name], moved = p.clip(v)
+                if moved:
+                    clipped.append(p.name)
+        return params, clipped
+
+    def describe(self) -> dict[str, Any]:
+        """JSON-ready: the dimensions with their ranges and reasons, and the held gains with theirs."""
+        return {
+            "dimensions": [d.describe() for d in self.dimensions],
+            "held": {g: {"value": v, "reason": self.held_reasons.get(g, "")} for g, v in self.held.items()},
+        }
+
+
+# -- --space ---------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SpaceSpec:
+    """One ``--space`` option: a gain (or one axis of it) and a range, a held value or choices."""
+
+    text: str
+    gain: str
+    axis: str | None
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+    value: Any = None
+    choices: tuple[Any, ...] = ()
+
+    @property
+    def kind(self) -> str:
+        return "choices" if self.choices else ("range" if self.low is not None else "held")
+
+    @classmethod
+    def parse(cls, text: str, controller: str) -> SpaceSpec:
+        """Parse ``[controllers.NAME.]GAIN[.AXIS]=LOW:HIGH[:log|:linear]`` (or ``=VALUE``, ``=A,B,C``)."""
+        path, sep, raw = text.partition("=")
+        path, raw = path.strip(), raw.strip()
+        example = f"e.g. --space controllers.{controller}.k=0.1:10:log"
+        if not sep or not path or not raw:
+            raise SpaceError(f"--space {text!r}: expected PATH=LOW:HIGH[:log], PATH=VALUE or PATH=A,B,...; {example}")
+        keys = path.split(".")
+        if keys[0] == "controllers":
+            if len(keys) < 3:
+                raise SpaceError(f"--space {text!r}: expected controllers.{controller}.GAIN; {example}")
+            if keys[1] != controller:
+                raise SpaceError(
+                    f"--space {text!r}: names controller `{keys[1]}`, but the controller tuned is `{controller}`"
+                )
+            keys = keys[2:]
+        if len(keys) > 2 or not all(keys):
+            raise SpaceError(f"--space {text!r}: expected GAIN or GAIN.AXIS after controllers.{controller}.")
+        gain, axis = keys[0], (keys[1] if len(keys) == 2 else None)
+        if ":" in raw and not raw.startswith(("[", "{", '"', "'")):
+            bits = [b.strip() for b in raw.split(":")]
+            scale = bits[2].lower() if len(bits) == 3 else "linear"
+            if len(bits) not in (2, 3) or scale not in ("log", "linear"):
+                raise SpaceError(f"--space {text!r}: a range is LOW:HIGH, LOW:HIGH:log or LOW:HIGH:linear")
+            try:
+                low, high = float(bits[0]), float(bits[1])
+            except ValueError:
+                raise SpaceError(f"--space {text!r}: LOW and HIGH must be numbers") from None
+            if not (math.isfinite(low) and math.isfinite(high)) or not low < high:
+                raise SpaceError(f"--space {text!r}: need finite LOW < HIGH, got {bits[0]}:{bits[1]}")
+            if scale == "log" and low <= 0:
+                raise SpaceError(f"--space {text!r}: a log scale needs LOW > 0 (give :linear for a range from {low:g})")
+            return cls(text, gain, axis, low, high, scale == "log")
+        if "," in raw and not raw.startswith(("[", "{")):
+            from auvctl.sweep import split_values
+
+            choices = tuple(parse_value(v) for v in split_values(raw))
+            return cls(text, gain, axis, choices=choices)
+        return cls(text, gain, axis, value=parse_value(raw))
+
+
+# -- building the space ------------------------------------------------------------------------------
+
+
+def _axes(rule: Rule | None, kind: GainKind, split: Split) -> tuple[str, ...] | None:
+    if not kind.per_axis or rule is None or rule.axes is None:
+        return None
+    return tuple(split.actuated) if rule.axes == "actuated" else tuple(split.labels()[rule.axes])
+
+
+def _generic_range(kind: GainKind, start: Any) -> tuple[float, float, bool, str] | None:
+    """Default range of a gain without a RANGES entry (see GENERIC_DECADES), or None."""
+    b = kind.bounds
+    if b.low is not None and b.high is not None:
+        return b.low, b.high, False, "the Field's own bounds, linear"
+    v = start[0] if isinstance(start, list) and start else start
+    if b.low is not None and b.low >= 0 and isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0:
+        f = 10.0**GENERIC_DECADES
+        lo, hi = v / f, v * f
+        if b.high is not None:
+            hi = min(hi, b.high)
+        return lo, hi, True, f"two decades either side of the scenario's value {v:g}, log"
+    return None
+
+
+def _validate(s: SpaceSpec, name: str, kind: GainKind, axes: tuple[str, ...] | None) -> None:
+    """Check one --space option against the gain's parameter model and the split's axes."""
+    if s.axis is not None:
+        if axes is None:
+            raise SpaceError(f"--space {s.text!r}: `{name}` is not tuned per axis here; drop `.{s.axis}`")
+        if s.axis not in axes:
+            raise SpaceError(f"--space {s.text!r}: `{name}` has the axes {', '.join(axes)}, not `{s.axis}`")
+    values: list[Any] = []
+    if s.kind == "range":
+        if kind.kind != "float":
+            raise SpaceError(f"--space {s.text!r}: `{name}` is not a number; give its choices A,B,...")
+        values = [s.low, s.high]
+    elif s.kind == "choices":
+        values = list(s.choices)
+    else:
+        values = list(s.value) if isinstance(s.value, list) else [s.value]
+        if isinstance(s.value, list) and (axes is None or s.axis is not None or len(s.value) != len(axes)):
+            n = 1 if axes is None or s.axis is not None else len(axes)
+            raise SpaceError(f"--space {s.text!r}: `{name}` takes {n} value(s) here, got {len(s.value)}")
+    for v in values:
+        if kind.kind == "float":
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not kind.bounds.admits(float(v)):
+                raise SpaceError(
+                    f"--space {s.text!r}: {v!r} leaves what `{name}` allows ({kind.bounds.text()}, from its "
+                    "parameter model)"
+                )
+        elif kind.kind == "choice" and v not in kind.choices:
+            raise SpaceError(
+                f"--space {s.text!r}: {v!r} is not allowed for `{name}`; allowed: {', '.join(map(str, kind.choices))}"
+            )
+
+
+def _default_reason_held(rule: Rule | None, kind: GainKind, split: Split, boundary_layer: bool) -> str:
+    """Why a gain is held when --space does not name it ("" when it is tuned by default)."""
+    if kind.kind != "float":
+        return "discrete: tuned only when --space lists its choices"
+    if rule is None:
+        return ""
+    if rule.needs_subsystem2 and not split.b:
+        return "unused: a fully actuated split has no subsystem 2"
+    if rule.with_boundary_layer and not boundary_layer:
+        return "unused with switching = sign (tuned when switching is sat/tanh, or its choices are tuned)"
+    return rule.held
+
+
+def build_space(
+    controller: str,
+    params_cls: type,
+    start: dict[str, Any],
+    split: Split,
+    specs: list[SpaceSpec] | tuple[SpaceSpec, ...] = (),
+) -> Space:
+    """The search space of ``controller`` on ``split``, starting from the gains ``start``.
+
+    Parameters
+    ----------
+    controller : str
+        The controller's registered name (selects its :data:`RANGES` table).
+    params_cls : type
+        The controller's parameter model (``controllers.get(name).Params``).
+    start : dict
+        The scenario's gains with the defaults filled in (``Params.model_dump(mode="json")``).
+    split : Split
+        The model's decomposition: the axes of per-axis gains, and whether there is a subsystem 2.
+    specs : list of SpaceSpec
+        The ``--space`` options.
+
+    Returns
+    -------
+    Space
+
+    Raises
+    ------
+    SpaceError
+        A ``--space`` option names an unknown gain or axis, leaves the gain's bounds, gives a
+        choice the gain does not allow, or nothing at all is left to tune.
+    """
+    fields = params_cls.model_fields
+    table = RANGES.get(controller, {})
+    by_gain: dict[str, list[SpaceSpec]] = {}
+    for s in specs:
+        if s.gain not in fields:
+            near = difflib.get_close_matches(s.gain, list(fields), n=1)
+            hint = f" (did you mean `{near[0]}`?)" if near else ""
+            raise SpaceError(
+                f"--space {s.text!r}: `{controller}` has no gain `{s.gain}`{hint}; its gains: {', '.join(fields)}"
+            )
+        by_gain.setdefault(s.gain, []).append(s)
+    boundary_layer = any(s.choices for s in by_gain.get("switching", [])) or str(start.get("switching")) in (
+        "sat",
+        "tanh",
+    )
+
+    slots: list[Slot] = []
+    held: dict[str, Any] = {}
+    reasons: dict[str, str] = {}
+    for name, info in fields.items():
+        kind = gain_kind(info)
+        rule = table.get(name)
+        axes = _axes(rule, kind, split)
+        given = by_gain.get(name, [])
+        for s in given:
+            _validate(s, name, kind, axes)
+        whole = [s for s in given if s.axis is None]
+        per = {s.axis: s for s in given if s.axis is not None}
+        if len(whole) > 1 or len(per) < len(given) - len(whole):
+            raise SpaceError(f"--space: `{name}` is given more than once ({', '.join(repr(s.text) for s in given)})")
+        spec = whole[0] if whole else None
+        why_not = _default_reason_held(rule, kind, split, boundary_layer)
+        rng: tuple[float, float, bool, str] | None = None
+        if kind.kind == "float":
+            rng = (rule.low, rule.high, rule.log, rule.reason) if rule is not None else _generic_range(kind, start[name])
+            if rng is None and not why_not:
+                why_not = "no default range (its Field gives no usable bound): give one with --space"
+        value = start.get(name)
+        if not given and why_not:
+            held[name], reasons[name] = value, why_not
+            continue
+
+        def part(s: SpaceSpec | None, axis: str | None, i: int, n: int) -> Any:
+            pname = f"{name}.{axis}" if axis is not None else name
+            if s is None:
+                if why_not:  # held by default while another axis is named
+                    return _axis_value(value, i, n)
+                assert rng is not None
+                src = "table" if rule is not None else "field constraints"
+                return Dimension(pname, name, axis, rng[0], rng[1], rng[2], source=src, reason=rng[3])
+            if s.kind == "held":
+                return _axis_value(s.value, i, n) if kind.kind == "float" else s.value
+            if s.kind == "choices":
+                return Dimension(pname, name, axis, choices=s.choices, source="--space", reason=f"--space {s.text}")
+            assert s.low is not None and s.high is not None
+            return Dimension(pname, name, axis, s.low, s.high, s.log, source="--space", reason=f"--space {s.text}")
+
+        if axes is None:
+            parts: tuple[Any, ...] = (part(spec, None, 0, 1),)
+        else:
+            parts = tuple(part(per.get(ax, spec), ax, i, len(axes)) for i, ax in enumerate(axes))
+        if not any(isinstance(p, Dimension) for p in parts):
+            held[name] = list(parts) if axes is not None else parts[0]
+            reasons[name] = "held by " + ", ".join(f"--space {s.text}" for s in given)
+            continue
+        slots.append(Slot(name, axes, parts))
+    space = Space(controller, tuple(slots), held, reasons)
+    if not space.dimensions:
+        raise SpaceError(
+            f"nothing to tune: every gain of `{controller}` is held "
+            f"({'; '.join(f'{k}: {v}' for k, v in reasons.items())})",
+            field="--space",
+        )
+    return space
+
+
+def _axis_value(value: Any, i: int, n: int) -> float:
+    """Axis ``i`` of a per-axis value (a scalar applies to every axis)."""
+    if isinstance(value, list):
+        if len(value) != n:
+            raise SpaceError(
+                f"a per-axis gain has {len(value)} value(s) where the split has {n} axes: give {n} or one scalar",
+                field="--space",
+            )
+        return float(value[i])
+    return float(value)
+
+
+__all__ = [
+    "RANGES",
+    "Bounds",
+    "Dimension",
+    "GainKind",
+    "Rule",
+    "Slot",
+    "Space",
+    "SpaceError",
+    "SpaceSpec",
+    "build_space",
+    "gain_kind",
+]

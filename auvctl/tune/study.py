@@ -1,0 +1,256 @@
+"""The Optuna study of ``auvctl tune`` and its batches (ask/tell).
+
+One batch: ask Optuna for ``batch`` trials, turn each into the controller's gains, score all
+candidates x draws in one call of the evaluator (one ``simulate_batch``), then tell every result
+in trial order. A candidate the evaluator could not build is told ``PRUNED`` with its ``reason``
+user attribute; a finished one is told its objective value(s) (:func:`auvctl.tune.objective.combine`).
+
+Samplers (:class:`SamplerKind`): ``tpe`` (Optuna's TPESampler: multivariate, with the constant-liar
+strategy so that the trials of one batch spread out; Optuna 5's defaults), ``cmaes`` (CmaEsSampler,
+started at the scenario's gains; one objective only), ``nsga2`` (NSGAIISampler, for two
+objectives; population ``clamp(trials // 5, 10, 50)``, so that a study of N trials sees about five
+generations). Every sampler is seeded (:func:`sampler_seed`).
+
+Reproducibility: sampling depends only on the seed, the settings and the values told, and the
+trials of a batch are asked and told in a fixed order, so the same seed and settings (including
+``batch``) give the same trials. Storage: Optuna's own (in memory, or an RDB URL such as
+``sqlite:///tune.db``); a second call with the same storage and study name continues the study,
+after checking that it was made with the same settings (:func:`open_study`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+from auvctl.scenario.errors import ScenarioError
+from auvctl.tune.evaluate import Outcome
+from auvctl.tune.objective import Aggregate, Objective, Term, combine
+from auvctl.tune.space import Space
+
+
+class SamplerKind(StrEnum):
+    """The Optuna samplers ``--sampler`` offers."""
+
+    TPE = "tpe"
+    CMAES = "cmaes"
+    NSGA2 = "nsga2"
+
+
+class StudyError(ScenarioError):
+    """The study cannot be opened or continued as asked (exit 2)."""
+
+
+FINGERPRINT_ATTR = "auvctl_settings"  # the study user attribute holding the settings it was made with
+
+
+def sampler_seed(seed: int, n_before: int) -> int:
+    """The sampler's seed: ``seed`` for a new study; for a study that already holds ``n_before``
+    trials, a seed drawn from ``numpy.random.SeedSequence([seed, n_before])`` (so a continued study
+    does not replay the first call's random start-up trials)."""
+    if n_before == 0:
+        return int(seed)
+    return int(np.random.SeedSequence([int(seed), int(n_before)]).generate_state(1)[0])
+
+
+def nsga2_population(trials: int) -> int:
+    """NSGA-II's population for a study of ``trials`` trials (see the module docstring)."""
+    return int(min(50, max(10, trials // 5)))
+
+
+def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, trials: int, x0: dict[str, Any] | None = None):
+    """The seeded Optuna sampler ``kind`` (see the module docstring).
+
+    Raises
+    ------
+    StudyError
+        CMA-ES asked for two objectives.
+    """
+    import optuna
+
+    if kind is SamplerKind.TPE:
+        return optuna.samplers.TPESampler(seed=seed, multivariate=True, constant_liar=True)
+    if kind is SamplerKind.CMAES:
+        if n_objectives > 1:
+            raise StudyError(
+                "--sampler cmaes optimises one objective; give one --objective, or --sampler nsga2|tpe",
+                field="--sampler",
+            )
+        floats = {k: v for k, v in (x0 or {}).items() if isinstance(v, float)}
+        return optuna.samplers.CmaEsSampler(seed=seed, x0=floats or None, warn_independent_sampling=False)
+    return optuna.samplers.NSGAIISampler(seed=seed, population_size=nsga2_population(trials))
+
+
+def open_study(
+    storage: str | None,
+    name: str,
+    n_objectives: int,
+    fingerprint: dict[str, Any],
+    make: Callable[[int], Any],
+):
+    """Create the study, or continue the one ``storage`` holds under ``name``.
+
+    Parameters
+    ----------
+    storage : str or None
+        An Optuna storage URL (``sqlite:///tune.db``); None: in memory.
+    name : str
+        The study's name.
+    n_objectives : int
+        1 or 2 (all minimised).
+    fingerprint : dict
+        The settings that make trials comparable (objectives, space, draws, scenario...); stored
+        with a new study, compared with a continued one's.
+    make : callable
+        ``make(n_before)`` returns the sampler, given the number of trials already in the study.
+
+    Returns
+    -------
+    study : optuna.Study
+    n_before : int
+        Trials the study held before this call (0 for a new study).
+
+    Raises
+    ------
+    StudyError
+        The storage cannot be opened, or the study there was made with other settings.
+    """
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    existing = None
+    if storage is not None:
+        try:
+            summaries = optuna.get_all_study_summaries(storage)
+        except Exception as exc:  # a bad URL, an unreadable file, a database of another kind
+            raise StudyError(f"cannot open the storage {storage!r}: {exc}", field="--storage") from None
+        existing = next((s for s in summaries if s.study_name == name), None)
+    if existing is not None:
+        old = existing.user_attrs.get(FINGERPRINT_ATTR)
+        if old != fingerprint:
+            diff = sorted(k for k in set(old or {}) | set(fingerprint) if (old or {}).get(k) != fingerprint.get(k))
+            raise StudyError(
+                f"the study `{name}` in {storage} was made with other settings ({', '.join(diff) or 'none recorded'} "
+                "differ), so its trials are not comparable with this call's; give another --study, or the same settings",
+                field="--study",
+            )
+        n_before = int(existing.n_trials)
+        study = optuna.load_study(study_name=name, storage=storage, sampler=make(n_before))
+        return study, n_before
+    study = optuna.create_study(
+        storage=storage, study_name=name, directions=["minimize"] * n_objectives, sampler=make(0)
+    )
+    study.set_user_attr(FINGERPRINT_ATTR, fingerprint)
+    return study, 0
+
+
+@dataclass
+class BatchReport:
+    """What :func:`run_batches` did: trials told by state, batches, whether it was stopped."""
+
+    told: int = 0
+    complete: int = 0
+    pruned: int = 0
+    failed: int = 0
+    batches: int = 0
+    stopped: bool = False
+    failed_draws: int = 0
+
+
+def _tell(study, trial, params: dict[str, Any], outcome: Outcome, objectives, aggregate, penalty, rep) -> None:
+    from optuna.trial import TrialState
+
+    if outcome.pruned:
+        trial.set_user_attr("reason", outcome.reason)
+        study.tell(trial, state=TrialState.PRUNED)
+        rep.pruned += 1
+        return
+    values, failed = combine(objectives, outcome.terms, aggregate, penalty)
+    done = [t for t in outcome.terms if t.finished]
+    parts = {str(term): (aggregate([t.get(term) for t in done]) if done else None) for term in Term}
+    trial.set_user_attr("terms", parts)
+    trial.set_user_attr("draws", len(outcome.terms))
+    trial.set_user_attr("failed_draws", failed)
+    if failed:
+        statuses = sorted({t.status for t in outcome.terms if not t.finished})
+        trial.set_user_attr("reason", f"{failed} of {len(outcome.terms)} draw(s) {'/'.join(statuses)}: penalised")
+    rep.failed_draws += failed
+    study.tell(trial, values if len(objectives) > 1 else values[0])
+    rep.complete += 1
+
+
+def run_batches(
+    study,
+    space: Space,
+    evaluate: Callable[[list[dict[str, Any]]], list[Outcome]],
+    n_trials: int,
+    batch: int,
+    objectives: Sequence[Objective],
+    aggregate: Aggregate,
+    penalty: float,
+    should_stop: Callable[[], bool] = lambda: False,
+    on_batch: Callable[[BatchReport], None] | None = None,
+    report: BatchReport | None = None,
+) -> BatchReport:
+    """Ask, score and tell ``n_trials`` trials in batches of ``batch`` (see the module docstring).
+
+    ``should_stop`` is checked before each batch: when it turns true the loop ends after the
+    batch under way, every trial of which has been told. If ``evaluate`` raises (a second Ctrl-C),
+    the batch's trials are told ``FAIL`` with the reason "interrupted" before the error goes on,
+    so the storage never keeps trials left running. ``report`` (updated in place, also when an
+    exception ends the loop) counts what was told.
+    """
+    from optuna.trial import TrialState
+
+    rep = report if report is not None else BatchReport()
+    while rep.told < n_trials:
+        if should_stop():
+            rep.stopped = True
+            break
+        k = min(batch, n_trials - rep.told)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # optuna's notices (experimental features, independent sampling)
+            trials = [study.ask() for _ in range(k)]
+            params = [space.suggest(t) for t in trials]
+        try:
+            outcomes = evaluate([space.gains(p) for p in params])
+        except BaseException:
+            for t in trials:
+                t.set_user_attr("reason", "interrupted before it was scored")
+                study.tell(t, state=TrialState.FAIL)
+            rep.failed += len(trials)
+            raise
+        for t, p, o in zip(trials, params, outcomes):
+            _tell(study, t, p, o, objectives, aggregate, penalty, rep)
+        rep.told += k
+        rep.batches += 1
+        if on_batch is not None:
+            on_batch(rep)
+    return rep
+
+
+def best_so_far(study) -> float | None:
+    """The best value of a one-objective study (None before any trial completed)."""
+    from optuna.trial import TrialState
+
+    vals = [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+    return min(vals) if vals else None
+
+
+__all__ = [
+    "FINGERPRINT_ATTR",
+    "BatchReport",
+    "SamplerKind",
+    "StudyError",
+    "best_so_far",
+    "make_sampler",
+    "nsga2_population",
+    "open_study",
+    "run_batches",
+    "sampler_seed",
+]

@@ -1,0 +1,306 @@
+"""``auvctl tune`` as a library: settings in, a finished (or interrupted) study out.
+
+:func:`prepare` checks everything before any trial runs (the scenario, the controller, the axes,
+the space, the objectives, the draws, the storage's settings) and raises
+:class:`~auvctl.scenario.ScenarioError` (exit 2) on bad input; :func:`run` asks, scores and
+tells the trials (:mod:`auvctl.tune.study`) and returns a :class:`TuneResult` that
+:mod:`auvctl.tune.outputs` writes into the tune directory.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from auvctl.dofs import POSITIONS
+from auvctl.scenario.errors import ScenarioError
+from auvctl.tune.evaluate import Draw, Evaluator, ModelChoice, Problem, vehicle_split
+from auvctl.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
+from auvctl.tune.space import Space, SpaceSpec, build_space
+from auvctl.tune.study import BatchReport, SamplerKind, make_sampler, open_study, run_batches, sampler_seed
+
+DEFAULT_BATCH = 8  # trials per batch: fixed (not the CPU count) so that a seed gives the same trials anywhere
+DEFAULT_ROBUST_DRAWS = 8  # draws per candidate when --robust is given without --draws
+
+
+@dataclass(frozen=True)
+class TuneSettings:
+    """Everything a tune call is given (the command line's options, see docs/tune.md)."""
+
+    scenario: str
+    controller: str
+    trials: int = 100
+    seed: int = 0
+    objectives: tuple[str, ...] = ("tracking=1",)
+    robust: tuple[str, ...] = ()
+    draws: int | None = None
+    aggregate: str = "mean"
+    distribution: str = "uniform"
+    model: str = "drawn"
+    storage: str | None = None
+    study: str | None = None
+    sampler: str | None = None  # None: tpe for one objective, nsga2 for two
+    batch: int = DEFAULT_BATCH
+    space: tuple[str, ...] = ()
+    overrides: tuple[str, ...] = ()
+    axes: tuple[str, ...] | None = None
+    penalty: float = DEFAULT_PENALTY
+    threads: int | None = None
+    workers: int | None = None
+    dask: str | None = None
+
+
+@dataclass
+class Setup:
+    """A checked tune call, ready to run."""
+
+    settings: TuneSettings
+    loaded: Any  # auvctl.scenario.Loaded
+    space: Space
+    objectives: tuple[Objective, ...]
+    aggregate: Aggregate
+    sampler: SamplerKind
+    problem: Problem
+    evaluator: Evaluator
+    axes: list[str]
+    left_out: dict[str, str]
+    axes_source: str
+    start_gains: dict[str, Any]
+    start_params: dict[str, Any]
+    clipped: list[str]
+    study_name: str
+    fingerprint: dict[str, Any]
+    robust: list[Any] = field(default_factory=list)  # resolved sweep.VarySpec
+
+
+@dataclass
+class TuneResult:
+    """A tune call's study and what happened in it."""
+
+    setup: Setup
+    study: Any  # optuna.Study
+    n_before: int
+    report: BatchReport
+    sampler_seed: int
+    executor: dict[str, Any]
+    wall_time_s: float
+    interrupted: bool = False
+
+
+def _fail(message: str, option: str) -> ScenarioError:
+    return ScenarioError(message, field=option)
+
+
+def _axes(settings: TuneSettings, scenario) -> tuple[list[str], dict[str, str], str]:
+    if settings.axes is None:
+        axes, left = reachable_axes(scenario)
+        return axes, left, "analysis"
+    bad = [a for a in settings.axes if a not in POSITIONS]
+    if bad or not settings.axes:
+        raise _fail(f"--axes: {bad[0] if bad else 'nothing'} is not a position axis; give some of x, y, z, psi", "--axes")
+    left = {p: "not in --axes" for p in POSITIONS if p not in settings.axes}
+    return [p for p in POSITIONS if p in settings.axes], left, "--axes"
+
+
+def _draws(settings: TuneSettings, nominal_doc: dict[str, Any], scenario) -> tuple[list[Draw], list[Any]]:
+    from auvctl import sweep as sw
+
+    k = settings.draws if settings.draws is not None else (DEFAULT_ROBUST_DRAWS if settings.robust else 1)
+    if k < 1:
+        raise _fail("--draws must be at least 1", "--draws")
+    try:
+        vary = sw.resolve_vary([sw.VarySpec.parse(v) for v in settings.robust], nominal_doc)
+    except ScenarioError as exc:  # sweep's messages name its own option
+        raise _fail(exc.detail.replace("--vary", "--robust"), "--robust") from None
+    # one draw: the scenario's own noise seed; K draws: scenario seed + d, so their noise differs too
+    base = scenario.noise.seed if scenario.noise is not None else 0
+    plan = sw.plan(nominal_doc, k, settings.seed, vary, (), settings.distribution, "scenario" if k == 1 else base)
+    draws = [Draw(r.draw, r.seed if vary else None, dict(r.drawn), r.noise_seed) for r in plan]
+    return draws, vary
+
+
+def _digest(obj: Any) -> str:
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def prepare(settings: TuneSettings) -> Setup:
+    """Check a tune call and build everything it needs (see the module docstring).
+
+    Raises
+    ------
+    ScenarioError
+        Bad input: the message names the option or the scenario field and what is allowed.
+    """
+    from auvctl.app.plan import controller_params
+    from auvctl.controllers import get
+    from auvctl.scenario import load
+
+    if settings.trials < 1:
+        raise _fail("--trials must be at least 1", "--trials")
+    if settings.batch < 1:
+        raise _fail("--batch must be at least 1", "--batch")
+    if not settings.penalty > 0:
+        raise _fail("--penalty must be > 0", "--penalty")
+    if settings.workers and settings.dask:
+        raise _fail("give --workers N or --dask ADDRESS, not both", "--workers")
+    try:
+        model = ModelChoice(settings.model)
+    except ValueError:
+        raise _fail(f"--model must be drawn or nominal, got {settings.model!r}", "--model") from None
+    loaded = load(settings.scenario, list(settings.overrides))
+    scenario = loaded.scenario
+    params = controller_params(scenario, settings.controller, loaded.file, loaded.text, cli=True)
+    start = params.model_dump(mode="json")
+    vehicle, split = vehicle_split(scenario)
+    cls = get(settings.controller)
+    specs = [SpaceSpec.parse(s, settings.controller) for s in settings.space]
+    space = build_space(settings.controller, cls.Params, start, split, specs)
+    objectives = tuple(Objective.parse(o) for o in settings.objectives)
+    if not 1 <= len(objectives) <= 2:
+        raise ObjectiveError("give one --objective (a weighted sum) or two (a Pareto front)", field="--objective")
+    aggregate = Aggregate.parse(settings.aggregate)
+    if settings.sampler is None:
+        sampler = SamplerKind.NSGA2 if len(objectives) == 2 else SamplerKind.TPE
+    else:
+        try:
+            sampler = SamplerKind(settings.sampler)
+        except ValueError:
+            raise _fail(f"--sampler must be tpe, cmaes or nsga2, got {settings.sampler!r}", "--sampler") from None
+    if sampler is SamplerKind.CMAES and len(objectives) > 1:
+        raise _fail("--sampler cmaes optimises one objective; give one --objective, or --sampler nsga2", "--sampler")
+    axes, left, source = _axes(settings, scenario)
+    if not axes:
+        raise _fail(
+            "the model can reach none of the position axes ("
+            + "; ".join(f"{a}: {r}" for a, r in left.items())
+            + "); give --axes to choose them anyway",
+            "--axes",
+        )
+    nominal_doc = scenario.model_dump(mode="json")
+    draws, vary = _draws(settings, nominal_doc, scenario)
+    problem = Problem(nominal_doc, settings.controller, tuple(draws), tuple(axes), tuple(split.actuated), model)
+    evaluator = Evaluator(problem)  # builds every draw now: a draw that does not validate is bad input
+    start_params, clipped = space.start(start)
+    fingerprint = {
+        "scenario": scenario.name,
+        "scenario_digest": _digest(nominal_doc),
+        "controller": settings.controller,
+        "objectives": [o.text() for o in objectives],
+        "aggregate": aggregate.text(),
+        "penalty": settings.penalty,
+        "axes": axes,
+        "space": [d.describe() for d in space.dimensions],
+        "held": space.held,
+        "draws": [d.overrides() for d in draws],
+        "model": model.value,
+    }
+    name = settings.study or f"{scenario.name}-{settings.controller}"
+    return Setup(
+        settings,
+        loaded,
+        space,
+        objectives,
+        aggregate,
+        sampler,
+        problem,
+        evaluator,
+        axes,
+        left,
+        source,
+        start,
+        start_params,
+        clipped,
+        name,
+        fingerprint,
+        vary,
+    )
+
+
+def run(
+    setup: Setup,
+    should_stop: Callable[[], bool] = lambda: False,
+    on_batch: Callable[[BatchReport, Any], None] | None = None,
+) -> TuneResult:
+    """Open (or continue) the study and run ``settings.trials`` more trials in batches.
+
+    ``should_stop`` is polled before each batch (Ctrl-C: stop after the batch under way);
+    ``on_batch(report, study)`` is called after each batch (the progress bar).
+    """
+    s = setup.settings
+    t0 = time.perf_counter()
+    seeds: dict[str, int] = {}
+
+    def make(n_before: int):
+        seeds["sampler"] = sampler_seed(s.seed, n_before)
+        return make_sampler(setup.sampler, seeds["sampler"], len(setup.objectives), s.trials, setup.start_params)
+
+    study, n_before = open_study(s.storage, setup.study_name, len(setup.objectives), setup.fingerprint, make)
+    if n_before == 0:  # trial 0 is the scenario's own gains (clipped into the space), so best <= start
+        study.enqueue_trial(setup.start_params, user_attrs={"start": True, "clipped": setup.clipped})
+    pool = None
+    executor: dict[str, Any] = {"executor": "local", "threads": s.threads}
+    try:
+        if s.workers or s.dask:
+            from auvctl.tune.parallel import DaskPool
+
+            pool = DaskPool(setup.problem, address=s.dask, workers=s.workers)
+            evaluate = pool
+            executor = pool.info
+        else:
+
+            def evaluate(cands):
+                return setup.evaluator.evaluate(cands, s.threads)
+
+        callback = None if on_batch is None else (lambda rep: on_batch(rep, study))
+        report = BatchReport()
+        interrupted = False
+        try:
+            run_batches(
+                study,
+                setup.space,
+                evaluate,
+                s.trials,
+                s.batch,
+                setup.objectives,
+                setup.aggregate,
+                s.penalty,
+                should_stop,
+                callback,
+                report,
+            )
+        except KeyboardInterrupt:  # a second Ctrl-C: the batch under way was told FAIL
+            interrupted = True
+    finally:
+        if pool is not None:
+            pool.close()
+    return TuneResult(
+        setup,
+        study,
+        n_before,
+        report,
+        seeds.get("sampler", s.seed),
+        executor,
+        time.perf_counter() - t0,
+        interrupted or report.stopped,
+    )
+
+
+def default_out_name(setup: Setup, stamp: str) -> str:
+    """``tune-<scenario>-<controller>-<UTC>`` (the directory under logs/)."""
+    return f"tune-{setup.loaded.scenario.name}-{setup.settings.controller}-{stamp}"
+
+
+__all__ = [
+    "DEFAULT_BATCH",
+    "DEFAULT_ROBUST_DRAWS",
+    "Setup",
+    "TuneResult",
+    "TuneSettings",
+    "default_out_name",
+    "prepare",
+    "run",
+]
