@@ -58,9 +58,7 @@ def tune(
     storage: Annotated[
         str | None, typer.Option("--storage", help="Optuna storage URL, e.g. sqlite:///tune.db (resumable)")
     ] = None,
-    study: Annotated[
-        str | None, typer.Option("--study", help="study name (default <scenario>-<controller>)")
-    ] = None,
+    study: Annotated[str | None, typer.Option("--study", help="study name (default <scenario>-<controller>)")] = None,
     axes: Annotated[
         str | None, typer.Option("--axes", help="tracking axes, e.g. x,y (default: those the model can reach)")
     ] = None,
@@ -213,6 +211,13 @@ class _progress:
         return False
 
 
+def _short(v: Any) -> str:
+    """A gain to 4 significant digits (a list item by item)."""
+    if isinstance(v, list):
+        return "[" + ", ".join(_short(x) for x in v) + "]"
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
 def _print_result(console, result, best, run_dir: Path, files: list[str]) -> None:
     rep = result.report
     head = "interrupted" if result.interrupted else "done"
@@ -223,10 +228,7 @@ def _print_result(console, result, best, run_dir: Path, files: list[str]) -> Non
     )
     if best is not None:
         gains = result.setup.space.tuned_gains(best.params)
-        shown = ", ".join(
-            f"{g}={[float(f'{x:.4g}') for x in v] if isinstance(v, list) else (f'{v:.4g}' if isinstance(v, float) else v)}"
-            for g, v in gains.items()
-        )
+        shown = ", ".join(f"{g}={_short(v)}" for g, v in gains.items())
         values = ", ".join(f"{v:.6g}" for v in best.values)
         console.print(f"best: trial {best.number}, objective {values}: {shown}")
     console.print(f"-> {run_dir} ({', '.join(files)})")

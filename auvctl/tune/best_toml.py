@@ -73,8 +73,10 @@ def tuned_document(text: str, file: Path | None, overrides, controller: str, gai
     table = doc["controllers"][controller]
     for gain, value in gains.items():
         old = table.get(gain)
-        was = f"the scenario had {_fmt(old.unwrap() if hasattr(old, 'unwrap') else old)}" if old is not None else (
-            "the scenario left the default"
+        was = (
+            f"the scenario had {_fmt(old.unwrap() if hasattr(old, 'unwrap') else old)}"
+            if old is not None
+            else ("the scenario left the default")
         )
         item = tomlkit.item(value)
         item.comment(f"{MARK}: {note}; {was}")

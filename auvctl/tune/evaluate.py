@@ -150,7 +150,9 @@ class Evaluator:
     def _controller(self, built: _Built, gains: dict[str, Any]):
         from auvctl.app.plan import build_controller
 
-        sc = built.scenario.model_copy(update={"controllers": {**built.scenario.controllers, self.problem.controller: gains}})
+        sc = built.scenario.model_copy(
+            update={"controllers": {**built.scenario.controllers, self.problem.controller: gains}}
+        )
         return build_controller(sc, self.problem.controller, built.split)
 
     def specs(self, gains: dict[str, Any]) -> list:

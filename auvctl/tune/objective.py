@@ -124,7 +124,9 @@ class Objective:
             try:
                 w = float(raw) if sep else 1.0
             except ValueError:
-                raise ObjectiveError(f"--objective {text!r}: weight {raw!r} is not a number", field="--objective") from None
+                raise ObjectiveError(
+                    f"--objective {text!r}: weight {raw!r} is not a number", field="--objective"
+                ) from None
             if not math.isfinite(w) or w < 0:
                 raise ObjectiveError(f"--objective {text!r}: weights must be finite and >= 0", field="--objective")
             if term in out:
@@ -163,7 +165,9 @@ class Aggregate:
                 q = -1.0
             if 0 <= q <= 100:
                 return cls(q)
-        raise ObjectiveError(f"--aggregate {text!r}: give mean or pQ with 0 <= Q <= 100 (e.g. p90)", field="--aggregate")
+        raise ObjectiveError(
+            f"--aggregate {text!r}: give mean or pQ with 0 <= Q <= 100 (e.g. p90)", field="--aggregate"
+        )
 
     def __call__(self, values: Sequence[float]) -> float:
         """The aggregate of ``values`` (numpy's percentile, linear interpolation)."""

@@ -29,6 +29,10 @@ def _f(x: Any) -> Any:
     return x if not isinstance(x, float) or math.isfinite(x) else None
 
 
+def _score(t) -> dict[str, Any]:
+    return t.user_attrs.get("score") or {}
+
+
 def complete_trials(study) -> list:
     from optuna.trial import TrialState
 
@@ -66,8 +70,8 @@ def _trial_summary(result: TuneResult, t) -> dict[str, Any]:
         "trial": t.number,
         "values": [_f(v) for v in t.values] if t.values else None,
         "gains": space.tuned_gains(t.params),
-        "terms": {k: _f(v) for k, v in (t.user_attrs.get("terms") or {}).items()},
-        "failed_draws": t.user_attrs.get("failed_draws", 0),
+        "terms": {k: _f(v) for k, v in _score(t).items() if k in ("tracking", "effort", "chattering")},
+        "failed_draws": _score(t).get("failed_draws", 0),
     }
 
 
@@ -117,7 +121,8 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
         "inputs": list(setup.problem.actuated),
         "space": setup.space.describe(),
         "draws": [
-            {"draw": d.index, "seed": d.seed, "values": d.values, "noise_seed": d.noise_seed} for d in setup.problem.draws
+            {"draw": d.index, "seed": d.seed, "values": d.values, "noise_seed": d.noise_seed}
+            for d in setup.problem.draws
         ],
         "start": None
         if start is None
@@ -128,8 +133,8 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
             "in_study": len(trials),
             "before_this_call": result.n_before,
             "by_state": counts,
-            "trials_with_failed_draws": sum(1 for t in trials if t.user_attrs.get("failed_draws")),
-            "failed_draws": sum(int(t.user_attrs.get("failed_draws") or 0) for t in trials),
+            "trials_with_failed_draws": sum(1 for t in trials if _score(t).get("failed_draws")),
+            "failed_draws": sum(int(_score(t).get("failed_draws") or 0) for t in trials),
         },
         "executor": result.executor,
         "software": versions,
@@ -143,8 +148,8 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
     finite = [v for t in complete_trials(study) for v in t.values if v < s.penalty]
     if finite and max(finite) > s.penalty / 10:
         out["warnings"] = [
-            f"a finished trial scored {max(finite):.4g}, within a factor 10 of --penalty {s.penalty:g}: raise --penalty "
-            "so that a failed draw still costs more than any finished one"
+            f"a finished trial scored {max(finite):.4g}, within a factor 10 of --penalty {s.penalty:g}: raise "
+            "--penalty so that a failed draw still costs more than any finished one"
         ]
     return out
 
@@ -162,7 +167,7 @@ def write_trials_csv(path: Path, result: TuneResult) -> None:
         w = csv.writer(fh)
         w.writerow(cols)
         for t in study.get_trials(deepcopy=False):
-            terms = t.user_attrs.get("terms") or {}
+            terms = _score(t)
             values = list(t.values) if t.values else [None] * n_obj
             row: list[Any] = [t.number, t.state.name.lower(), *values]
             if n_obj == 2:
@@ -170,7 +175,7 @@ def write_trials_csv(path: Path, result: TuneResult) -> None:
             row.append(bool(t.user_attrs.get("start")))
             row += [t.params.get(d) for d in dims]
             row += [terms.get(k) for k in ("tracking", "effort", "chattering")]
-            row += [t.user_attrs.get("draws"), t.user_attrs.get("failed_draws"), t.user_attrs.get("reason", "")]
+            row += [terms.get("draws"), terms.get("failed_draws"), t.user_attrs.get("reason", "")]
             w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
 
 
@@ -230,7 +235,9 @@ def plot_pareto(path: Path, result: TuneResult) -> None:
     if front:
         ax.plot([t.values[0] for t in front], [t.values[1] for t in front], "o-", color="C0", label="Pareto front")
     if chosen is not None and max(chosen.values) < penalty:
-        ax.plot([chosen.values[0]], [chosen.values[1]], "*", ms=14, color="C3", label=f"best.toml (trial {chosen.number})")
+        ax.plot(
+            [chosen.values[0]], [chosen.values[1]], "*", ms=14, color="C3", label=f"best.toml (trial {chosen.number})"
+        )
     if done and min(min(t.values) for t in done) > 0:
         ax.set_xscale("log")
         ax.set_yscale("log")

@@ -6,8 +6,9 @@ in trial order. A candidate the evaluator could not build is told ``PRUNED`` wit
 user attribute; a finished one is told its objective value(s) (:func:`auvctl.tune.objective.combine`).
 
 Samplers (:class:`SamplerKind`): ``tpe`` (Optuna's TPESampler: multivariate, with the constant-liar
-strategy so that the trials of one batch spread out; Optuna 5's defaults), ``cmaes`` (CmaEsSampler,
-started at the scenario's gains; one objective only), ``nsga2`` (NSGAIISampler, for two
+strategy so that the trials of one batch spread out; Optuna 5's defaults), ``cmaes`` (CmaEsSampler, one
+objective only; its search starts at the centre of the space, Optuna's default, since its ``x0``
+is deprecated from Optuna 4.9; the scenario's gains are still trial 0), ``nsga2`` (NSGAIISampler, for two
 objectives; population ``clamp(trials // 5, 10, 50)``, so that a study of N trials sees about five
 generations). Every sampler is seeded (:func:`sampler_seed`).
 
@@ -49,6 +50,34 @@ class StudyError(ScenarioError):
 FINGERPRINT_ATTR = "auvctl_settings"  # the study user attribute holding the settings it was made with
 
 
+def _sqlite_pragmas(dbapi_connection, _record) -> None:
+    cur = dbapi_connection.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute("PRAGMA synchronous=NORMAL")
+    cur.close()
+
+
+def storage_of(url: str):
+    """The Optuna storage for ``url``; an SQLite one in WAL mode with ``synchronous=NORMAL``.
+
+    Optuna writes every suggestion, attribute and result in its own transaction; SQLite's default
+    (a rollback journal synced at each commit) made that about 0.5 s a trial on this machine, WAL
+    with NORMAL about 0.07 s (docs/tune.md). WAL stays safe against a crash of the process; a power
+    loss may lose the last commits, never corrupt the file. The mode is kept in the file (SQLite
+    needs a local file system for it).
+    """
+    import optuna
+
+    if not url.startswith("sqlite:"):
+        return url
+    from sqlalchemy import event
+
+    storage = optuna.storages.RDBStorage(url)
+    event.listen(storage.engine, "connect", _sqlite_pragmas)
+    storage.engine.dispose()  # the connections opened so far predate the listener
+    return storage
+
+
 def sampler_seed(seed: int, n_before: int) -> int:
     """The sampler's seed: ``seed`` for a new study; for a study that already holds ``n_before``
     trials, a seed drawn from ``numpy.random.SeedSequence([seed, n_before])`` (so a continued study
@@ -63,7 +92,7 @@ def nsga2_population(trials: int) -> int:
     return int(min(50, max(10, trials // 5)))
 
 
-def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, trials: int, x0: dict[str, Any] | None = None):
+def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, trials: int):
     """The seeded Optuna sampler ``kind`` (see the module docstring).
 
     Raises
@@ -81,8 +110,7 @@ def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, trials: int, x
                 "--sampler cmaes optimises one objective; give one --objective, or --sampler nsga2|tpe",
                 field="--sampler",
             )
-        floats = {k: v for k, v in (x0 or {}).items() if isinstance(v, float)}
-        return optuna.samplers.CmaEsSampler(seed=seed, x0=floats or None, warn_independent_sampling=False)
+        return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
     return optuna.samplers.NSGAIISampler(seed=seed, population_size=nsga2_population(trials))
 
 
@@ -124,27 +152,29 @@ def open_study(
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     existing = None
-    if storage is not None:
+    url = storage
+    where: Any = None  # in memory
+    if url is not None:
         try:
-            summaries = optuna.get_all_study_summaries(storage)
+            where = storage_of(url)
+            summaries = optuna.get_all_study_summaries(where)
         except Exception as exc:  # a bad URL, an unreadable file, a database of another kind
-            raise StudyError(f"cannot open the storage {storage!r}: {exc}", field="--storage") from None
+            raise StudyError(f"cannot open the storage {url!r}: {exc}", field="--storage") from None
         existing = next((s for s in summaries if s.study_name == name), None)
     if existing is not None:
         old = existing.user_attrs.get(FINGERPRINT_ATTR)
         if old != fingerprint:
             diff = sorted(k for k in set(old or {}) | set(fingerprint) if (old or {}).get(k) != fingerprint.get(k))
             raise StudyError(
-                f"the study `{name}` in {storage} was made with other settings ({', '.join(diff) or 'none recorded'} "
-                "differ), so its trials are not comparable with this call's; give another --study, or the same settings",
+                f"the study `{name}` in {url} was made with other settings ({', '.join(diff) or 'none recorded'} "
+                "differ), so its trials are not comparable with this call's; give another --study, or the same "
+                "settings",
                 field="--study",
             )
         n_before = int(existing.n_trials)
-        study = optuna.load_study(study_name=name, storage=storage, sampler=make(n_before))
+        study = optuna.load_study(study_name=name, storage=where, sampler=make(n_before))
         return study, n_before
-    study = optuna.create_study(
-        storage=storage, study_name=name, directions=["minimize"] * n_objectives, sampler=make(0)
-    )
+    study = optuna.create_study(storage=where, study_name=name, directions=["minimize"] * n_objectives, sampler=make(0))
     study.set_user_attr(FINGERPRINT_ATTR, fingerprint)
     return study, 0
 
@@ -172,10 +202,9 @@ def _tell(study, trial, params: dict[str, Any], outcome: Outcome, objectives, ag
         return
     values, failed = combine(objectives, outcome.terms, aggregate, penalty)
     done = [t for t in outcome.terms if t.finished]
-    parts = {str(term): (aggregate([t.get(term) for t in done]) if done else None) for term in Term}
-    trial.set_user_attr("terms", parts)
-    trial.set_user_attr("draws", len(outcome.terms))
-    trial.set_user_attr("failed_draws", failed)
+    score: dict[str, Any] = {str(term): (aggregate([t.get(term) for t in done]) if done else None) for term in Term}
+    score.update(draws=len(outcome.terms), failed_draws=failed)
+    trial.set_user_attr("score", score)  # one attribute: each is one write to an RDB storage
     if failed:
         statuses = sorted({t.status for t in outcome.terms if not t.finished})
         trial.set_user_attr("reason", f"{failed} of {len(outcome.terms)} draw(s) {'/'.join(statuses)}: penalised")

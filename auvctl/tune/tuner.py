@@ -18,7 +18,7 @@ from typing import Any
 
 from auvctl.dofs import POSITIONS
 from auvctl.scenario.errors import ScenarioError
-from auvctl.tune.evaluate import Draw, Evaluator, ModelChoice, Problem, vehicle_split
+from auvctl.tune.evaluate import Draw, Evaluator, ModelChoice, Outcome, Problem, vehicle_split
 from auvctl.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
 from auvctl.tune.space import Space, SpaceSpec, build_space
 from auvctl.tune.study import BatchReport, SamplerKind, make_sampler, open_study, run_batches, sampler_seed
@@ -101,7 +101,9 @@ def _axes(settings: TuneSettings, scenario) -> tuple[list[str], dict[str, str], 
         return axes, left, "analysis"
     bad = [a for a in settings.axes if a not in POSITIONS]
     if bad or not settings.axes:
-        raise _fail(f"--axes: {bad[0] if bad else 'nothing'} is not a position axis; give some of x, y, z, psi", "--axes")
+        raise _fail(
+            f"--axes: {bad[0] if bad else 'nothing'} is not a position axis; give some of x, y, z, psi", "--axes"
+        )
     left = {p: "not in --axes" for p in POSITIONS if p not in settings.axes}
     return [p for p in POSITIONS if p in settings.axes], left, "--axes"
 
@@ -155,7 +157,7 @@ def prepare(settings: TuneSettings) -> Setup:
     scenario = loaded.scenario
     params = controller_params(scenario, settings.controller, loaded.file, loaded.text, cli=True)
     start = params.model_dump(mode="json")
-    vehicle, split = vehicle_split(scenario)
+    _, split = vehicle_split(scenario)
     cls = get(settings.controller)
     specs = [SpaceSpec.parse(s, settings.controller) for s in settings.space]
     space = build_space(settings.controller, cls.Params, start, split, specs)
@@ -236,7 +238,7 @@ def run(
 
     def make(n_before: int):
         seeds["sampler"] = sampler_seed(s.seed, n_before)
-        return make_sampler(setup.sampler, seeds["sampler"], len(setup.objectives), s.trials, setup.start_params)
+        return make_sampler(setup.sampler, seeds["sampler"], len(setup.objectives), s.trials)
 
     study, n_before = open_study(s.storage, setup.study_name, len(setup.objectives), setup.fingerprint, make)
     if n_before == 0:  # trial 0 is the scenario's own gains (clipped into the space), so best <= start
@@ -248,12 +250,10 @@ def run(
             from auvctl.tune.parallel import DaskPool
 
             pool = DaskPool(setup.problem, address=s.dask, workers=s.workers)
-            evaluate = pool
             executor = pool.info
-        else:
-
-            def evaluate(cands):
-                return setup.evaluator.evaluate(cands, s.threads)
+        evaluate: Callable[[list[dict[str, Any]]], list[Outcome]] = (
+            pool if pool is not None else (lambda cands: setup.evaluator.evaluate(cands, s.threads))
+        )
 
         callback = None if on_batch is None else (lambda rep: on_batch(rep, study))
         report = BatchReport()

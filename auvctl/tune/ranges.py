@@ -1,0 +1,232 @@
+"""What the tuner knows of a gain before any ``--space``: its type and bounds, and its default range.
+
+:func:`gain_kind` reads a gain's type and ``Field`` constraints (``gt``/``ge``/``lt``/``le``)
+from the controller's Pydantic parameter model; :data:`RANGES` gives each built-in gain a
+sensible range and scale with its reason (repeated in docs/tune.md, section "The space");
+:func:`generic_range` is the default of a gain without an entry (another package's controller).
+"""
+
+from __future__ import annotations
+
+import typing
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+import annotated_types
+from pydantic.fields import FieldInfo
+
+
+@dataclass(frozen=True)
+class Rule:
+    """A built-in gain's default range and how it applies.
+
+    ``axes``: the split's label group of a per-axis gain (``eta1``, ``eta2``, ``nu1``, ``nu2``,
+    or ``actuated``); ``needs_subsystem2``: unused on a fully actuated split; ``held``: not
+    tuned unless ``--space`` names it, for the reason ``held`` says; ``with_boundary_layer``:
+    used only with ``sat``/``tanh`` switching.
+    """
+
+    low: float
+    high: float
+    log: bool
+    reason: str
+    axes: str | None = None
+    needs_subsystem2: bool = False
+    held: str = ""
+    with_boundary_layer: bool = False
+
+
+_TIME_CONSTANT = (
+    "time constants from 100 s (a case's horizon) down to 0.1 s (ten steps of dt = 0.01 s); three decades, so log"
+)
+
+# Every range's reason is repeated in docs/tune.md (section "The space").
+RANGES: dict[str, dict[str, Rule]] = {
+    "hsmc": {
+        "k1": Rule(0.01, 10.0, True, f"on S1 = 0, e1 decays as exp(-k1 t) (Eq. 22): {_TIME_CONSTANT}", axes="eta1"),
+        "k2": Rule(0.01, 10.0, True, f"on S2 = 0, e3 decays as exp(-k2 t) (Eq. 22): {_TIME_CONSTANT}", "eta2", True),
+        "lam": Rule(
+            0.1,
+            10.0,
+            True,
+            "a decade either side of 1",
+            axes="actuated",
+            held=(
+                "scaling lambda_j and beta_j by c leaves tau_eq and the k S term of Eq. (26) unchanged and divides "
+                "delta_j's term by c (exactly for sgn; for sat/tanh up to the boundary layer), so with beta and delta "
+                "tuned, lambda adds nothing: held at the scenario's value (name it in --space to tune it)"
+            ),
+        ),
+        "beta": Rule(
+            1e-4,
+            1.0,
+            True,
+            "beta/lambda weighs S2 against S1 (Eq. 22): from 1e-4 (subsystem 2 all but ignored) to 1 (equal "
+            "weight); G = lambda g1 + beta g2 may turn singular inside (for Table 2, at beta/lambda = 0.51), where "
+            "the precondition check prunes the candidate; four decades, so log",
+            "actuated",
+            True,
+        ),
+        "k": Rule(
+            0.01,
+            10.0,
+            True,
+            f"reaching rate of S_dot = -k S - delta sw(S) (Eq. 27): {_TIME_CONSTANT} (the Field allows k = 0, "
+            "which a log scale cannot hold: --space controllers.hsmc.k=0:10 for a linear range from 0)",
+            "actuated",
+        ),
+        "delta": Rule(
+            1e-3,
+            10.0,
+            True,
+            "switching gain of Eq. (26): it must dominate the disturbance's image G Delta in S_dot (|G Delta| <= 1.08 "
+            "for case 1's Delta); from 1e-3 (no margin) to 10 (ten times case 1's need); four decades, so log",
+            "actuated",
+        ),
+        "boundary_layer": Rule(
+            1e-3,
+            1.0,
+            True,
+            "phi of sat(S/phi), tanh(S/phi): from 1e-3 (all but sgn) to 1 (S held only to within about phi); "
+            "three decades, so log",
+            with_boundary_layer=True,
+        ),
+    },
+    "backstepping": {
+        "c1": Rule(
+            0.01,
+            10.0,
+            True,
+            f"alpha1 = J11^-1(-c1 e1 + eta1d_dot) (Eq. 16): {_TIME_CONSTANT}; Table 3's 0.15, 0.12 inside",
+            "eta1",
+        ),
+        "c2": Rule(
+            0.01,
+            100.0,
+            True,
+            "rate of the velocity loop e2 (Eq. 16): Table 3's 90 inside; the top keeps c2 dt <= 1 at dt = 0.01 s, "
+            "inside RK4's stability interval (|lambda dt| < 2.78); four decades, so log",
+            "nu1",
+        ),
+        "c3": Rule(
+            0.01,
+            10.0,
+            True,
+            f"alpha2 = J22^-1(-c3 e3 + eta2d_dot) (Eq. 17): {_TIME_CONSTANT}; Table 3's 0.2 inside",
+            "eta2",
+            True,
+        ),
+        "c4": Rule(
+            0.01,
+            100.0,
+            True,
+            "rate of the velocity loop e4 (Eq. 17): Table 3's 0.1 inside; the top as for c2; four decades, so log",
+            "nu2",
+            True,
+        ),
+        "alpha": Rule(0.1, 10.0, True, "weight of tau1 (Eq. 15): 1 applies Eq. (16) as derived; a decade either side"),
+        "beta": Rule(
+            1e-4,
+            1.0,
+            True,
+            "weight of tau2 (Eq. 15): g2^-1 is about 80 times g1^-1 for Table 2 (scenarios/case1.toml), so about "
+            "0.01 puts both subsystems' forces on one scale; 1e-4 to 1, four decades, so log",
+            needs_subsystem2=True,
+        ),
+    },
+}
+
+GENERIC_DECADES = 2.0  # a gain outside RANGES with a positive lower bound: value * 10^(+-2), log
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """The hard limits of a gain from its Field constraints (None: unbounded on that side)."""
+
+    low: float | None = None
+    low_open: bool = False  # gt (True) or ge (False)
+    high: float | None = None
+    high_open: bool = False
+
+    def admits(self, x: float) -> bool:
+        """Whether ``x`` satisfies the constraints."""
+        if self.low is not None and (x <= self.low if self.low_open else x < self.low):
+            return False
+        return not (self.high is not None and (x >= self.high if self.high_open else x > self.high))
+
+    def text(self) -> str:
+        parts = []
+        if self.low is not None:
+            parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+        if self.high is not None:
+            parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+        return " and ".join(parts) or "any finite number"
+
+
+@dataclass(frozen=True)
+class GainKind:
+    """What the parameter model says of one gain: a float (per axis or not), a choice, or other."""
+
+    kind: str  # "float", "choice" or "other"
+    per_axis: bool = False
+    bounds: Bounds = Bounds()
+    choices: tuple[Any, ...] = ()
+
+
+def _bounds_of(metadata: list[Any]) -> Bounds:
+    low = high = None
+    low_open = high_open = False
+    for m in metadata:
+        if isinstance(m, FieldInfo):
+            inner = _bounds_of(list(m.metadata))
+            low, low_open = (inner.low, inner.low_open) if inner.low is not None else (low, low_open)
+            high, high_open = (inner.high, inner.high_open) if inner.high is not None else (high, high_open)
+        elif isinstance(m, annotated_types.Gt):
+            low, low_open = float(m.gt), True  # type: ignore[arg-type]
+        elif isinstance(m, annotated_types.Ge):
+            low, low_open = float(m.ge), False  # type: ignore[arg-type]
+        elif isinstance(m, annotated_types.Lt):
+            high, high_open = float(m.lt), True  # type: ignore[arg-type]
+        elif isinstance(m, annotated_types.Le):
+            high, high_open = float(m.le), False  # type: ignore[arg-type]
+    return Bounds(low, low_open, high, high_open)
+
+
+def gain_kind(info: FieldInfo) -> GainKind:
+    """Read a gain's type and constraints from its Pydantic field (see the module docstring)."""
+    ann = info.annotation
+    if isinstance(ann, type) and issubclass(ann, Enum):
+        return GainKind("choice", choices=tuple(m.value for m in ann))
+    if ann is bool:
+        return GainKind("choice", choices=(False, True))
+    if typing.get_origin(ann) is typing.Literal:
+        return GainKind("choice", choices=typing.get_args(ann))
+    if ann in (float, int):
+        return GainKind("float", bounds=_bounds_of(list(info.metadata)))
+    args = typing.get_args(ann)
+    scalars = [a for a in args if typing.get_origin(a) is typing.Annotated and typing.get_args(a)[0] in (float, int)]
+    lists = [a for a in args if typing.get_origin(a) is list]
+    if typing.get_origin(ann) is typing.Annotated and typing.get_args(ann)[0] in (float, int):
+        return GainKind("float", bounds=_bounds_of(list(typing.get_args(ann)[1:]) + list(info.metadata)))
+    if scalars:
+        return GainKind("float", per_axis=bool(lists), bounds=_bounds_of(list(typing.get_args(scalars[0])[1:])))
+    return GainKind("other")
+
+
+def generic_range(kind: GainKind, start: Any) -> tuple[float, float, bool, str] | None:
+    """Default range of a gain without a RANGES entry (see GENERIC_DECADES), or None."""
+    b = kind.bounds
+    if b.low is not None and b.high is not None:
+        return b.low, b.high, False, "the Field's own bounds, linear"
+    v = start[0] if isinstance(start, list) and start else start
+    if b.low is not None and b.low >= 0 and isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0:
+        f = 10.0**GENERIC_DECADES
+        lo, hi = v / f, v * f
+        if b.high is not None:
+            hi = min(hi, b.high)
+        return lo, hi, True, f"two decades either side of the scenario's value {v:g}, log"
+    return None
+
+
+__all__ = ["GENERIC_DECADES", "RANGES", "Bounds", "GainKind", "Rule", "gain_kind", "generic_range"]

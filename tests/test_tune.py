@@ -1,0 +1,472 @@
+"""``auvctl tune``: the objective's terms against closed forms, the space from the parameter model,
+a tuned gain against its closed-form optimum, reproducibility, resuming, pruning, interruption,
+robust scoring, and best.toml read back and run as is."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from auvctl.cli import app
+from auvctl.tune.objective import Aggregate, Objective, Terms, combine, objective_terms, reachable_axes
+from auvctl.tune.space import SpaceError, SpaceSpec, build_space
+from auvctl.tune.tuner import TuneSettings, prepare, run
+from tests.conftest import ROOT
+
+runner = CliRunner()
+ALL_AXES = ("x", "y", "z", "psi")
+ALL_INPUTS = ("surge", "sway", "heave", "yaw")
+CLI = [sys.executable, "-c", "from auvctl.cli import main; main()"]  # the console script, in this Python
+SHORT = ("duration=10",)  # case 1 cut to 10 s (1000 steps): enough for the gains to matter, cheap to run
+
+
+# -- the terms of one run ----------------------------------------------------------------------------
+
+
+def _traj(t, error, tau, status="ok"):
+    return SimpleNamespace(t=t, error=error, tau_cmd=tau, status=status, t_end=float(t[-1]))
+
+
+def test_terms_match_closed_forms():
+    # e_x = sin t over [0, 2 pi]: (1/T) int sin^2 = 1/2; tau_surge = 3 held: effort 9; tau_sway
+    # alternating +-1 every step: total variation 2 per step over the n-2 applied steps
+    n = 20001
+    t = np.linspace(0.0, 2 * np.pi, n)
+    error = np.zeros((n, 4))
+    error[:, 0] = np.sin(t)
+    error[:, 2] = 100.0  # z is not among the axes: it must not count
+    tau = np.zeros((n, 4))
+    tau[:, 0] = 3.0
+    tau[:, 1] = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    T = 2 * np.pi
+    terms = objective_terms(_traj(t, error, tau), ("x", "y"), ("surge", "sway"))
+    assert terms.tracking == pytest.approx(0.5, rel=1e-7)
+    assert terms.effort == pytest.approx(9.0 + 1.0, rel=1e-12)  # 3^2 + 1^2, every applied step
+    assert terms.chattering == pytest.approx(2.0 * (n - 2) / T, rel=1e-12)
+    assert terms.finished
+    assert not objective_terms(_traj(t, error, tau, "diverged"), ("x",), ("surge",)).finished
+
+
+def test_objective_parsing_and_robust_combination():
+    assert Objective.parse("tracking=1,effort=1e-4").weights == (("tracking", 1.0), ("effort", 1e-4))
+    for bad in ("tracking=x", "speed=1", "tracking=-1", "effort=0", ""):
+        with pytest.raises(ValueError):
+            Objective.parse(bad)
+    obj = Objective.parse("tracking=2,chattering=0.5")
+    draws = [Terms(1.0, 0.0, 2.0, True), Terms(3.0, 0.0, 4.0, True), Terms(5.0, 0.0, 0.0, True)]
+    # values 2*1+0.5*2 = 3, 2*3+0.5*4 = 8, 2*5 = 10
+    assert combine([obj], draws, Aggregate.parse("mean"), 1e6) == ([7.0], 0)
+    assert combine([obj], draws, Aggregate.parse("p50"), 1e6) == ([8.0], 0)
+    assert combine([obj], draws, Aggregate.parse("p100"), 1e6) == ([10.0], 0)
+    failed = [*draws[:2], Terms(math.nan, math.nan, math.nan, False, "diverged")]
+    assert combine([obj], failed, Aggregate.parse("mean"), 1e6) == ([5.5 + 1e6], 1)
+    # a failed draw costs the penalty whatever the aggregate: p50 of 20 draws would hide one
+    many = [Terms(1.0, 0.0, 0.0, True)] * 19 + [failed[-1]]
+    assert combine([obj], many, Aggregate.parse("p50"), 1e6)[0][0] >= 1e6
+    with pytest.raises(ValueError):
+        Aggregate.parse("p120")
+
+
+# -- the space and the axes --------------------------------------------------------------------------
+
+
+def _space(scenario: str, controller: str, specs=()):
+    from auvctl.app.plan import controller_params
+    from auvctl.controllers import get
+    from auvctl.scenario import load
+    from auvctl.tune.evaluate import vehicle_split
+
+    sc = load(scenario).scenario
+    start = controller_params(sc, controller).model_dump(mode="json")
+    _, split = vehicle_split(sc)
+    parsed = [SpaceSpec.parse(s, controller) for s in specs]
+    return build_space(controller, get(controller).Params, start, split, parsed), start
+
+
+def test_space_comes_from_the_parameter_model():
+    space, start = _space("case1", "hsmc")
+    dims = {d.name: d for d in space.dimensions}
+    # per-axis gains tuned per axis, named as Eq. (22) names their axes (eta1 = x, y; eta2 = z, psi)
+    assert set(dims) == {f"{g}.{a}" for g in ("k1",) for a in "xy"} | {"k2.z", "k2.psi"} | {
+        f"{g}.{a}" for g in ("beta", "k", "delta") for a in ("surge", "sway")
+    }
+    assert all(d.log and d.low > 0 for d in dims.values())
+    assert set(space.held) == {"lam", "switching", "boundary_layer"}  # redundant, discrete, unused with sign
+    gains = space.gains(space.start(start)[0])
+    assert gains["k1"] == [0.5, 0.5] and gains["delta"] == [1.5, 1.5] and gains["switching"] == "sign"
+    # a fully actuated split has no subsystem 2: k2 and beta are unused, hence held
+    full, _ = _space("full", "hsmc")
+    assert {"k2", "beta"} <= set(full.held) and "fully actuated" in full.held_reasons["k2"]
+    # the Field's bounds are hard: k1 > 0 (gt), k >= 0 (ge) admits a linear range from 0
+    with pytest.raises(SpaceError, match="> 0"):
+        _space("case1", "hsmc", ["controllers.hsmc.k1=0:1"])
+    assert {d.low for d in _space("case1", "hsmc", ["k=0:10"])[0].dimensions if d.gain == "k"} == {0.0}
+    with pytest.raises(SpaceError, match="did you mean `delta`"):
+        _space("case1", "hsmc", ["controllers.hsmc.delt=1:2"])
+    with pytest.raises(SpaceError, match="axes x, y"):
+        _space("case1", "hsmc", ["k1.z=1:2"])
+    with pytest.raises(SpaceError, match="not allowed"):
+        _space("case1", "hsmc", ["switching=sign,bang"])
+    # discrete only when asked, and then the boundary layer it uses is tuned too
+    sw, _ = _space("case1", "hsmc", ["switching=sign,sat,tanh", "lam=1.0"])
+    assert {"switching", "boundary_layer"} <= {d.name for d in sw.dimensions}
+    # the backstepping's start is Table 3 (not clipped: every value lies in its range)
+    bs, bstart = _space("case1", "backstepping")
+    assert bs.start(bstart)[1] == [] and bs.gains(bs.start(bstart)[0])["c2"] == [90.0, 90.0]
+
+
+def test_axes_are_those_the_model_can_reach():
+    from auvctl.scenario import load
+
+    # case 1: heave is unactuated with a zero Coriolis row, so M31 u + M33 w + d_w z is conserved
+    # and z = -10 m cannot be held at rest (the reading note, section 4)
+    axes, left = reachable_axes(load("case1").scenario)
+    assert axes == ["x", "y", "psi"] and set(left) == {"z"} and "z = -10" in left["z"]
+    # reading B: sway is unactuated; with the heading held, y cannot move
+    axes, left = reachable_axes(load("case1-quv").scenario)
+    assert "y" not in axes and "y" in left
+
+
+# -- (a) a gain whose optimum is known in closed form ------------------------------------------------
+
+# Not a vehicle of the paper: M = diag(m, m, m, I_z) (no added mass, x_g = y_g = 0) and linear damping
+# only, chosen so that with all four DOFs actuated the HSMC with delta = 0 makes the surge error obey
+# e'' + a e' + b e = 0 exactly (a = k + k1, b = k k1: S = k1 e + e', S' = -k S), with e(0) = -1, e'(0) = 0
+# and tau_surge = m e'' + d e'. Then (Lyapunov integrals of a second-order system)
+#   int e^2 = (a^2 + b) / (2 a b),  int e''^2 = b^2 / (2 a),  int e'^2 = b / (2 a),  int e' e'' = 0
+# so J(k) = [ (a^2 + b)/(2ab) + w (m^2 b^2 + d^2 b)/(2a) ] / T for tracking=1,effort=w.
+QUAD = """
+name = "quad"
+description = "closed-form test: diagonal M, linear damping, step in x, all DOFs actuated"
+actuated = ["surge", "sway", "heave", "yaw"]
+duration = 15.0  # s; e ~ exp(-t) at the slowest, so the integrals to 15 s equal those to infinity to 1e-13
+dt = 0.002       # s; small against 1/k near the optimum (k dt < 0.01)
+[vehicle]
+m = 1.0
+I_z = 1.0
+X_u = 1.0
+Y_v = 1.0
+Z_w = 1.0
+N_r = 1.0
+[reference.x]
+kind = "constant"
+value = 1.0
+"""
+W = 0.1
+
+
+def _closed_form_J(k: float, k1: float = 1.0, m: float = 1.0, d: float = 1.0, T: float = 15.0) -> float:
+    a, b = k + k1, k * k1
+    return ((a * a + b) / (2 * a * b) + W * (m * m * b * b + d * d * b) / (2 * a)) / T
+
+
+def test_tune_finds_the_closed_form_optimum(tmp_path):
+    from scipy.optimize import minimize_scalar
+
+    path = tmp_path / "quad.toml"
+    path.write_text(QUAD)
+    opt = minimize_scalar(
+        lambda lk: _closed_form_J(math.exp(lk)), bounds=(math.log(0.1), math.log(50)), method="bounded",
+        options={"xatol": 1e-10},
+    )  # fmt: skip
+    k_star = math.exp(opt.x)
+    space = ("k1=1.0", "delta=0.0", "k=1.0", "controllers.hsmc.k.surge=0.1:50:log")  # tune k on surge only
+    settings = TuneSettings(str(path), "hsmc", trials=32, seed=0, objectives=(f"tracking=1,effort={W}",), space=space)
+    setup = prepare(settings)
+    assert [d.name for d in setup.space.dimensions] == ["k.surge"]
+    res = run(setup)
+    best = res.study.best_trial
+    k = best.params["k.surge"]
+    # stated tolerance: within 15 % of k* and within 0.5 % of the optimal cost (the cost is flat there)
+    assert k == pytest.approx(k_star, rel=0.15)
+    assert _closed_form_J(k) <= 1.005 * _closed_form_J(k_star)
+    # and the simulated objective is the closed form's (RK4 with the force held over each step)
+    assert best.value == pytest.approx(_closed_form_J(k), rel=2e-3)
+
+
+# -- (b), (f) no worse than the start; best.toml runs as is and reproduces the best objective -----------
+
+
+def _objective_of(scenario: str, overrides=(), axes=("x", "y", "psi"), inputs=("surge", "sway")) -> float:
+    from auvctl.app.plan import build
+    from auvctl.scenario import load
+    from auvctl.sim.engine import Simulation
+
+    loaded = load(scenario, list(overrides))
+    traj = Simulation(build(loaded.scenario, "hsmc", loaded.file, loaded.text).spec).run()
+    return objective_terms(traj, axes, inputs).tracking
+
+
+def test_best_toml_runs_as_is_and_reproduces_the_best(tmp_path):
+    out = tmp_path / "tune"
+    args = ["tune", "case1", "-c", "hsmc", "--trials", "16", "--seed", "2", "--out", str(out)]
+    result = runner.invoke(app, [*args, *(a for s in SHORT for a in ("--set", s))])
+    assert result.exit_code == 0, result.stderr
+    manifest = json.loads((out / "tune.json").read_text())
+    assert manifest["status"] == "done" and manifest["axes"]["used"] == ["x", "y", "psi"]
+    assert "z = -10" in manifest["axes"]["left_out"]["z"]
+    assert manifest["trials"]["by_state"]["COMPLETE"] == 16 and manifest["start"]["trial"] == 0
+    best = manifest["best"]["values"][0]
+    # (b) recomputed independently: the scenario's own gains, and the best.toml file
+    start = _objective_of("case1", SHORT)
+    assert start == manifest["start"]["values"][0]
+    best_toml = out / "best.toml"
+    again = _objective_of(str(best_toml))
+    assert again == best  # the same engine on the same gains (written by repr): bit for bit
+    assert best <= start
+    text = best_toml.read_text()
+    doc = tomllib.loads(text)
+    assert doc["duration"] == 10.0  # the --set override is in the file
+    assert isinstance(doc["vehicle"], dict) and doc["vehicle"]["m"] == 18.5  # inlined: runs from anywhere
+    hsmc_table = text.split("[controllers.hsmc]")[1].splitlines()
+    for gain, value in manifest["best"]["gains"].items():
+        assert doc["controllers"]["hsmc"][gain] == value
+        line = next(ln for ln in hsmc_table if ln.startswith(f"{gain} = "))
+        assert "tuned by auvctl tune: objective tracking=1, seed 2" in line
+    assert "# Table 3: c1 = diag{0.15, 0.12}" in text  # the scenario's own comments survive
+    assert "# kg, Table 2" in text  # and the vehicle file's
+    # (f) `auvctl run best.toml -c hsmc` from another directory; the objective recomputed from its MCAP
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    run_dir = tmp_path / "run"
+    proc = subprocess.run(
+        [*CLI, "run", str(best_toml), "-c", "hsmc", "--no-rerun", "--out", str(run_dir)],
+        cwd=elsewhere, capture_output=True, text=True, timeout=300, env={**os.environ, "CI": "1"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    from auvctl.sinks.readers import read_mcap
+
+    logged = read_mcap(run_dir / "run.mcap")
+    terms = objective_terms(_traj(logged["t"], logged["error"], logged["tau_cmd"]), ("x", "y", "psi"), ("surge",))
+    assert terms.tracking == pytest.approx(best, rel=1e-12)
+
+
+# -- (c) reproducible; (d) resumable ------------------------------------------------------------------
+
+
+def _trials(res):
+    return [(t.number, t.state.name, t.params, t.values) for t in res.study.trials]
+
+
+def test_same_seed_gives_the_same_trials_and_best():
+    def once(seed):
+        return run(prepare(TuneSettings("case1", "hsmc", trials=12, seed=seed, batch=4, overrides=SHORT)))
+
+    a, b, c = once(5), once(5), once(6)
+    assert _trials(a) == _trials(b)
+    assert a.study.best_trial.params == b.study.best_trial.params
+    assert [t.params for t in a.study.trials[1:]] != [t.params for t in c.study.trials[1:]]  # the seed matters
+
+
+def test_resume_continues_the_same_study(tmp_path):
+    import optuna
+
+    url = f"sqlite:///{tmp_path / 'tune.db'}"
+    base = ["tune", "case1", "-c", "hsmc", "--trials", "6", "--seed", "1", "--storage", url, "--study", "s1"]
+    base += ["--set", SHORT[0], "--no-plot", "--quiet"]
+    first = runner.invoke(app, [*base, "--out", str(tmp_path / "a")])
+    assert first.exit_code == 0, first.stderr
+    before = [(t.number, t.params) for t in optuna.load_study(study_name="s1", storage=url).trials]
+    second = runner.invoke(app, [*base, "--out", str(tmp_path / "b")])
+    assert second.exit_code == 0, second.stderr
+    study = optuna.load_study(study_name="s1", storage=url)
+    assert len(study.trials) == 12 and [t.number for t in study.trials] == list(range(12))
+    assert [(t.number, t.params) for t in study.trials[:6]] == before  # the first call's trials are kept
+    assert sum(bool(t.user_attrs.get("start")) for t in study.trials) == 1  # the start is enqueued once
+    assert len({json.dumps(t.params, sort_keys=True) for t in study.trials}) == 12  # no replayed start-up trials
+    m = json.loads((tmp_path / "b" / "tune.json").read_text())
+    assert m["trials"]["before_this_call"] == 6 and m["trials"]["in_study"] == 12 and m["settings"]["study"] == "s1"
+    # other settings would make incomparable trials: refused, exit 2, one paragraph
+    third = runner.invoke(app, [*base, "--objective", "tracking=1,effort=1e-4", "--out", str(tmp_path / "c")])
+    assert third.exit_code == 2 and "other settings" in third.stderr and "Traceback" not in third.stderr
+
+
+# -- (e) pruning; interruption -------------------------------------------------------------------------
+
+
+def _singular_beta() -> float:
+    """beta/lambda at which G = lambda g1 + beta g2 is singular for case 1 (auvctl analyze's eigenvalues)."""
+    from auvctl.analysis import analyze
+    from auvctl.scenario import load
+
+    return analyze(load("case1").scenario)["controllers"]["hsmc"]["G_singular_at_beta_over_lam"][0]
+
+
+def test_a_candidate_failing_its_preconditions_is_pruned_with_its_reason(tmp_path):
+    beta = _singular_beta()
+    overrides = (*SHORT, f"controllers.hsmc.beta={beta!r}", "controllers.hsmc.lam=1.0")
+    res = run(prepare(TuneSettings("case1", "hsmc", trials=8, seed=0, batch=4, overrides=overrides)))
+    start = res.study.trials[0]
+    assert start.user_attrs["start"] and start.state.name == "PRUNED"
+    assert "rank 1 of 2" in start.user_attrs["reason"] and start.values is None
+    assert [t.state.name for t in res.study.trials[1:]] == ["COMPLETE"] * 7  # the study went on
+    from auvctl.tune.outputs import write_all
+
+    write_all(tmp_path, res, ["test"], "t0", plots=False)
+    rows = (tmp_path / "trials.csv").read_text().splitlines()
+    assert rows[1].startswith("0,pruned,") and "rank 1 of 2" in rows[1]
+    # every candidate failing: nothing to write into best.toml, exit 1
+    held = runner.invoke(
+        app,
+        ["tune", "case1", "-c", "hsmc", "--trials", "4", "--set", SHORT[0], "--space", f"beta={beta!r}",
+         "--out", str(tmp_path / "none"), "--quiet"],
+    )  # fmt: skip
+    assert held.exit_code == 1 and "no trial finished" in held.stderr
+    assert not (tmp_path / "none" / "best.toml").exists()
+    assert json.loads((tmp_path / "none" / "tune.json").read_text())["trials"]["by_state"]["PRUNED"] == 4
+
+
+def test_stopping_keeps_every_finished_trial(tmp_path):
+    url = f"sqlite:///{tmp_path / 's.db'}"
+    calls = []
+
+    def stop_after_first_batch():
+        calls.append(1)
+        return len(calls) > 1
+
+    res = run(
+        prepare(TuneSettings("case1", "hsmc", trials=40, batch=4, overrides=SHORT, storage=url)), stop_after_first_batch
+    )
+    assert res.interrupted and res.report.told == 4
+    import optuna
+
+    states = [t.state.name for t in optuna.load_study(study_name=res.setup.study_name, storage=url).trials]
+    assert states == ["COMPLETE"] * 4  # told before stopping; nothing left RUNNING
+
+
+def test_ctrl_c_stops_after_the_batch_and_writes_the_outputs(tmp_path):
+    import optuna
+
+    db = tmp_path / "s.db"
+    url = f"sqlite:///{db}"
+    out = tmp_path / "tune"
+    cmd = [*CLI, "tune", "case1", "-c", "hsmc", "--trials", "100000", "--batch", "2"]
+    cmd += ["--set", SHORT[0], "--storage", url, "--study", "sig", "--out", str(out), "--no-plot"]
+    proc = subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "CI": "1"})  # fmt: skip
+    try:
+        deadline = 300  # polls of 0.2 s: a condition to wait for, not a measured time
+        while deadline:
+            deadline -= 1
+            if db.exists() and proc.poll() is None:
+                try:
+                    done = optuna.load_study(study_name="sig", storage=url).get_trials(deepcopy=False)
+                except Exception:
+                    done = []
+                if sum(t.state.name == "COMPLETE" for t in done) >= 4:
+                    break
+            import time
+
+            time.sleep(0.2)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 130, err
+    manifest = json.loads((out / "tune.json").read_text())
+    trials = optuna.load_study(study_name="sig", storage=url).trials
+    assert manifest["status"] == "interrupted"
+    assert all(t.state.name == "COMPLETE" for t in trials) and len(trials) % 2 == 0  # whole batches, all told
+    assert manifest["trials"]["in_study"] == len(trials) == manifest["trials"]["by_state"]["COMPLETE"]
+    assert (out / "best.toml").exists()
+
+
+# -- robustness ----------------------------------------------------------------------------------------
+
+
+def test_robust_score_is_the_aggregate_over_the_drawn_vehicles():
+    settings = TuneSettings("case1", "hsmc", trials=4, seed=3, batch=4, overrides=SHORT,
+                            robust=("vehicle.m=10%",), draws=3)  # fmt: skip
+    setup = prepare(settings)
+    masses = [d.values["vehicle.m"] for d in setup.problem.draws]
+    assert len(masses) == 3 and all(abs(m - 18.5) <= 1.85 for m in masses) and len(set(masses)) == 3
+    res = run(setup)
+    t = res.study.trials[0]  # the scenario's gains, scored on the three drawn vehicles
+    per_draw = [_objective_of("case1", (*SHORT, f"vehicle.m={m!r}", f"noise.seed={d}")) for d, m in enumerate(masses)]
+    assert t.value == pytest.approx(np.mean(per_draw), rel=1e-12)
+
+
+def test_nominal_model_keeps_the_controller_on_the_nominal_vehicle():
+    setup = prepare(TuneSettings("case1", "hsmc", trials=1, overrides=SHORT, robust=("vehicle.m=10%",), draws=2,
+                                 model="nominal"))  # fmt: skip
+    spec = setup.evaluator.specs(setup.space.gains(setup.start_params))[0]
+    assert spec.model.m == 18.5 and spec.plant.m == setup.problem.draws[0].values["vehicle.m"] != 18.5
+    drawn = prepare(TuneSettings("case1", "hsmc", trials=1, overrides=SHORT, robust=("vehicle.m=10%",), draws=2))
+    spec = drawn.evaluator.specs(drawn.space.gains(drawn.start_params))[0]
+    assert spec.model.m == spec.plant.m != 18.5  # the default: the controller follows the drawn plant
+
+
+# -- two objectives; Dask; bad input ---------------------------------------------------------------------
+
+
+def test_two_objectives_give_a_pareto_front(tmp_path):
+    out = tmp_path / "t"
+    result = runner.invoke(
+        app,
+        ["tune", "case1", "-c", "hsmc", "--trials", "24", "--seed", "1", "--set", SHORT[0], "--out", str(out),
+         "--objective", "tracking=1", "--objective", "effort=1,chattering=0.01", "--quiet"],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.stderr
+    m = json.loads((out / "tune.json").read_text())
+    assert m["settings"]["sampler"] == "nsga2" and (out / "pareto.png").exists()
+    front = {p["trial"]: p["values"] for p in m["pareto_front"]}
+    assert m["best"]["trial"] in front
+    rows = list(__import__("csv").DictReader((out / "trials.csv").open()))
+    done = [(int(r["trial"]), float(r["value_0"]), float(r["value_1"])) for r in rows if r["state"] == "complete"]
+    for n, a, b in done:  # the front is exactly the non-dominated set (checked here by brute force)
+        dominated = any(x <= a and y <= b and (x < a or y < b) for _, x, y in done)
+        assert (n in front) == (not dominated)
+
+
+def test_dask_scores_the_same_trials_as_local():
+    distributed = pytest.importorskip("dask.distributed")
+    settings = TuneSettings("case1", "hsmc", trials=8, seed=4, batch=4, overrides=SHORT)
+    local = run(prepare(settings))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, dashboard_address=None) as cl:
+        remote = run(prepare(TuneSettings(**{**settings.__dict__, "dask": cl.scheduler_address})))
+    assert remote.executor["executor"] == "dask" and remote.executor["workers"] == 2
+    assert _trials(local) == _trials(remote)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--objective", "speed=1"], "unknown term `speed`"),
+        (["--space", "controllers.hsmc.k1=0:1"], "> 0"),
+        (["--space", "controllers.backstepping.c1=1:2"], "the controller tuned is `hsmc`"),
+        (["--sampler", "cmaes", "--objective", "tracking", "--objective", "effort"], "one objective"),
+        (["--robust", "vehicle.mass=10%"], "--robust"),
+        (["--aggregate", "p200"], "--aggregate"),
+        (["--axes", "x,w"], "--axes"),
+    ],
+)
+def test_bad_input_is_one_paragraph_and_exit_2(tmp_path, args, needle):
+    result = runner.invoke(app, ["tune", "case1", "-c", "hsmc", "--trials", "2", "--out", str(tmp_path / "o"), *args])
+    assert result.exit_code == 2, result.stderr
+    assert needle in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "o").exists()  # nothing written before the input is checked
+
+
+def test_cmaes_starts_with_the_scenario_gains():
+    res = run(prepare(TuneSettings("case1", "hsmc", trials=8, seed=0, batch=4, overrides=SHORT, sampler="cmaes")))
+    assert res.study.trials[0].user_attrs["start"] and len(res.study.trials) == 8
+    assert res.study.best_value <= res.study.trials[0].value
+
+
+def test_help_lists_tune():
+    result = runner.invoke(app, ["--help"])
+    assert result.exit_code == 0 and "tune" in result.stdout
+    assert Path(ROOT / "docs" / "tune.md").is_file()
