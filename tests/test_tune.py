@@ -11,7 +11,6 @@ import signal
 import subprocess
 import sys
 import tomllib
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -466,7 +465,13 @@ def test_cmaes_starts_with_the_scenario_gains():
     assert res.study.best_value <= res.study.trials[0].value
 
 
-def test_help_lists_tune():
+def test_help_lists_tune_and_the_doc_gives_every_range():
+    from auvctl.tune.ranges import RANGES
+
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0 and "tune" in result.stdout
-    assert Path(ROOT / "docs" / "tune.md").is_file()
+    doc = (ROOT / "docs" / "tune.md").read_text()
+    for table in RANGES.values():
+        for gain, rule in table.items():
+            rows = [ln for ln in doc.splitlines() if ln.startswith(f"| `{gain}`")]
+            assert any(f"{rule.low:g}:{rule.high:g} log" in ln for ln in rows), gain

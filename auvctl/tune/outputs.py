@@ -106,6 +106,7 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
             "seed": s.seed,
             "sampler": setup.sampler.value,
             "sampler_seed": result.sampler_seed,
+            "nsga2_population": result.population if setup.sampler.value == "nsga2" else None,
             "batch": s.batch,
             "objectives": [o.text() for o in setup.objectives],
             "aggregate": setup.aggregate.text(),
@@ -145,12 +146,20 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
     }
     if len(setup.objectives) == 2:
         out["pareto_front"] = [_trial_summary(result, t) for t in sorted(study.best_trials, key=lambda t: t.number)]
+    warnings = []
+    if best is not None and _score(best).get("failed_draws"):
+        warnings.append(
+            f"the best trial ({best.number}) failed on {_score(best)['failed_draws']} of {_score(best)['draws']} "
+            "draw(s): no candidate finished every draw, so best.toml holds gains that diverge"
+        )
     finite = [v for t in complete_trials(study) for v in t.values if v < s.penalty]
     if finite and max(finite) > s.penalty / 10:
-        out["warnings"] = [
+        warnings.append(
             f"a finished trial scored {max(finite):.4g}, within a factor 10 of --penalty {s.penalty:g}: raise "
             "--penalty so that a failed draw still costs more than any finished one"
-        ]
+        )
+    if warnings:
+        out["warnings"] = warnings
     return out
 
 

@@ -9,8 +9,9 @@ Samplers (:class:`SamplerKind`): ``tpe`` (Optuna's TPESampler: multivariate, wit
 strategy so that the trials of one batch spread out; Optuna 5's defaults), ``cmaes`` (CmaEsSampler, one
 objective only; its search starts at the centre of the space, Optuna's default, since its ``x0``
 is deprecated from Optuna 4.9; the scenario's gains are still trial 0), ``nsga2`` (NSGAIISampler, for two
-objectives; population ``clamp(trials // 5, 10, 50)``, so that a study of N trials sees about five
-generations). Every sampler is seeded (:func:`sampler_seed`).
+objectives; population ``clamp(trials // 5, 10, 50)`` from the first call's ``--trials``, so that
+it sees about five generations, kept by the study for the calls that continue it). Every sampler
+is seeded (:func:`sampler_seed`).
 
 Reproducibility: sampling depends only on the seed, the settings and the values told, and the
 trials of a batch are asked and told in a fixed order, so the same seed and settings (including
@@ -48,6 +49,7 @@ class StudyError(ScenarioError):
 
 
 FINGERPRINT_ATTR = "auvctl_settings"  # the study user attribute holding the settings it was made with
+POPULATION_ATTR = "auvctl_nsga2_population"  # NSGA-II's population, kept so that a continued study keeps it
 
 
 def _sqlite_pragmas(dbapi_connection, _record) -> None:
@@ -92,8 +94,8 @@ def nsga2_population(trials: int) -> int:
     return int(min(50, max(10, trials // 5)))
 
 
-def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, trials: int):
-    """The seeded Optuna sampler ``kind`` (see the module docstring).
+def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, population: int):
+    """The seeded Optuna sampler ``kind`` (``population``: NSGA-II's; see the module docstring).
 
     Raises
     ------
@@ -111,7 +113,7 @@ def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, trials: int):
                 field="--sampler",
             )
         return optuna.samplers.CmaEsSampler(seed=seed, warn_independent_sampling=False)
-    return optuna.samplers.NSGAIISampler(seed=seed, population_size=nsga2_population(trials))
+    return optuna.samplers.NSGAIISampler(seed=seed, population_size=population)
 
 
 def open_study(
@@ -119,7 +121,7 @@ def open_study(
     name: str,
     n_objectives: int,
     fingerprint: dict[str, Any],
-    make: Callable[[int], Any],
+    make: Callable[[int, dict[str, Any]], Any],
 ):
     """Create the study, or continue the one ``storage`` holds under ``name``.
 
@@ -135,7 +137,8 @@ def open_study(
         The settings that make trials comparable (objectives, space, draws, scenario...); stored
         with a new study, compared with a continued one's.
     make : callable
-        ``make(n_before)`` returns the sampler, given the number of trials already in the study.
+        ``make(n_before, attrs)`` returns the sampler, given the number of trials already in the
+        study and its user attributes (empty for a new study).
 
     Returns
     -------
@@ -172,9 +175,11 @@ def open_study(
                 field="--study",
             )
         n_before = int(existing.n_trials)
-        study = optuna.load_study(study_name=name, storage=where, sampler=make(n_before))
+        study = optuna.load_study(study_name=name, storage=where, sampler=make(n_before, dict(existing.user_attrs)))
         return study, n_before
-    study = optuna.create_study(storage=where, study_name=name, directions=["minimize"] * n_objectives, sampler=make(0))
+    study = optuna.create_study(
+        storage=where, study_name=name, directions=["minimize"] * n_objectives, sampler=make(0, {})
+    )
     study.set_user_attr(FINGERPRINT_ATTR, fingerprint)
     return study, 0
 
@@ -273,6 +278,7 @@ def best_so_far(study) -> float | None:
 
 __all__ = [
     "FINGERPRINT_ATTR",
+    "POPULATION_ATTR",
     "BatchReport",
     "SamplerKind",
     "StudyError",

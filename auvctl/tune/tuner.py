@@ -21,7 +21,16 @@ from auvctl.scenario.errors import ScenarioError
 from auvctl.tune.evaluate import Draw, Evaluator, ModelChoice, Outcome, Problem, vehicle_split
 from auvctl.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
 from auvctl.tune.space import Space, SpaceSpec, build_space
-from auvctl.tune.study import BatchReport, SamplerKind, make_sampler, open_study, run_batches, sampler_seed
+from auvctl.tune.study import (
+    POPULATION_ATTR,
+    BatchReport,
+    SamplerKind,
+    make_sampler,
+    nsga2_population,
+    open_study,
+    run_batches,
+    sampler_seed,
+)
 
 DEFAULT_BATCH = 8  # trials per batch: fixed (not the CPU count) so that a seed gives the same trials anywhere
 DEFAULT_ROBUST_DRAWS = 8  # draws per candidate when --robust is given without --draws
@@ -89,6 +98,7 @@ class TuneResult:
     executor: dict[str, Any]
     wall_time_s: float
     interrupted: bool = False
+    population: int = 0  # NSGA-II's population (kept by the study)
 
 
 def _fail(message: str, option: str) -> ScenarioError:
@@ -236,12 +246,14 @@ def run(
     t0 = time.perf_counter()
     seeds: dict[str, int] = {}
 
-    def make(n_before: int):
+    def make(n_before: int, attrs: dict[str, Any]):
         seeds["sampler"] = sampler_seed(s.seed, n_before)
-        return make_sampler(setup.sampler, seeds["sampler"], len(setup.objectives), s.trials)
+        seeds["population"] = int(attrs.get(POPULATION_ATTR, nsga2_population(s.trials)))
+        return make_sampler(setup.sampler, seeds["sampler"], len(setup.objectives), seeds["population"])
 
     study, n_before = open_study(s.storage, setup.study_name, len(setup.objectives), setup.fingerprint, make)
     if n_before == 0:  # trial 0 is the scenario's own gains (clipped into the space), so best <= start
+        study.set_user_attr(POPULATION_ATTR, seeds["population"])
         study.enqueue_trial(setup.start_params, user_attrs={"start": True, "clipped": setup.clipped})
     pool = None
     executor: dict[str, Any] = {"executor": "local", "threads": s.threads}
@@ -286,6 +298,7 @@ def run(
         executor,
         time.perf_counter() - t0,
         interrupted or report.stopped,
+        seeds.get("population", 0),
     )
 
 
