@@ -213,7 +213,7 @@ def test_best_toml_runs_as_is_and_reproduces_the_best(tmp_path):
     result = runner.invoke(app, [*args, *(a for s in SHORT for a in ("--set", s))])
     assert result.exit_code == 0, result.stderr
     manifest = json.loads((out / "tune.json").read_text())
-    assert manifest["status"] == "done" and manifest["axes"]["used"] == ["x", "y", "psi"]
+    assert manifest["status"] == "ok" and manifest["axes"]["used"] == ["x", "y", "psi"]
     assert "z = -10" in manifest["axes"]["left_out"]["z"]
     assert manifest["trials"]["by_state"]["COMPLETE"] == 16 and manifest["start"]["trial"] == 0
     best = manifest["best"]["values"][0]

@@ -13,6 +13,7 @@ from auvctl.cli.common import fail, user_errors
 
 
 def register(app: typer.Typer) -> None:
+    """Add the ``tune`` command to ``app``."""
     app.command("tune")(tune)
 
 
@@ -94,7 +95,7 @@ def tune(
     """
     from rich.console import Console
 
-    from auvctl.manifest import make_run_dir, utc_iso, utc_stamp
+    from auvctl.manifest import make_run_dir, prepare_output_dir, utc_iso, utc_stamp
     from auvctl.tune.outputs import best_trial, write_all
     from auvctl.tune.tuner import TuneSettings, default_out_name, prepare, run
 
@@ -125,7 +126,10 @@ def tune(
     )
     with user_errors():
         setup = prepare(settings)
-        run_dir = make_run_dir(out, default_out_name(setup, utc_stamp()), force=force)
+        if out is None:  # a fresh name under logs/ (with -2, -3... if taken)
+            run_dir = make_run_dir(None, default_out_name(setup, utc_stamp()))
+        else:
+            run_dir = prepare_output_dir(out, force, what="tune directory")
     if not quiet:
         _print_setup(console, setup)
 
@@ -196,6 +200,7 @@ class _progress:
         return self.advance
 
     def advance(self, report, study) -> None:
+        """After a batch: the trials told and the best value so far."""
         from auvctl.tune.study import best_so_far
 
         if len(self.setup.objectives) == 1:

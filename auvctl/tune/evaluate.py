@@ -86,6 +86,7 @@ class Outcome:
 
     @property
     def pruned(self) -> bool:
+        """Whether the candidate could not be built (it is told PRUNED with ``reason``)."""
         return bool(self.reason)
 
 

@@ -63,6 +63,7 @@ class Terms:
     t_end: float = 0.0
 
     def get(self, term: Term) -> float:
+        """The value of ``term``."""
         return float(getattr(self, str(term)))
 
 
@@ -144,6 +145,7 @@ class Objective:
         return float(sum(w * terms.get(t) for t, w in self.weights if w != 0))
 
     def text(self) -> str:
+        """The option's text, weights by ``%g`` (as recorded in tune.json)."""
         return ",".join(f"{t.value}={w:g}" for t, w in self.weights)
 
 
@@ -155,6 +157,7 @@ class Aggregate:
 
     @classmethod
     def parse(cls, text: str) -> Aggregate:
+        """Parse ``mean`` or ``pQ`` (0 <= Q <= 100)."""
         text = text.strip().lower()
         if text == "mean":
             return cls(None)
@@ -175,6 +178,7 @@ class Aggregate:
         return float(a.mean() if self.q is None else np.percentile(a, self.q))
 
     def text(self) -> str:
+        """``mean`` or ``pQ``."""
         return "mean" if self.q is None else f"p{self.q:g}"
 
 

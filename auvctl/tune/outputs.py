@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from auvctl.tune.tuner import TuneResult
+from auvctl.vocab import Status
 
 STATE_NAMES = ("COMPLETE", "PRUNED", "FAIL", "RUNNING", "WAITING")
 
@@ -30,10 +31,12 @@ def _f(x: Any) -> Any:
 
 
 def _score(t) -> dict[str, Any]:
+    """A trial's ``score`` user attribute ({} for a pruned or failed trial)."""
     return t.user_attrs.get("score") or {}
 
 
 def complete_trials(study) -> list:
+    """The study's COMPLETE trials, in order."""
     from optuna.trial import TrialState
 
     return list(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
@@ -95,7 +98,7 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
             versions[pkg] = "not installed"
     out: dict[str, Any] = {
         "kind": "tune",
-        "status": "interrupted" if result.interrupted else "done",
+        "status": (Status.INTERRUPTED if result.interrupted else Status.OK).value,
         "command": command,
         "scenario": setup.loaded.scenario.name,
         "scenario_file": str(setup.loaded.file) if setup.loaded.file else None,

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import typing
 from dataclasses import dataclass
-from enum import Enum
+from enum import Enum, StrEnum
 from typing import Any
 
 import annotated_types
@@ -156,6 +156,7 @@ class Bounds:
         return not (self.high is not None and (x >= self.high if self.high_open else x > self.high))
 
     def text(self) -> str:
+        """The constraints in words, e.g. ``> 0``."""
         parts = []
         if self.low is not None:
             parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
@@ -164,11 +165,19 @@ class Bounds:
         return " and ".join(parts) or "any finite number"
 
 
+class Kind(StrEnum):
+    """What a gain is to the tuner: a number (a float range), a choice (categorical), or neither."""
+
+    FLOAT = "float"
+    CHOICE = "choice"
+    OTHER = "other"
+
+
 @dataclass(frozen=True)
 class GainKind:
     """What the parameter model says of one gain: a float (per axis or not), a choice, or other."""
 
-    kind: str  # "float", "choice" or "other"
+    kind: Kind
     per_axis: bool = False
     bounds: Bounds = Bounds()
     choices: tuple[Any, ...] = ()
@@ -197,21 +206,21 @@ def gain_kind(info: FieldInfo) -> GainKind:
     """Read a gain's type and constraints from its Pydantic field (see the module docstring)."""
     ann = info.annotation
     if isinstance(ann, type) and issubclass(ann, Enum):
-        return GainKind("choice", choices=tuple(m.value for m in ann))
+        return GainKind(Kind.CHOICE, choices=tuple(m.value for m in ann))
     if ann is bool:
-        return GainKind("choice", choices=(False, True))
+        return GainKind(Kind.CHOICE, choices=(False, True))
     if typing.get_origin(ann) is typing.Literal:
-        return GainKind("choice", choices=typing.get_args(ann))
+        return GainKind(Kind.CHOICE, choices=typing.get_args(ann))
     if ann in (float, int):
-        return GainKind("float", bounds=_bounds_of(list(info.metadata)))
+        return GainKind(Kind.FLOAT, bounds=_bounds_of(list(info.metadata)))
     args = typing.get_args(ann)
     scalars = [a for a in args if typing.get_origin(a) is typing.Annotated and typing.get_args(a)[0] in (float, int)]
     lists = [a for a in args if typing.get_origin(a) is list]
     if typing.get_origin(ann) is typing.Annotated and typing.get_args(ann)[0] in (float, int):
-        return GainKind("float", bounds=_bounds_of(list(typing.get_args(ann)[1:]) + list(info.metadata)))
+        return GainKind(Kind.FLOAT, bounds=_bounds_of(list(typing.get_args(ann)[1:]) + list(info.metadata)))
     if scalars:
-        return GainKind("float", per_axis=bool(lists), bounds=_bounds_of(list(typing.get_args(scalars[0])[1:])))
-    return GainKind("other")
+        return GainKind(Kind.FLOAT, per_axis=bool(lists), bounds=_bounds_of(list(typing.get_args(scalars[0])[1:])))
+    return GainKind(Kind.OTHER)
 
 
 def generic_range(kind: GainKind, start: Any) -> tuple[float, float, bool, str] | None:
@@ -229,4 +238,4 @@ def generic_range(kind: GainKind, start: Any) -> tuple[float, float, bool, str] 
     return None
 
 
-__all__ = ["GENERIC_DECADES", "RANGES", "Bounds", "GainKind", "Rule", "gain_kind", "generic_range"]
+__all__ = ["GENERIC_DECADES", "RANGES", "Bounds", "GainKind", "Kind", "Rule", "gain_kind", "generic_range"]

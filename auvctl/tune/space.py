@@ -28,6 +28,7 @@ from __future__ import annotations
 import difflib
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import Any, NamedTuple
 
 from pydantic import BaseModel
@@ -35,11 +36,27 @@ from pydantic import BaseModel
 from auvctl.model import Split
 from auvctl.scenario.errors import ScenarioError
 from auvctl.scenario.loading import parse_value
-from auvctl.tune.ranges import RANGES, GainKind, Rule, gain_kind, generic_range
+from auvctl.tune.ranges import RANGES, GainKind, Kind, Rule, gain_kind, generic_range
 
 
 class SpaceError(ScenarioError):
     """A malformed ``--space`` option, or a gain that cannot be tuned as asked (exit 2)."""
+
+
+class Source(StrEnum):
+    """Where a dimension's range comes from."""
+
+    TABLE = "table"  # RANGES
+    SPACE = "--space"
+    FIELD = "field constraints"  # generic_range, from the Field's bounds
+
+
+class Form(StrEnum):
+    """What one --space option gives: a range, a held value, or choices."""
+
+    RANGE = "range"
+    HELD = "held"
+    CHOICES = "choices"
 
 
 @dataclass(frozen=True)
@@ -53,7 +70,7 @@ class Dimension:
     high: float = 0.0
     log: bool = False
     choices: tuple[Any, ...] = ()  # non-empty: categorical
-    source: str = "table"  # "table", "--space" or "field constraints"
+    source: Source = Source.TABLE
     reason: str = ""
 
     def suggest(self, trial) -> Any:
@@ -70,12 +87,13 @@ class Dimension:
         return x, x != float(value)
 
     def describe(self) -> dict[str, Any]:
+        """JSON-ready: name, gain, axis, the range and scale (or choices), source and reason."""
         out: dict[str, Any] = {"name": self.name, "gain": self.gain, "axis": self.axis}
         if self.choices:
             out["choices"] = list(self.choices)
         else:
             out.update(low=self.low, high=self.high, scale="log" if self.log else "linear")
-        return out | {"source": self.source, "reason": self.reason}
+        return out | {"source": self.source.value, "reason": self.reason}
 
 
 @dataclass(frozen=True)
@@ -87,6 +105,7 @@ class Slot:
     parts: tuple[Any, ...]
 
     def value(self, params: dict[str, Any]) -> Any:
+        """The gain's value for the Optuna parameters ``params`` (a list for a per-axis gain)."""
         vals = [params[p.name] if isinstance(p, Dimension) else p for p in self.parts]
         return vals if self.axes is not None else vals[0]
 
@@ -102,6 +121,7 @@ class Space:
 
     @property
     def dimensions(self) -> tuple[Dimension, ...]:
+        """Every tuned coordinate, in the parameter model's order of gains and the split's of axes."""
         return tuple(p for s in self.slots for p in s.parts if isinstance(p, Dimension))
 
     def suggest(self, trial) -> dict[str, Any]:
@@ -158,8 +178,9 @@ class SpaceSpec:
     choices: tuple[Any, ...] = ()
 
     @property
-    def kind(self) -> str:
-        return "choices" if self.choices else ("range" if self.low is not None else "held")
+    def kind(self) -> Form:
+        """What the option gives (see :class:`Form`)."""
+        return Form.CHOICES if self.choices else (Form.RANGE if self.low is not None else Form.HELD)
 
     @classmethod
     def parse(cls, text: str, controller: str) -> SpaceSpec:
@@ -220,11 +241,11 @@ def _validate(s: SpaceSpec, name: str, kind: GainKind, axes: tuple[str, ...] | N
         if s.axis not in axes:
             raise SpaceError(f"--space {s.text!r}: `{name}` has the axes {', '.join(axes)}, not `{s.axis}`")
     values: list[Any] = []
-    if s.kind == "range":
-        if kind.kind != "float":
+    if s.kind is Form.RANGE:
+        if kind.kind is not Kind.FLOAT:
             raise SpaceError(f"--space {s.text!r}: `{name}` is not a number; give its choices A,B,...")
         values = [s.low, s.high]
-    elif s.kind == "choices":
+    elif s.kind is Form.CHOICES:
         values = list(s.choices)
     else:
         values = list(s.value) if isinstance(s.value, list) else [s.value]
@@ -232,13 +253,13 @@ def _validate(s: SpaceSpec, name: str, kind: GainKind, axes: tuple[str, ...] | N
             n = 1 if axes is None or s.axis is not None else len(axes)
             raise SpaceError(f"--space {s.text!r}: `{name}` takes {n} value(s) here, got {len(s.value)}")
     for v in values:
-        if kind.kind == "float":
+        if kind.kind is Kind.FLOAT:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not kind.bounds.admits(float(v)):
                 raise SpaceError(
                     f"--space {s.text!r}: {v!r} leaves what `{name}` allows ({kind.bounds.text()}, from its "
                     "parameter model)"
                 )
-        elif kind.kind == "choice" and v not in kind.choices:
+        elif kind.kind is Kind.CHOICE and v not in kind.choices:
             raise SpaceError(
                 f"--space {s.text!r}: {v!r} is not allowed for `{name}`; allowed: {', '.join(map(str, kind.choices))}"
             )
@@ -246,7 +267,7 @@ def _validate(s: SpaceSpec, name: str, kind: GainKind, axes: tuple[str, ...] | N
 
 def _default_reason_held(rule: Rule | None, kind: GainKind, split: Split, boundary_layer: bool) -> str:
     """Why a gain is held when --space does not name it ("" when it is tuned by default)."""
-    if kind.kind != "float":
+    if kind.kind is not Kind.FLOAT:
         return "discrete: tuned only when --space lists its choices"
     if rule is None:
         return ""
@@ -322,7 +343,7 @@ def build_space(
         spec = whole[0] if whole else None
         why_not = _default_reason_held(rule, kind, split, boundary_layer)
         rng: tuple[float, float, bool, str] | None = None
-        if kind.kind == "float":
+        if kind.kind is Kind.FLOAT:
             rng = (rule.low, rule.high, rule.log, rule.reason) if rule is not None else generic_range(kind, start[name])
             if rng is None and not why_not:
                 why_not = "no default range (its Field gives no usable bound): give one with --space"
@@ -369,14 +390,14 @@ def _part(g: _Gain, s: SpaceSpec | None, axis: str | None, i: int, n: int) -> An
         if g.why_not:  # held by default while another axis is named
             return _axis_value(g.value, i, n)
         assert g.rng is not None
-        src = "table" if g.rule is not None else "field constraints"
+        src = Source.TABLE if g.rule is not None else Source.FIELD
         return Dimension(pname, g.name, axis, g.rng[0], g.rng[1], g.rng[2], source=src, reason=g.rng[3])
-    if s.kind == "held":
-        return _axis_value(s.value, i, n) if g.kind.kind == "float" else s.value
-    if s.kind == "choices":
-        return Dimension(pname, g.name, axis, choices=s.choices, source="--space", reason=f"--space {s.text}")
+    if s.kind is Form.HELD:
+        return _axis_value(s.value, i, n) if g.kind.kind is Kind.FLOAT else s.value
+    if s.kind is Form.CHOICES:
+        return Dimension(pname, g.name, axis, choices=s.choices, source=Source.SPACE, reason=f"--space {s.text}")
     assert s.low is not None and s.high is not None
-    return Dimension(pname, g.name, axis, s.low, s.high, s.log, source="--space", reason=f"--space {s.text}")
+    return Dimension(pname, g.name, axis, s.low, s.high, s.log, source=Source.SPACE, reason=f"--space {s.text}")
 
 
 def _axis_value(value: Any, i: int, n: int) -> float:
@@ -391,4 +412,4 @@ def _axis_value(value: Any, i: int, n: int) -> float:
     return float(value)
 
 
-__all__ = ["Dimension", "Slot", "Space", "SpaceError", "SpaceSpec", "build_space"]
+__all__ = ["Dimension", "Form", "Slot", "Source", "Space", "SpaceError", "SpaceSpec", "build_space"]
