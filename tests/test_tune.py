@@ -321,7 +321,7 @@ def test_a_candidate_failing_its_preconditions_is_pruned_with_its_reason(tmp_pat
         ["tune", "case1", "-c", "hsmc", "--trials", "4", "--set", SHORT[0], "--space", f"beta={beta!r}",
          "--out", str(tmp_path / "none"), "--quiet"],
     )  # fmt: skip
-    assert held.exit_code == 1 and "no trial finished" in held.stderr
+    assert held.exit_code == 1 and "no trial finished" in held.stderr and "rank 1 of 2" in held.stderr
     assert not (tmp_path / "none" / "best.toml").exists()
     assert json.loads((tmp_path / "none" / "tune.json").read_text())["trials"]["by_state"]["PRUNED"] == 4
 
@@ -450,6 +450,7 @@ def test_dask_scores_the_same_trials_as_local():
         (["--robust", "vehicle.mass=10%"], "--robust"),
         (["--aggregate", "p200"], "--aggregate"),
         (["--axes", "x,w"], "--axes"),
+        (["--storage", "nosuchdb://x"], "cannot open the storage"),
     ],
 )
 def test_bad_input_is_one_paragraph_and_exit_2(tmp_path, args, needle):

@@ -157,7 +157,9 @@ def tune(
     if result.interrupted:
         raise typer.Exit(130)
     if best is None:
-        fail(f"no trial finished (see {run_dir / 'trials.csv'} for the reasons)", 1)
+        first = next((t for t in result.study.trials if t.user_attrs.get("reason")), None)
+        why = f"; trial {first.number}: {first.user_attrs['reason']}" if first is not None else ""
+        fail(f"no trial finished (every reason is in {run_dir / 'trials.csv'}){why}", 1)
 
 
 def _print_setup(console, setup) -> None:

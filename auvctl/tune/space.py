@@ -267,6 +267,8 @@ def _validate(s: SpaceSpec, name: str, kind: GainKind, axes: tuple[str, ...] | N
 
 def _default_reason_held(rule: Rule | None, kind: GainKind, split: Split, boundary_layer: bool) -> str:
     """Why a gain is held when --space does not name it ("" when it is tuned by default)."""
+    if kind.kind is Kind.OTHER:
+        return "neither a number nor a choice: it cannot be tuned"
     if kind.kind is not Kind.FLOAT:
         return "discrete: tuned only when --space lists its choices"
     if rule is None:

@@ -116,6 +116,45 @@ def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, population: in
     return optuna.samplers.NSGAIISampler(seed=seed, population_size=population)
 
 
+def find_study(storage: str | None, name: str, fingerprint: dict[str, Any]) -> tuple[Any, Any]:
+    """Open the storage and find the study ``name`` in it, checking its settings.
+
+    Returns
+    -------
+    where : optuna storage or None
+        What to pass Optuna as ``storage`` (None: in memory).
+    existing : optuna.study.StudySummary or None
+        The study already there, made with the settings ``fingerprint``.
+
+    Raises
+    ------
+    StudyError
+        The storage cannot be opened, or the study there was made with other settings.
+    """
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if storage is None:
+        return None, None
+    try:
+        where = storage_of(storage)
+        summaries = optuna.get_all_study_summaries(where)
+    except Exception as exc:  # a bad URL, an unreadable file, a database of another kind
+        raise StudyError(f"cannot open the storage {storage!r}: {exc}", field="--storage") from None
+    existing = next((s for s in summaries if s.study_name == name), None)
+    if existing is not None:
+        old = existing.user_attrs.get(FINGERPRINT_ATTR)
+        if old != fingerprint:
+            diff = sorted(k for k in set(old or {}) | set(fingerprint) if (old or {}).get(k) != fingerprint.get(k))
+            raise StudyError(
+                f"the study `{name}` in {storage} was made with other settings ({', '.join(diff) or 'none recorded'} "
+                "differ), so its trials are not comparable with this call's; give another --study, or the same "
+                "settings",
+                field="--study",
+            )
+    return where, existing
+
+
 def open_study(
     storage: str | None,
     name: str,
@@ -153,27 +192,8 @@ def open_study(
     """
     import optuna
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    existing = None
-    url = storage
-    where: Any = None  # in memory
-    if url is not None:
-        try:
-            where = storage_of(url)
-            summaries = optuna.get_all_study_summaries(where)
-        except Exception as exc:  # a bad URL, an unreadable file, a database of another kind
-            raise StudyError(f"cannot open the storage {url!r}: {exc}", field="--storage") from None
-        existing = next((s for s in summaries if s.study_name == name), None)
+    where, existing = find_study(storage, name, fingerprint)
     if existing is not None:
-        old = existing.user_attrs.get(FINGERPRINT_ATTR)
-        if old != fingerprint:
-            diff = sorted(k for k in set(old or {}) | set(fingerprint) if (old or {}).get(k) != fingerprint.get(k))
-            raise StudyError(
-                f"the study `{name}` in {url} was made with other settings ({', '.join(diff) or 'none recorded'} "
-                "differ), so its trials are not comparable with this call's; give another --study, or the same "
-                "settings",
-                field="--study",
-            )
         n_before = int(existing.n_trials)
         study = optuna.load_study(study_name=name, storage=where, sampler=make(n_before, dict(existing.user_attrs)))
         return study, n_before
@@ -283,6 +303,7 @@ __all__ = [
     "SamplerKind",
     "StudyError",
     "best_so_far",
+    "find_study",
     "make_sampler",
     "nsga2_population",
     "open_study",

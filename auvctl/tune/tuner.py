@@ -25,6 +25,7 @@ from auvctl.tune.study import (
     POPULATION_ATTR,
     BatchReport,
     SamplerKind,
+    find_study,
     make_sampler,
     nsga2_population,
     open_study,
@@ -211,6 +212,7 @@ def prepare(settings: TuneSettings) -> Setup:
         "model": model.value,
     }
     name = settings.study or f"{scenario.name}-{settings.controller}"
+    find_study(settings.storage, name, fingerprint)  # a bad storage, or a study of other settings: exit 2 now
     return Setup(
         settings,
         loaded,
