@@ -174,6 +174,8 @@ def _print_setup(console, setup) -> None:
         + (", ".join(f"{g}={v}" for g, v in setup.space.held.items()) or "none")
         + f"; {len(setup.problem.draws)} draw(s) per candidate; sampler {setup.sampler.value}"
     )
+    if setup.start_note:
+        console.print(f"the scenario's gains: {setup.start_note}")
 
 
 class _progress:

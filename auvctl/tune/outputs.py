@@ -128,7 +128,7 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
             {"draw": d.index, "seed": d.seed, "values": d.values, "noise_seed": d.noise_seed}
             for d in setup.problem.draws
         ],
-        "start": None
+        "start": {"trial": None, "note": setup.start_note}
         if start is None
         else {**_trial_summary(result, start), "state": start.state.name, "clipped": start.user_attrs.get("clipped")},
         "best": None if best is None else _trial_summary(result, best),

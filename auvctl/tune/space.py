@@ -140,6 +140,11 @@ class Space:
         """The Optuna parameters of the gains ``gains`` (the scenario's), clipped into the space.
 
         Returns the parameters and the names of those that had to be clipped.
+
+        Raises
+        ------
+        SpaceError
+            A per-axis gain of ``gains`` has not one value per axis of the split.
         """
         params, clipped = {}, []
         for s in self.slots:
@@ -147,6 +152,11 @@ class Space:
             for i, p in enumerate(s.parts):
                 if not isinstance(p, Dimension):
                     continue
+                if isinstance(value, list) and len(value) != len(s.parts):
+                    raise SpaceError(
+                        f"the scenario's `{s.gain}` has {len(value)} value(s), but this split has "
+                        f"{len(s.parts)} axes ({', '.join(s.axes or ())})"
+                    )
                 v = value[i] if isinstance(value, list) else value
                 params[p.name], moved = p.clip(v)
                 if moved:

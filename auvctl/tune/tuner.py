@@ -20,7 +20,7 @@ from auvctl.dofs import POSITIONS
 from auvctl.scenario.errors import ScenarioError
 from auvctl.tune.evaluate import Draw, Evaluator, ModelChoice, Outcome, Problem, vehicle_split
 from auvctl.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
-from auvctl.tune.space import Space, SpaceSpec, build_space
+from auvctl.tune.space import Space, SpaceError, SpaceSpec, build_space
 from auvctl.tune.study import (
     POPULATION_ATTR,
     BatchReport,
@@ -80,11 +80,12 @@ class Setup:
     left_out: dict[str, str]
     axes_source: str
     start_gains: dict[str, Any]
-    start_params: dict[str, Any]
+    start_params: dict[str, Any] | None  # None: the scenario's gains do not fit the split (start_note says why)
     clipped: list[str]
     study_name: str
     fingerprint: dict[str, Any]
     robust: list[Any] = field(default_factory=list)  # resolved sweep.VarySpec
+    start_note: str = ""
 
 
 @dataclass
@@ -197,7 +198,11 @@ def prepare(settings: TuneSettings) -> Setup:
     draws, vary = _draws(settings, nominal_doc, scenario)
     problem = Problem(nominal_doc, settings.controller, tuple(draws), tuple(axes), tuple(split.actuated), model)
     evaluator = Evaluator(problem)  # builds every draw now: a draw that does not validate is bad input
-    start_params, clipped = space.start(start)
+    start_params: dict[str, Any] | None
+    try:
+        start_params, clipped, start_note = (*space.start(start), "")
+    except SpaceError as exc:  # e.g. Table 3's two-axis c1 on a fully actuated split: no starting trial
+        start_params, clipped, start_note = None, [], f"not tried: {exc.detail}"
     fingerprint = {
         "scenario": scenario.name,
         "scenario_digest": _digest(nominal_doc),
@@ -231,6 +236,7 @@ def prepare(settings: TuneSettings) -> Setup:
         name,
         fingerprint,
         vary,
+        start_note,
     )
 
 
@@ -254,9 +260,10 @@ def run(
         return make_sampler(setup.sampler, seeds["sampler"], len(setup.objectives), seeds["population"])
 
     study, n_before = open_study(s.storage, setup.study_name, len(setup.objectives), setup.fingerprint, make)
-    if n_before == 0:  # trial 0 is the scenario's own gains (clipped into the space), so best <= start
+    if n_before == 0:
         study.set_user_attr(POPULATION_ATTR, seeds["population"])
-        study.enqueue_trial(setup.start_params, user_attrs={"start": True, "clipped": setup.clipped})
+        if setup.start_params is not None:  # trial 0: the scenario's own gains (clipped into the space)
+            study.enqueue_trial(setup.start_params, user_attrs={"start": True, "clipped": setup.clipped})
     pool = None
     executor: dict[str, Any] = {"executor": "local", "threads": s.threads}
     try:
