@@ -251,6 +251,20 @@ def test_best_toml_runs_as_is_and_reproduces_the_best(tmp_path):
     assert terms.tracking == pytest.approx(best, rel=1e-12)
 
 
+def test_a_scenario_without_gains_for_the_split_still_tunes(tmp_path):
+    # QUAD has no [controllers] table: the backstepping's defaults are Table 3's two-axis c1..c4,
+    # which do not fit a fully actuated split; there is no starting trial, and best.toml gets the table
+    path = tmp_path / "quad.toml"
+    path.write_text(QUAD)
+    out = tmp_path / "t"
+    result = runner.invoke(app, ["tune", str(path), "-c", "backstepping", "--trials", "4", "--out", str(out), "-q"])
+    assert result.exit_code == 0, result.stderr
+    m = json.loads((out / "tune.json").read_text())
+    assert m["start"]["trial"] is None and "has 2 value(s), but this split has 4 axes" in m["start"]["note"]
+    tuned = tomllib.loads((out / "best.toml").read_text())["controllers"]["backstepping"]
+    assert tuned == m["best"]["gains"] and len(tuned["c1"]) == 4 and "c3" not in tuned  # no subsystem 2
+
+
 # -- (c) reproducible; (d) resumable ------------------------------------------------------------------
 
 
