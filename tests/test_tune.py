@@ -298,6 +298,12 @@ def test_resume_continues_the_same_study(tmp_path):
     assert [(t.number, t.params) for t in study.trials[:6]] == before  # the first call's trials are kept
     assert sum(bool(t.user_attrs.get("start")) for t in study.trials) == 1  # the start is enqueued once
     assert len({json.dumps(t.params, sort_keys=True) for t in study.trials}) == 12  # no replayed start-up trials
+    # a call killed mid-batch leaves trials RUNNING: the next call tells them FAIL, with the reason
+    optuna.load_study(study_name="s1", storage=url).ask()
+    fourth = runner.invoke(app, [*base[:5], "1", *base[6:], "--out", str(tmp_path / "d")])
+    assert fourth.exit_code == 0, fourth.stderr
+    stale = optuna.load_study(study_name="s1", storage=url).trials[12]
+    assert stale.state.name == "FAIL" and "killed" in stale.user_attrs["reason"]
     m = json.loads((tmp_path / "b" / "tune.json").read_text())
     assert m["trials"]["before_this_call"] == 6 and m["trials"]["in_study"] == 12 and m["settings"]["study"] == "s1"
     # other settings would make incomparable trials: refused, exit 2, one paragraph

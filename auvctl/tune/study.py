@@ -155,6 +155,22 @@ def find_study(storage: str | None, name: str, fingerprint: dict[str, Any]) -> t
     return where, existing
 
 
+def _fail_stale(study) -> None:
+    """Tell FAIL the trials an earlier call left RUNNING (it was killed before telling them).
+
+    A study is run by one process at a time; a trial still running when another call opens the
+    study can only be a dead call's, and left running it would stay one of TPE's constant lies.
+    """
+    import optuna
+    from optuna.trial import TrialState
+
+    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+        optuna.trial.Trial(study, t._trial_id).set_user_attr(
+            "reason", "left running by an earlier call that was killed"
+        )
+        study.tell(t.number, state=TrialState.FAIL)
+
+
 def open_study(
     storage: str | None,
     name: str,
@@ -179,6 +195,8 @@ def open_study(
         ``make(n_before, attrs)`` returns the sampler, given the number of trials already in the
         study and its user attributes (empty for a new study).
 
+    A continued study's trials left RUNNING by a killed call are told FAIL first.
+
     Returns
     -------
     study : optuna.Study
@@ -196,6 +214,7 @@ def open_study(
     if existing is not None:
         n_before = int(existing.n_trials)
         study = optuna.load_study(study_name=name, storage=where, sampler=make(n_before, dict(existing.user_attrs)))
+        _fail_stale(study)
         return study, n_before
     study = optuna.create_study(
         storage=where, study_name=name, directions=["minimize"] * n_objectives, sampler=make(0, {})

@@ -295,6 +295,10 @@ def run(
             )
         except KeyboardInterrupt:  # a second Ctrl-C: the batch under way was told FAIL
             interrupted = True
+        except Exception:
+            if not should_stop():  # Ctrl-C reaches Dask workers too: their batch fails, the stop was asked
+                raise
+            interrupted = True
     finally:
         if pool is not None:
             pool.close()
