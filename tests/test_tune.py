@@ -265,6 +265,19 @@ def test_a_scenario_without_gains_for_the_split_still_tunes(tmp_path):
     assert tuned == m["best"]["gains"] and len(tuned["c1"]) == 4 and "c3" not in tuned  # no subsystem 2
 
 
+def test_best_toml_falls_back_to_the_validated_scenario(tmp_path):
+    from auvctl.scenario.loading import from_document
+    from auvctl.tune.best_toml import best_text, write_best
+
+    res = run(prepare(TuneSettings("case1", "hsmc", trials=4, batch=4, overrides=SHORT)))
+    best = res.study.best_trial
+    assert write_best(tmp_path / "best.toml", res, best)  # case 1's source edits cleanly: comments kept
+    text, expected = best_text(res, best, keep_comments=False)  # the fallback: every number, no comment
+    back = from_document(tomllib.loads(text), file=tmp_path / "plain.toml")
+    assert back.model_dump(mode="json") == expected.model_dump(mode="json")
+    assert back.controllers["hsmc"]["k1"] == res.setup.space.tuned_gains(best.params)["k1"]
+
+
 # -- (c) reproducible; (d) resumable ------------------------------------------------------------------
 
 

@@ -3,8 +3,9 @@
 It is the original scenario file edited with tomlkit (a style-preserving TOML library: every
 comment saying where a number comes from survives):
 
-- the vehicle file the scenario names is inlined as its ``[vehicle]`` table, with its comments and
-  ``source`` set to its absolute path, so the file works from any directory;
+- the vehicle file the scenario names (the file the loader read for it, ``vehicle.source``) is
+  inlined as its ``[vehicle]`` table, with its comments and ``source`` set to its absolute path,
+  so the file works from any directory;
 - the ``--set`` overrides of the tune call are applied, as the loader applies them;
 - each tuned gain is written into ``[controllers.NAME]`` with the comment "tuned by auvctl tune,
   objective ..., seed ..." (the comment that explained the scenario's own value, and the indented
@@ -13,7 +14,9 @@ comment saying where a number comes from survives):
 
 Floats are written by ``repr`` (shortest round-trip), so the file holds the trial's gains
 bit for bit. Before anything is written, the text is read back with ``tomllib`` and validated as
-a scenario, and must equal the tuned scenario (the nominal one with the trial's gains).
+a scenario, and must equal the tuned scenario (the nominal one with the trial's gains); if the
+edited source does not (a loader rule this module does not mirror), the validated tuned scenario
+is written instead as a plain document, every number and no comment.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from typing import Any
 
 import tomlkit
 
+from auvctl.scenario.errors import ScenarioError
 from auvctl.scenario.loading import apply_override, from_document
 
 MARK = "tuned by auvctl tune"
@@ -47,25 +51,31 @@ def _vehicle_table(path: Path):
     return table
 
 
-def _inline_vehicle(doc, base: Path) -> None:
-    vehicle = doc.get("vehicle")
-    if isinstance(vehicle, str):
-        vpath = Path(vehicle) if Path(vehicle).is_absolute() else (base / vehicle).resolve()
-        doc["vehicle"] = _vehicle_table(vpath)
+def _inline_vehicle(doc, vehicle_file: Path | None) -> None:
+    """Replace a vehicle named by a string with the table of the file the loader read for it."""
+    if isinstance(doc.get("vehicle"), str) and vehicle_file is not None:
+        doc["vehicle"] = _vehicle_table(vehicle_file)
+
+
+def vehicle_file(scenario) -> Path | None:
+    """The vehicle file the loader read (``vehicle.source``; None for an inline vehicle)."""
+    src = scenario.vehicle.source
+    path = Path(src) if src else None
+    return path if path is not None and path.is_file() else None
 
 
 def _fmt(v: Any) -> str:
     return repr(v) if isinstance(v, float) else str(v)
 
 
-def tuned_document(text: str, file: Path | None, overrides, controller: str, gains: dict[str, Any], note: str):
-    """The scenario source ``text`` with the vehicle inlined, ``overrides`` applied and ``gains`` written in."""
+def tuned_document(text: str, vehicle: Path | None, overrides, controller: str, gains: dict[str, Any], note: str):
+    """The scenario source ``text`` with the vehicle file ``vehicle`` inlined (the one the loader
+    read, so names and paths resolve as it resolves them), ``overrides`` applied and ``gains`` written in."""
     doc = tomlkit.parse(text)
-    base = file.resolve().parent if file else Path.cwd()
-    _inline_vehicle(doc, base)
+    _inline_vehicle(doc, vehicle)
     for assignment in overrides:
         apply_override(doc, assignment)
-    _inline_vehicle(doc, Path.cwd())  # --set vehicle=PATH resolves from the working directory, as the loader does
+    _inline_vehicle(doc, vehicle)  # an override --set vehicle=NAME: the loader read that file
     if "controllers" not in doc:
         doc.add("controllers", tomlkit.table(is_super_table=True))
     if controller not in doc["controllers"]:
@@ -95,8 +105,21 @@ def _drop_stale_comments(text: str) -> str:
     return "\n".join(out) + "\n"
 
 
-def best_text(result, trial) -> tuple[str, Any]:
-    """best.toml's text for ``trial``, and the tuned scenario it must validate to."""
+def _plain(obj: Any) -> Any:
+    """A validated scenario's dump without its None values (TOML has no null; each is a default)."""
+    if isinstance(obj, dict):
+        return {k: _plain(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_plain(v) for v in obj]
+    return obj
+
+
+def best_text(result, trial, keep_comments: bool = True) -> tuple[str, Any]:
+    """best.toml's text for ``trial``, and the tuned scenario it must validate to.
+
+    ``keep_comments``: edit the scenario's own source (see the module docstring); otherwise write
+    the validated tuned scenario as a plain TOML document (the fallback of :func:`write_best`).
+    """
     from auvctl import __version__
 
     setup = result.setup
@@ -105,10 +128,16 @@ def best_text(result, trial) -> tuple[str, Any]:
     gains = setup.space.tuned_gains(trial.params)
     objective = " / ".join(o.text() for o in setup.objectives)
     note = f"objective {objective}, seed {s.seed}, {setup.sampler.value}, trial {trial.number}"
-    source = loaded.text if loaded.text is not None else tomlkit.dumps(setup.problem.nominal_doc)
-    doc = tuned_document(source, loaded.file, loaded.overrides, s.controller, gains, note)
     description = f"{loaded.scenario.description} [gains tuned by auvctl tune, trial {trial.number}]".strip()
-    doc["description"] = description
+    sc = loaded.scenario
+    controllers = {**sc.controllers, s.controller: {**sc.controllers.get(s.controller, {}), **gains}}
+    expected = sc.model_copy(update={"controllers": controllers, "description": description})
+    if keep_comments and loaded.text is not None:
+        doc = tuned_document(loaded.text, vehicle_file(sc), loaded.overrides, s.controller, gains, note)
+        doc["description"] = description
+        body = _drop_stale_comments(tomlkit.dumps(doc))
+    else:
+        body = tomlkit.dumps(_plain(expected.model_dump(mode="json")))
     values = ", ".join(f"{v:.6g}" for v in trial.values)
     robust = (
         f"# Scored over {len(setup.problem.draws)} draws ({', '.join(v.text() for v in setup.robust) or 'seeds'}, "
@@ -124,26 +153,43 @@ def best_text(result, trial) -> tuple[str, Any]:
         + robust
         + f"# Run it as is: auvctl run {'<this file>'} -c {s.controller}\n\n"
     )
-    text = header + _drop_stale_comments(tomlkit.dumps(doc))
-    sc = loaded.scenario
-    controllers = {**sc.controllers, s.controller: {**sc.controllers.get(s.controller, {}), **gains}}
-    expected = sc.model_copy(update={"controllers": controllers, "description": description})
-    return text, expected
+    return header + body, expected
 
 
-def write_best(path: Path, result, trial) -> None:
+def _reads_back(text: str, expected, path: Path) -> bool:
+    try:
+        back = from_document(tomllib.loads(text), file=path)
+    except (ScenarioError, tomllib.TOMLDecodeError):
+        return False
+    return back.model_dump(mode="json") == expected.model_dump(mode="json")
+
+
+def write_best(path: Path, result, trial) -> bool:
     """Write best.toml after checking that it reads back as the tuned scenario.
+
+    The scenario's own source, edited, is written when it reads back so; else the validated tuned
+    scenario as a plain document (every number, no comments), with a header line saying so.
+
+    Returns
+    -------
+    bool
+        Whether the scenario's comments were kept.
 
     Raises
     ------
     RuntimeError
-        The text does not read back as the tuned scenario (a bug: nothing is written).
+        Neither text reads back as the tuned scenario (a bug: nothing is written).
     """
-    text, expected = best_text(result, trial)
-    back = from_document(tomllib.loads(text), file=path)
-    if back.model_dump(mode="json") != expected.model_dump(mode="json"):
-        raise RuntimeError("best.toml does not read back as the tuned scenario; not written")
-    path.write_text(text.replace("<this file>", str(path)), encoding="utf-8")
+    for keep in (True, False):
+        text, expected = best_text(result, trial, keep_comments=keep)
+        if _reads_back(text, expected, path):
+            if not keep:
+                text = (
+                    "# (the scenario's source could not be edited in place: written from its validated form)\n" + text
+                )
+            path.write_text(text.replace("<this file>", str(path)), encoding="utf-8")
+            return keep
+    raise RuntimeError("best.toml does not read back as the tuned scenario; not written")
 
 
-__all__ = ["MARK", "best_text", "tuned_document", "write_best"]
+__all__ = ["MARK", "best_text", "tuned_document", "vehicle_file", "write_best"]
