@@ -95,7 +95,7 @@ def tune(
     """
     from rich.console import Console
 
-    from auvctl.manifest import make_run_dir, prepare_output_dir, utc_iso, utc_stamp
+    from auvctl.tune.applayer import tune_dir, utc_iso, utc_stamp
     from auvctl.tune.outputs import best_trial, write_all
     from auvctl.tune.tuner import TuneSettings, default_out_name, prepare, run
 
@@ -126,10 +126,7 @@ def tune(
     )
     with user_errors():
         setup = prepare(settings)
-        if out is None:  # a fresh name under logs/ (with -2, -3... if taken)
-            run_dir = make_run_dir(None, default_out_name(setup, utc_stamp()))
-        else:
-            run_dir = prepare_output_dir(out, force, what="tune directory")
+        run_dir = tune_dir(out, default_out_name(setup, utc_stamp()), force)
     if not quiet:
         _print_setup(console, setup)
 

@@ -8,10 +8,10 @@ gains the parameter model rejects, or whose controller's preconditions fail (for
 lambda g1 + beta g2 ... has rank 1 of 2"), comes back with that reason instead of runs.
 
 Draws (``--robust``): draw ``d`` is the nominal scenario with the drawn values applied as
-``--set``-style overrides, drawn as :func:`auvctl.sweep.plan` draws them (one seeded generator,
-uniform within +-spread or normal with the spread as standard deviation), so ``auvctl sweep`` with
-the same ``--vary``, ``--seed`` and ``--runs K`` simulates the same K vehicles. The same draws
-score every candidate (common random numbers), so candidates differ only by their gains.
+``--set``-style overrides, drawn as ``auvctl sweep`` draws them (:func:`auvctl.tune.applayer.draw_plan`:
+one seeded generator, uniform within +-spread or normal with the spread as standard deviation), so
+``auvctl sweep`` with the same ``--vary``, ``--seed`` and ``--runs K`` simulates the same K
+vehicles. The same draws score every candidate (common random numbers), so candidates differ only by their gains.
 
 Which model the controller is built on (``model``): ``drawn`` (default, as ``auvctl run`` and
 ``auvctl sweep`` do) builds the controller from the drawn scenario, so its internal model follows

@@ -82,7 +82,7 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
     """The content of tune.json (JSON-ready)."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from auvctl.manifest import software
+    from auvctl.tune.applayer import software
 
     setup, s, study = result.setup, result.setup.settings, result.study
     trials = study.get_trials(deepcopy=False)
@@ -264,8 +264,7 @@ def plot_pareto(path: Path, result: TuneResult) -> None:
 
 def write_all(out: Path, result: TuneResult, command: list[str], started: str, plots: bool = True) -> list[str]:
     """Write every file of the tune directory ``out``; returns their names (tune.json last)."""
-    from auvctl.manifest import utc_iso, write_json_atomic
-    from auvctl.sweep import json_safe
+    from auvctl.tune.applayer import json_safe, utc_iso, write_json_atomic
     from auvctl.tune.best_toml import write_best
 
     files = ["trials.csv"]

@@ -227,7 +227,7 @@ class SpaceSpec:
                 raise SpaceError(f"--space {text!r}: a log scale needs LOW > 0 (give :linear for a range from {low:g})")
             return cls(text, gain, axis, low, high, scale == "log")
         if "," in raw and not raw.startswith(("[", "{")):
-            from auvctl.sweep import split_values
+            from auvctl.tune.applayer import split_values
 
             choices = tuple(parse_value(v) for v in split_values(raw))
             return cls(text, gain, axis, choices=choices)

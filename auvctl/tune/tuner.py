@@ -121,18 +121,18 @@ def _axes(settings: TuneSettings, scenario) -> tuple[list[str], dict[str, str], 
 
 
 def _draws(settings: TuneSettings, nominal_doc: dict[str, Any], scenario) -> tuple[list[Draw], list[Any]]:
-    from auvctl import sweep as sw
+    from auvctl.tune.applayer import draw_plan, vary_specs
 
     k = settings.draws if settings.draws is not None else (DEFAULT_ROBUST_DRAWS if settings.robust else 1)
     if k < 1:
         raise _fail("--draws must be at least 1", "--draws")
     try:
-        vary = sw.resolve_vary([sw.VarySpec.parse(v) for v in settings.robust], nominal_doc)
+        vary = vary_specs(settings.robust, nominal_doc)
     except ScenarioError as exc:  # sweep's messages name its own option
         raise _fail(exc.detail.replace("--vary", "--robust"), "--robust") from None
     # one draw: the scenario's own noise seed; K draws: scenario seed + d, so their noise differs too
     base = scenario.noise.seed if scenario.noise is not None else 0
-    plan = sw.plan(nominal_doc, k, settings.seed, vary, (), settings.distribution, "scenario" if k == 1 else base)
+    plan = draw_plan(nominal_doc, k, settings.seed, vary, settings.distribution, "scenario" if k == 1 else base)
     draws = [Draw(r.draw, r.seed if vary else None, dict(r.drawn), r.noise_seed) for r in plan]
     return draws, vary
 
