@@ -8,8 +8,14 @@ from __future__ import annotations
 
 import typer
 
+from auvctl.cli import analyze as _analyze
+from auvctl.cli import compare as _compare
+from auvctl.cli import controllers as _controllers
+from auvctl.cli import report as _report
 from auvctl.cli import run as _run
 from auvctl.cli import scenarios as _scenarios
+from auvctl.cli import sweep as _sweep
+from auvctl.cli import tune as _tune
 
 app = typer.Typer(
     name="auvctl",
@@ -38,15 +44,8 @@ def _main(
     """Experiments with the underactuated 4-DOF AUV of Vu et al. (2024): run, analyse, compare, report."""
 
 
-_run.register(app)
-_scenarios.register(app)
-
-for _name in ("controllers", "analyze", "compare", "report", "sweep"):
-    try:  # command groups delivered by later issues register themselves when present
-        __import__(f"auvctl.cli.{_name}", fromlist=["register"]).register(app)
-    except ModuleNotFoundError as _exc:
-        if _exc.name != f"auvctl.cli.{_name}":
-            raise
+for _module in (_run, _scenarios, _controllers, _analyze, _compare, _sweep, _tune, _report):
+    _module.register(app)
 
 
 def main() -> None:
