@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from auvctl.app.tune.objective import Aggregate, Objective, Terms, combine, objective_terms, reachable_axes
+from auvctl.app.tune.space import SpaceError, SpaceSpec, build_space
+from auvctl.app.tune.tuner import TuneSettings, prepare, run
 from auvctl.cli import app
-from auvctl.tune.objective import Aggregate, Objective, Terms, combine, objective_terms, reachable_axes
-from auvctl.tune.space import SpaceError, SpaceSpec, build_space
-from auvctl.tune.tuner import TuneSettings, prepare, run
 from tests.conftest import ROOT
 
 runner = CliRunner()
@@ -82,9 +82,9 @@ def test_objective_parsing_and_robust_combination():
 
 def _space(scenario: str, controller: str, specs=()):
     from auvctl.app.plan import controller_params
+    from auvctl.app.tune.evaluate import vehicle_split
     from auvctl.controllers import get
     from auvctl.scenario import load
-    from auvctl.tune.evaluate import vehicle_split
 
     sc = load(scenario).scenario
     start = controller_params(sc, controller).model_dump(mode="json")
@@ -266,8 +266,8 @@ def test_a_scenario_without_gains_for_the_split_still_tunes(tmp_path):
 
 
 def test_best_toml_falls_back_to_the_validated_scenario(tmp_path):
+    from auvctl.app.tune.best_toml import best_text, write_best
     from auvctl.scenario.loading import from_document
-    from auvctl.tune.best_toml import best_text, write_best
 
     res = run(prepare(TuneSettings("case1", "hsmc", trials=4, batch=4, overrides=SHORT)))
     best = res.study.best_trial
@@ -332,7 +332,7 @@ def _singular_beta() -> float:
     from auvctl.analysis import analyze
     from auvctl.scenario import load
 
-    return analyze(load("case1").scenario)["controllers"]["hsmc"]["G_singular_at_beta_over_lam"][0]
+    return analyze(load("case1").scenario).controller("hsmc").G_singular_at_beta_over_lam[0]
 
 
 def test_a_candidate_failing_its_preconditions_is_pruned_with_its_reason(tmp_path):
@@ -343,7 +343,7 @@ def test_a_candidate_failing_its_preconditions_is_pruned_with_its_reason(tmp_pat
     assert start.user_attrs["start"] and start.state.name == "PRUNED"
     assert "rank 1 of 2" in start.user_attrs["reason"] and start.values is None
     assert [t.state.name for t in res.study.trials[1:]] == ["COMPLETE"] * 7  # the study went on
-    from auvctl.tune.outputs import write_all
+    from auvctl.app.tune.outputs import write_all
 
     write_all(tmp_path, res, ["test"], "t0", plots=False)
     rows = (tmp_path / "trials.csv").read_text().splitlines()
@@ -500,7 +500,7 @@ def test_cmaes_starts_with_the_scenario_gains():
 
 
 def test_help_lists_tune_and_the_doc_gives_every_range():
-    from auvctl.tune.ranges import RANGES
+    from auvctl.app.tune.ranges import RANGES
 
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0 and "tune" in result.stdout

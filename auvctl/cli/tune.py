@@ -95,9 +95,10 @@ def tune(
     """
     from rich.console import Console
 
-    from auvctl.tune.applayer import tune_dir, utc_iso, utc_stamp
-    from auvctl.tune.outputs import best_trial, write_all
-    from auvctl.tune.tuner import TuneSettings, default_out_name, prepare, run
+    from auvctl.app.files import output_dir, release
+    from auvctl.app.manifest import utc_iso, utc_stamp
+    from auvctl.app.tune.outputs import TUNE_FILES, best_trial, write_all
+    from auvctl.app.tune.tuner import TuneSettings, default_out_name, prepare, run
 
     console = Console(stderr=True)
     axes_t = tuple(a.strip() for a in axes.split(",") if a.strip()) if axes is not None else None
@@ -126,7 +127,7 @@ def tune(
     )
     with user_errors():
         setup = prepare(settings)
-        run_dir = tune_dir(out, default_out_name(setup, utc_stamp()), force)
+        run_dir = output_dir(out, default_out_name(setup, utc_stamp()), None, force, "tune directory", TUNE_FILES)
     if not quiet:
         _print_setup(console, setup)
 
@@ -145,7 +146,10 @@ def tune(
             result = run(setup, should_stop=lambda: stop["asked"], on_batch=advance)
     finally:
         signal.signal(signal.SIGINT, previous)
-    files = write_all(run_dir, result, sys.argv, started, plots=not no_plot)
+    try:
+        files = write_all(run_dir, result, sys.argv, started, plots=not no_plot)
+    finally:
+        release(run_dir)
     best = best_trial(result)
     if quiet:
         typer.echo(str(run_dir))
@@ -202,7 +206,7 @@ class _progress:
 
     def advance(self, report, study) -> None:
         """After a batch: the trials told and the best value so far."""
-        from auvctl.tune.study import best_so_far
+        from auvctl.app.tune.study import best_so_far
 
         if len(self.setup.objectives) == 1:
             b = best_so_far(study)

@@ -8,7 +8,7 @@ gains the parameter model rejects, or whose controller's preconditions fail (for
 lambda g1 + beta g2 ... has rank 1 of 2"), comes back with that reason instead of runs.
 
 Draws (``--robust``): draw ``d`` is the nominal scenario with the drawn values applied as
-``--set``-style overrides, drawn as ``auvctl sweep`` draws them (:func:`auvctl.tune.applayer.draw_plan`:
+``--set``-style overrides, drawn as ``auvctl sweep`` draws them (:func:`auvctl.app.sweep.plan.plan_runs`:
 one seeded generator, uniform within +-spread or normal with the spread as standard deviation), so
 ``auvctl sweep`` with the same ``--vary``, ``--seed`` and ``--runs K`` simulates the same K
 vehicles. The same draws score every candidate (common random numbers), so candidates differ only by their gains.
@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any
 
+from auvctl.app.tune.objective import Terms, objective_terms
 from auvctl.scenario.errors import ScenarioError
-from auvctl.tune.objective import Terms, objective_terms
 
 
 class ModelChoice(StrEnum):

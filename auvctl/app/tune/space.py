@@ -3,7 +3,7 @@
 The space comes from the controller's own parameter model (``controllers.get(name).Params``):
 
 - the bounds of a gain's ``Field`` (``gt``/``ge``/``lt``/``le``) are hard limits no range may cross;
-- :data:`~auvctl.tune.ranges.RANGES` gives each built-in gain a sensible range and scale, with its
+- :data:`~auvctl.app.tune.ranges.RANGES` gives each built-in gain a sensible range and scale, with its
   reason (listed in docs/tune.md); a gain of another controller with a positive lower bound gets two
   decades either side of the scenario's value, log scale; anything else is held unless ``--space``
   gives a range;
@@ -33,10 +33,10 @@ from typing import Any, NamedTuple
 
 from pydantic import BaseModel
 
+from auvctl.app.tune.ranges import RANGES, GainKind, Kind, Rule, gain_kind, generic_range
 from auvctl.model import Split
 from auvctl.scenario.errors import ScenarioError
 from auvctl.scenario.loading import parse_value
-from auvctl.tune.ranges import RANGES, GainKind, Kind, Rule, gain_kind, generic_range
 
 
 class SpaceError(ScenarioError):
@@ -227,7 +227,7 @@ class SpaceSpec:
                 raise SpaceError(f"--space {text!r}: a log scale needs LOW > 0 (give :linear for a range from {low:g})")
             return cls(text, gain, axis, low, high, scale == "log")
         if "," in raw and not raw.startswith(("[", "{")):
-            from auvctl.tune.applayer import split_values
+            from auvctl.app.sweep.plan import split_values
 
             choices = tuple(parse_value(v) for v in split_values(raw))
             return cls(text, gain, axis, choices=choices)

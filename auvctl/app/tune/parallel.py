@@ -1,7 +1,7 @@
 """Scoring a batch on Dask: ``--workers N`` (a local cluster of N processes) or ``--dask ADDRESS``.
 
 The batch's candidates are cut into one contiguous chunk per worker; each chunk is one task
-running :func:`auvctl.tune.evaluate.evaluate` (the same function as a local batch, one thread per
+running :func:`auvctl.app.tune.evaluate.evaluate` (the same function as a local batch, one thread per
 worker), and the results are gathered in the batch's order. Since the study asks and tells in
 that order whatever the executor, a parallel study gives the trials a local one gives, as long as
 every worker computes the same floating-point numbers as this process (same auvctl, numba and
@@ -13,8 +13,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from auvctl.app.tune.evaluate import Outcome, Problem, evaluate
 from auvctl.scenario.errors import ScenarioError
-from auvctl.tune.evaluate import Outcome, Problem, evaluate
 
 
 class DaskPool:

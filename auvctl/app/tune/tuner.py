@@ -3,8 +3,8 @@
 :func:`prepare` checks everything before any trial runs (the scenario, the controller, the axes,
 the space, the objectives, the draws, the storage's settings) and raises
 :class:`~auvctl.scenario.ScenarioError` (exit 2) on bad input; :func:`run` asks, scores and
-tells the trials (:mod:`auvctl.tune.study`) and returns a :class:`TuneResult` that
-:mod:`auvctl.tune.outputs` writes into the tune directory.
+tells the trials (:mod:`auvctl.app.tune.study`) and returns a :class:`TuneResult` that
+:mod:`auvctl.app.tune.outputs` writes into the tune directory.
 """
 
 from __future__ import annotations
@@ -16,12 +16,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from auvctl.dofs import POSITIONS
-from auvctl.scenario.errors import ScenarioError
-from auvctl.tune.evaluate import Draw, Evaluator, ModelChoice, Outcome, Problem, vehicle_split
-from auvctl.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
-from auvctl.tune.space import Space, SpaceError, SpaceSpec, build_space
-from auvctl.tune.study import (
+from auvctl.app.tune.evaluate import Draw, Evaluator, ModelChoice, Outcome, Problem, vehicle_split
+from auvctl.app.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
+from auvctl.app.tune.space import Space, SpaceError, SpaceSpec, build_space
+from auvctl.app.tune.study import (
     POPULATION_ATTR,
     BatchReport,
     SamplerKind,
@@ -32,6 +30,8 @@ from auvctl.tune.study import (
     run_batches,
     sampler_seed,
 )
+from auvctl.dofs import POSITIONS
+from auvctl.scenario.errors import ScenarioError
 
 DEFAULT_BATCH = 8  # trials per batch: fixed (not the CPU count) so that a seed gives the same trials anywhere
 DEFAULT_ROBUST_DRAWS = 8  # draws per candidate when --robust is given without --draws
@@ -121,18 +121,18 @@ def _axes(settings: TuneSettings, scenario) -> tuple[list[str], dict[str, str], 
 
 
 def _draws(settings: TuneSettings, nominal_doc: dict[str, Any], scenario) -> tuple[list[Draw], list[Any]]:
-    from auvctl.tune.applayer import draw_plan, vary_specs
+    from auvctl.app.sweep.plan import VarySpec, plan_runs, resolve_vary
 
     k = settings.draws if settings.draws is not None else (DEFAULT_ROBUST_DRAWS if settings.robust else 1)
     if k < 1:
         raise _fail("--draws must be at least 1", "--draws")
     try:
-        vary = vary_specs(settings.robust, nominal_doc)
+        vary = resolve_vary([VarySpec.parse(t) for t in settings.robust], nominal_doc)
     except ScenarioError as exc:  # sweep's messages name its own option
         raise _fail(exc.detail.replace("--vary", "--robust"), "--robust") from None
     # one draw: the scenario's own noise seed; K draws: scenario seed + d, so their noise differs too
     base = scenario.noise.seed if scenario.noise is not None else 0
-    plan = draw_plan(nominal_doc, k, settings.seed, vary, settings.distribution, "scenario" if k == 1 else base)
+    plan = plan_runs(nominal_doc, k, settings.seed, vary, (), settings.distribution, "scenario" if k == 1 else base)
     draws = [Draw(r.draw, r.seed if vary else None, dict(r.drawn), r.noise_seed) for r in plan]
     return draws, vary
 
@@ -268,7 +268,7 @@ def run(
     executor: dict[str, Any] = {"executor": "local", "threads": s.threads}
     try:
         if s.workers or s.dask:
-            from auvctl.tune.parallel import DaskPool
+            from auvctl.app.tune.parallel import DaskPool
 
             pool = DaskPool(setup.problem, address=s.dask, workers=s.workers)
             executor = pool.info

@@ -210,10 +210,10 @@ def combine(
 def reachable_axes(scenario) -> tuple[list[str], dict[str, str]]:
     """The position axes the tracking term covers, and why each other axis is left out.
 
-    From :func:`auvctl.analysis.analyze`: an axis is left out when an invariant of its
-    unactuated DOF makes its constant reference impossible to hold at rest (e.g. case 1's
-    z = -10 m), or when, with the heading held, an unactuated surge or sway cannot move the
-    world axis its body axis points along (``held_heading``).
+    From :meth:`auvctl.analysis.Analysis.unreachable_axes`: an axis is left out when an
+    invariant of its unactuated DOF makes its constant reference impossible to hold at rest
+    (e.g. case 1's z = -10 m), or when, with the heading held, an unactuated surge or sway pins
+    the world component its reference moves along.
 
     Returns
     -------
@@ -224,17 +224,10 @@ def reachable_axes(scenario) -> tuple[list[str], dict[str, str]]:
     """
     from auvctl.analysis import analyze
 
-    report = analyze(scenario)
     left: dict[str, str] = {}
-    for inv in report["invariants"]:
-        imp = inv.get("implication") or {}
-        if inv.get("invariant") and imp.get("at_rest_possible") is False:
-            left[POSITIONS[DOFS.index(inv["dof"])]] = imp["text"]
-    for hh in report["held_heading"]:
-        n = np.abs(np.asarray(hh["direction"], dtype=float))
-        for i, axis in enumerate(("x", "y")):
-            if n[i] > 1e-9:  # the world axis (or both, for an oblique heading) the body axis moves
-                left.setdefault(axis, hh["text"])
+    for u in analyze(scenario).unreachable_axes():
+        for axis in u.axes:
+            left.setdefault(axis, u.text())
     return [p for p in POSITIONS if p not in left], left
 
 

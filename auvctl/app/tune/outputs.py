@@ -4,7 +4,7 @@
   draws, the starting and the best gains with their objective values, trial counts by state,
   versions, times;
 - ``trials.csv``: one row per trial of the study (this call's and earlier ones'), floats by repr;
-- ``best.toml``: the scenario file with the best gains written in (:mod:`auvctl.tune.best_toml`);
+- ``best.toml``: the scenario file with the best gains written in (:mod:`auvctl.app.tune.best_toml`);
 - ``history.png``: objective value per trial and the best so far; ``pareto.png`` (two objectives):
   every finished trial and the Pareto front, the gains of best.toml marked.
 
@@ -20,10 +20,12 @@ import math
 from pathlib import Path
 from typing import Any
 
-from auvctl.tune.tuner import TuneResult
+from auvctl.app.tune.tuner import TuneResult
 from auvctl.vocab import Status
 
 STATE_NAMES = ("COMPLETE", "PRUNED", "FAIL", "RUNNING", "WAITING")
+# Every name a tune directory may hold (what --force may replace).
+TUNE_FILES = ("tune.json", "trials.csv", "best.toml", "history.png", "pareto.png")
 
 
 def _f(x: Any) -> Any:
@@ -82,7 +84,7 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
     """The content of tune.json (JSON-ready)."""
     from importlib.metadata import PackageNotFoundError, version
 
-    from auvctl.tune.applayer import software
+    from auvctl.app.manifest import software
 
     setup, s, study = result.setup, result.setup.settings, result.study
     trials = study.get_trials(deepcopy=False)
@@ -264,8 +266,10 @@ def plot_pareto(path: Path, result: TuneResult) -> None:
 
 def write_all(out: Path, result: TuneResult, command: list[str], started: str, plots: bool = True) -> list[str]:
     """Write every file of the tune directory ``out``; returns their names (tune.json last)."""
-    from auvctl.tune.applayer import json_safe, utc_iso, write_json_atomic
-    from auvctl.tune.best_toml import write_best
+    from auvctl.app.files import write_json_atomic
+    from auvctl.app.manifest import utc_iso
+    from auvctl.app.sweep.files import json_safe
+    from auvctl.app.tune.best_toml import write_best
 
     files = ["trials.csv"]
     write_trials_csv(out / "trials.csv", result)
@@ -284,4 +288,13 @@ def write_all(out: Path, result: TuneResult, command: list[str], started: str, p
     return files
 
 
-__all__ = ["best_trial", "compromise", "manifest", "plot_history", "plot_pareto", "write_all", "write_trials_csv"]
+__all__ = [
+    "TUNE_FILES",
+    "best_trial",
+    "compromise",
+    "manifest",
+    "plot_history",
+    "plot_pareto",
+    "write_all",
+    "write_trials_csv",
+]

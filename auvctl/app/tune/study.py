@@ -3,7 +3,7 @@
 One batch: ask Optuna for ``batch`` trials, turn each into the controller's gains, score all
 candidates x draws in one call of the evaluator (one ``simulate_batch``), then tell every result
 in trial order. A candidate the evaluator could not build is told ``PRUNED`` with its ``reason``
-user attribute; a finished one is told its objective value(s) (:func:`auvctl.tune.objective.combine`).
+user attribute; a finished one is told its objective value(s) (:func:`auvctl.app.tune.objective.combine`).
 
 Samplers (:class:`SamplerKind`): ``tpe`` (Optuna's TPESampler: multivariate, with the constant-liar
 strategy so that the trials of one batch spread out; Optuna 5's defaults), ``cmaes`` (CmaEsSampler, one
@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from auvctl.app.tune.evaluate import Outcome
+from auvctl.app.tune.objective import Aggregate, Objective, Term, combine
+from auvctl.app.tune.space import Space
 from auvctl.scenario.errors import ScenarioError
-from auvctl.tune.evaluate import Outcome
-from auvctl.tune.objective import Aggregate, Objective, Term, combine
-from auvctl.tune.space import Space
 
 
 class SamplerKind(StrEnum):
