@@ -241,6 +241,75 @@ def execute(loaded: Loaded, controller_name: str, options: RunOptions | None = N
     return RunResult(run_dir, manifest.data, traj, out.status, notices)
 
 
+def simulate(loaded: Loaded, controller_name: str, options: RunOptions | None = None) -> RunResult:
+    """One run in memory, without a run directory or log files (the Python API's ``out=None``).
+
+    The same checks as :func:`execute` (:func:`prepare`), the same manifest (never written:
+    ``run_dir`` is None, ``files`` empty) and the same metrics (:func:`compute_metrics`); a law
+    that raises gives status ``error`` with the traceback in the manifest, SIGINT or SIGTERM
+    status ``interrupted`` (acted on between blocks), both with every sample computed.
+    ``options.out``, ``force``, ``root`` and ``sinks`` are ignored.
+
+    Parameters
+    ----------
+    loaded : Loaded
+        The validated scenario, with its file and overrides.
+    controller_name : str
+        A registered controller.
+    options : RunOptions, optional
+        ``band``, ``engine`` and ``keep`` are used.
+
+    Returns
+    -------
+    RunResult
+        With ``run_dir`` None.
+
+    Raises
+    ------
+    ScenarioError
+        Bad input (exit 2), before anything runs.
+    """
+    options = options or RunOptions()
+    options = RunOptions(band=options.band, engine=options.engine, keep=options.keep, sinks=SinkOptions(False, False))
+    t0 = time.perf_counter()
+    plan, sim = prepare(loaded, controller_name, options)
+    manifest = _initial_manifest(loaded, plan, sim, f"{plan.scenario.name}-{controller_name}-{utc_stamp()}")
+    out = _Outcome()
+    with Signals() as signals:
+        try:
+            for blk in sim.blocks():
+                out.blocks.append(_kept(blk, options.keep))
+                signals.check()
+            out.status, out.message = sim.status, sim.message
+        except KeyboardInterrupt as exc:  # Interrupted (SIGINT, SIGTERM) is one
+            name = exc.args[0] if isinstance(exc, Interrupted) else "SIGINT"
+            out.status, out.message = Status.INTERRUPTED, f"interrupted by {name} at t = {sim.t_end:.6g} s"
+        except Exception as exc:
+            out.status, out.message = Status.ERROR, f"{type(exc).__name__}: {exc} (at t = {sim.t_now:.6g} s)"
+            out.traceback = traceback.format_exc()
+    _close_sinks([], sim, out, options.keep)  # the samples of an unfinished block
+    traj = None
+    metrics: dict[str, Any] | None = None
+    if out.blocks:
+        traj = Trajectory.concat(
+            out.blocks, status=out.status, t_end=sim.t_end, message=out.message, info_labels=sim.info_labels
+        )
+        metrics = compute_metrics(traj, plan, options.band)
+    if out.traceback:
+        manifest["traceback"] = out.traceback[-4000:]
+    manifest.update(
+        status=out.status.value,
+        message=out.message,
+        exit_code=EXIT_CODES[out.status],
+        samples=0 if traj is None else len(traj.t),
+        t_end=0.0 if traj is None else float(traj.t[-1]),
+        metrics=metrics,
+        finished_utc=utc_iso(),
+        wall_time_s=round(time.perf_counter() - t0, 4),
+    )
+    return RunResult(None, manifest, traj, out.status, [sim.notice] if sim.notice else [])
+
+
 def _initial_manifest(loaded: Loaded, plan: Plan, sim: Any, run_id: str) -> dict[str, Any]:
     sc = plan.scenario
     return {
@@ -398,4 +467,5 @@ __all__ = [
     "make_simulation",
     "model_facts",
     "prepare",
+    "simulate",
 ]

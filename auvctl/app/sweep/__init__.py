@@ -3,7 +3,7 @@
 - :mod:`~auvctl.app.sweep.plan`: every run drawn up front from one seed (``--vary``, ``--grid``);
 - :mod:`~auvctl.app.sweep.execute`: a chunk of runs simulated as one batch and measured;
 - :mod:`~auvctl.app.sweep.stats`: per grid point, counts, divergence rate, statistics;
-- :mod:`~auvctl.app.sweep.files`: ``runs.csv``, ``hist.png``.
+- :mod:`~auvctl.app.sweep.files`: ``runs.csv``, ``runs.parquet``, ``hist.png``.
 
 :func:`run_sweep` ties them together in a sweep directory of its own, with ``sweep.json`` (the
 manifest: ``running`` at the start, its final status at the end however the sweep ends). An
@@ -33,7 +33,7 @@ from auvctl.app.sweep.plan import Distribution, GridSpec, SweepError, SweepRun, 
 from auvctl.scenario import Loaded
 from auvctl.vocab import EXIT_CODES, Status
 
-SWEEP_FILES = ("sweep.json", "runs.csv", "summary.json", "hist.png")
+SWEEP_FILES = ("sweep.json", "runs.csv", "runs.parquet", "summary.json", "hist.png")
 
 
 @dataclass(frozen=True)
@@ -207,8 +207,9 @@ def _finish(
     summary = stats.summarize(rows, grid, vary)
     written = []
     files.write_csv(out_dir / "runs.csv", rows, grid, vary)
+    files.write_parquet(out_dir / "runs.parquet", rows, grid, vary)
     (out_dir / "summary.json").write_text(files.dumps(summary) + "\n", encoding="utf-8")
-    written += ["runs.csv", "summary.json"]
+    written += ["runs.csv", "runs.parquet", "summary.json"]
     if options.plot and rows:
         files.plot(out_dir / "hist.png", rows, f"{name} x {controller}: final |error|, {len(rows)} runs")
         written.append("hist.png")

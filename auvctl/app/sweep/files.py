@@ -1,4 +1,4 @@
-"""A sweep's files: runs.csv (a row per run), the histograms (hist.png), JSON without NaN."""
+"""A sweep's files: runs.csv and runs.parquet (a row per run), the histograms (hist.png), JSON without NaN."""
 
 from __future__ import annotations
 
@@ -14,9 +14,14 @@ from auvctl.app.sweep.stats import ID_COLUMNS, STATE_COLUMNS, metric_columns
 from auvctl.dofs import POSITIONS
 
 
-def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> None:
+def row_columns(rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> list[str]:
+    """The columns of runs.csv and runs.parquet, in order: identification, grid, drawn values, state, metrics."""
     gcols, vcols = [g.path for g in grid], [v.path for v in vary]
-    cols = list(ID_COLUMNS) + gcols + vcols + list(STATE_COLUMNS) + metric_columns(rows, gcols + vcols)
+    return list(ID_COLUMNS) + gcols + vcols + list(STATE_COLUMNS) + metric_columns(rows, gcols + vcols)
+
+
+def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> None:
+    cols = row_columns(rows, grid, vary)
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
@@ -24,6 +29,19 @@ def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpe
             w.writerow(
                 {k: ("" if r.get(k) is None else (repr(r[k]) if isinstance(r.get(k), float) else r[k])) for k in cols}
             )
+
+
+def write_parquet(
+    path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]
+) -> None:
+    """runs.parquet: the rows of runs.csv with their types (:func:`auvctl.app.export.sweep_frame`)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from auvctl.app.export import sweep_frame
+
+    df = sweep_frame(rows, row_columns(rows, grid, vary), [g.path for g in grid])
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), path)
 
 
 def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
@@ -69,4 +87,4 @@ def dumps(obj: Any) -> str:
     return json.dumps(json_safe(obj), indent=2)
 
 
-__all__ = ["dumps", "json_safe", "plot", "write_csv"]
+__all__ = ["dumps", "json_safe", "plot", "row_columns", "write_csv", "write_parquet"]

@@ -1,0 +1,354 @@
+"""A run's samples as one table, and the table's files (Parquet, CSV).
+
+The table is *tidy*: one row per sample, one column per column of a channel of
+:data:`~auvctl.sim.trajectory.CHANNELS`, named ``<channel>.<label>`` (``eta.x``, ``nu.r``,
+``tau_cmd.surge``, ``current.y``), after the time ``t``. The channels are
+:data:`TABLE_CHANNELS`: the state, the reference, the error, the four forces and the current,
+everything ``run.mcap`` records. ``ref_dot`` and ``ref_ddot`` (the reference's analytic
+derivatives) are not in the log files, so a run read back from its directory does not have
+them; a run held in memory gives them on request. Units come from ``CHANNELS``: in
+``DataFrame.attrs["units"]``, in the Parquet file's schema metadata (``units``, a JSON object
+column -> unit) and in each Parquet field's metadata (``unit``). A CSV file has a header line of
+the same column names and no units (CSV has no place for them: use Parquet when they must
+travel with the numbers). Numbers are float64 everywhere; CSV writes each as the shortest text
+that reads back to the same float, and NaN as an empty field.
+
+Files are created exclusively (:func:`~auvctl.app.files.create_new`): an existing file is never
+overwritten (an :class:`~auvctl.app.files.OutputError`, exit 2).
+
+Logs written before the actuator output and the current were recorded (files without the
+``/auv/current`` topic) read back with ``tau_act = tau_cmd`` and ``current = 0``
+(:func:`auvctl.app.recorded.trajectory_from_mcap`). That is exact for a scenario without actuator
+limits or current; for one with them, :func:`read_run` makes those columns NaN and says so,
+rather than export a value that was never recorded.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from auvctl.app.files import OutputError, create_new
+from auvctl.sim.trajectory import CHANNELS, Trajectory
+
+TABLE_CHANNELS: tuple[str, ...] = ("eta", "nu", "ref", "error", "tau_cmd", "tau_act", "tau_dist", "tau", "current")
+NOT_LOGGED = ("ref_dot", "ref_ddot")  # in memory only: run.mcap does not record them
+CURRENT_TOPIC = "/auv/current"  # logged together with the actuator output (tau_act) since both exist
+
+
+class Format(StrEnum):
+    """A file format of ``auvctl export``."""
+
+    PARQUET = "parquet"
+    CSV = "csv"
+
+
+def column_name(channel: str, label: str) -> str:
+    """The table's name for one column of a channel, e.g. ``column_name("eta", "x") == "eta.x"``."""
+    return f"{channel}.{label}"
+
+
+def units(channels: Sequence[str] = TABLE_CHANNELS) -> dict[str, str]:
+    """Column name -> unit for the table of ``channels`` (``t`` first, in seconds).
+
+    Raises
+    ------
+    ValueError
+        A name that is not a channel of :data:`~auvctl.sim.trajectory.CHANNELS`.
+    """
+    out = {"t": "s"}
+    for name in channels:
+        if name not in CHANNELS:
+            raise ValueError(f"no channel {name!r}; channels: {', '.join(CHANNELS)}")
+        ch = CHANNELS[name]
+        out.update({column_name(name, lab): unit for lab, unit in zip(ch.labels, ch.units)})
+    return out
+
+
+def frame(
+    traj: Trajectory | None,
+    channels: Sequence[str] = TABLE_CHANNELS,
+    info: bool = False,
+    meta: Mapping[str, Any] | None = None,
+) -> Any:
+    """The tidy table of a trajectory (see the module docstring) as a ``pandas.DataFrame``.
+
+    Parameters
+    ----------
+    traj : Trajectory or None
+        The samples; None gives the columns and no row (a run that recorded no sample).
+    channels : sequence of str
+        Channels of :data:`~auvctl.sim.trajectory.CHANNELS`, in the order wanted.
+    info : bool
+        Also the controller's diagnostics, as ``info.<name>.<label>`` columns (unit ``""``:
+        the diagnostics carry no unit of their own; docs/equations.md defines each).
+    meta : mapping, optional
+        Stored as ``attrs["run"]`` (JSON-serialisable: it goes into Parquet files too).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Float64 columns ``t``, then ``<channel>.<label>``; ``attrs["units"]`` maps every column
+        to its unit.
+    """
+    import pandas as pd
+
+    unit = units(channels)
+    n = 0 if traj is None else len(traj.t)
+    cols: dict[str, np.ndarray] = {"t": np.empty(0) if traj is None else np.asarray(traj.t, dtype=np.float64)}
+    for name in channels:
+        a = np.empty((0, len(CHANNELS[name].labels))) if traj is None else np.asarray(getattr(traj, name), np.float64)
+        for j, lab in enumerate(CHANNELS[name].labels):
+            cols[column_name(name, lab)] = a[:, j]
+    if info and traj is not None:
+        for name, labels in traj.info_labels.items():
+            a = np.asarray(traj.info[name], dtype=np.float64).reshape(n, -1)
+            for j, lab in enumerate(labels):
+                key = f"info.{name}.{lab}"
+                cols[key], unit[key] = a[:, j], ""
+    df = pd.DataFrame(cols)
+    df.attrs["units"] = unit
+    if meta is not None:
+        df.attrs["run"] = dict(meta)
+    return df
+
+
+def run_meta(manifest: Mapping[str, Any], source: str) -> dict[str, Any]:
+    """What a table records of its run: id, scenario, controller, status, message, where from."""
+    return {
+        "run_id": manifest.get("run_id"),
+        "scenario": (manifest.get("scenario") or {}).get("name"),
+        "controller": (manifest.get("controller") or {}).get("name"),
+        "status": manifest.get("status"),
+        "message": manifest.get("message", ""),
+        "source": source,
+    }
+
+
+@dataclass
+class RecordedRun:
+    """A run directory read back: its manifest, its samples from ``run.mcap``, its recomputed
+    metrics, and what the reading has to say (``notices``)."""
+
+    run_dir: Path
+    manifest: dict[str, Any]
+    trajectory: Trajectory
+    metrics: dict[str, Any] | None
+    notices: list[str] = field(default_factory=list)
+
+
+def read_run(run_dir: Path, band: float = 0.02) -> RecordedRun:
+    """A run directory's samples from its ``run.mcap`` and its status from ``run.json``.
+
+    Metrics are recomputed from the file as ``auvctl compare`` does
+    (:func:`auvctl.report.comparison.make_record`: over the samples before any non-finite one).
+    Arrays the file did not record and the scenario made non-trivial are NaN, each with a
+    notice (see the module docstring).
+
+    Raises
+    ------
+    CompareError
+        Not a run directory, no ``run.mcap``, an unreadable file, no sample (exit 2).
+    """
+    from auvctl.app.manifest import ManifestError, read_manifest
+    from auvctl.app.recorded import CompareError, trajectory_from_mcap
+    from auvctl.report.comparison import make_record
+    from auvctl.sinks.readers import read_mcap
+
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
+    try:
+        manifest = read_manifest(run_dir)
+    except ManifestError as exc:
+        raise CompareError(str(exc)) from None
+    path = run_dir / "run.mcap"
+    if not path.is_file():
+        raise CompareError(f"{run_dir}: no run.mcap (the samples are read from it; was the run made with --no-mcap?)")
+    try:
+        data = read_mcap(path)
+    except Exception as exc:
+        raise CompareError(f"{path}: cannot read it ({type(exc).__name__}: {exc})") from None
+    traj = trajectory_from_mcap(data)
+    if len(traj.t) == 0:
+        raise CompareError(f"{path}: holds no samples")
+    traj.info_labels = {k: tuple(v) for k, v in (data.get("info_labels") or {}).items() if k in traj.info}
+    traj, notices = _blank_unrecorded(traj, data, manifest.get("scenario") or {})
+    notices = [*map(str, data.get("warnings") or ()), *notices]
+    sc = manifest.get("scenario") or {}
+    ctrl = (manifest.get("controller") or {}).get("name", "?")
+    actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or ()
+    rec = make_record(ctrl, ctrl, sc.get("name", "?"), manifest.get("status", "unknown"), manifest.get("message", ""),
+                      run_dir, traj, band, actuated, sc.get("duration"), "run.mcap", sc or None)  # fmt: skip
+    return RecordedRun(run_dir, manifest, traj, rec.metrics, notices)
+
+
+def _blank_unrecorded(
+    traj: Trajectory, data: Mapping[str, Any], scenario: Mapping[str, Any]
+) -> tuple[Trajectory, list[str]]:
+    """NaN for ``tau_act`` / ``current`` when the file lacks them and the scenario made them
+    differ from the reader's stand-ins (``tau_cmd``, zero)."""
+    if CURRENT_TOPIC in (data.get("message_counts") or {}):
+        return traj, []
+    notices, changes = [], {}
+    acts = scenario.get("actuators") or {}
+    if any(a.get("max") is not None or a.get("rate") is not None or a.get("time_constant") for a in acts.values()):
+        changes["tau_act"] = np.full_like(traj.tau_act, np.nan)
+        notices.append(
+            "run.mcap does not record the actuator output (written before it was logged) and the scenario limits "
+            "the actuators: tau_act is NaN (unknown), not the command"
+        )
+    if scenario.get("current") is not None:
+        changes["current"] = np.full_like(traj.current, np.nan)
+        notices.append(
+            "run.mcap does not record the ocean current (written before it was logged) and the scenario has one: "
+            "current is NaN (unknown)"
+        )
+    return (replace(traj, **changes) if changes else traj), notices
+
+
+def to_arrow(df: Any) -> Any:
+    """The table as a ``pyarrow.Table``: each field's ``unit`` in its metadata; the schema's
+    metadata ``units`` (JSON column -> unit), ``auvctl`` (JSON: the run, auvctl's version) and
+    pandas' ``PANDAS_ATTRS`` (so ``pandas.read_parquet`` gives back ``attrs``)."""
+    import pyarrow as pa
+
+    from auvctl import __version__
+
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    unit = df.attrs.get("units", {})
+    fields = [f.with_metadata({"unit": unit[f.name]}) if f.name in unit else f for f in table.schema]
+    meta = dict(table.schema.metadata or {})
+    meta[b"units"] = json.dumps(unit).encode()
+    meta[b"auvctl"] = json.dumps({"version": __version__, "run": df.attrs.get("run")}, default=str).encode()
+    meta[b"PANDAS_ATTRS"] = json.dumps(df.attrs, default=str).encode()
+    return pa.Table.from_arrays(table.columns, schema=pa.schema(fields, metadata=meta))
+
+
+def write(df: Any, path: Path, fmt: Format | str) -> Path:
+    """Write the table to a new file ``path`` as Parquet or CSV (see the module docstring).
+
+    Raises
+    ------
+    OutputError
+        ``path`` exists (a file, a directory or a link: never overwritten) or cannot be created.
+    """
+    fmt = Format(fmt)
+    path = Path(path)
+    try:
+        fh = create_new(path, "wb")
+    except FileExistsError:
+        raise OutputError(
+            f"{path}: exists; auvctl never overwrites a file (choose another path with --out, or remove it)"
+        ) from None
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot create the file ({exc.strerror or exc})") from None
+    try:
+        with fh:
+            if fmt is Format.PARQUET:
+                import pyarrow.parquet as pq
+
+                pq.write_table(to_arrow(df), fh)
+            else:
+                df.to_csv(fh, index=False, mode="wb", encoding="utf-8", lineterminator="\n")
+    except BaseException:
+        path.unlink(missing_ok=True)  # the file is ours (made just now): leave no half-written table
+        raise
+    return path
+
+
+def default_path(run_dir: Path, fmt: Format | str) -> Path:
+    """Where ``auvctl export RUN_DIR`` writes without ``--out``: ``<run directory's name>.<format>``
+    in the current directory (the run directory is left as the run wrote it)."""
+    return Path.cwd() / f"{Path(run_dir).resolve().name}.{Format(fmt).value}"
+
+
+def export_run(run_dir: Path, fmt: Format | str = Format.PARQUET, out: Path | None = None) -> tuple[Path, list[str]]:
+    """``auvctl export``: a run directory's samples (from ``run.mcap``) to a new table file.
+
+    Returns
+    -------
+    (Path, list of str)
+        The file written, and the reading's notices.
+
+    Raises
+    ------
+    CompareError, OutputError
+        An unreadable run directory, an existing or uncreatable output file (exit 2).
+    """
+    rec = read_run(run_dir)
+    df = frame(rec.trajectory, meta=run_meta(rec.manifest, str(Path(run_dir) / "run.mcap")))
+    return write(df, out if out is not None else default_path(run_dir, fmt), fmt), rec.notices
+
+
+_INT_COLUMNS = ("run", "grid_point", "draw", "seed", "samples")
+_TEXT_COLUMNS = ("status", "message")
+
+
+def sweep_frame(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], grid: Sequence[str] = ()) -> Any:
+    """A sweep's rows (one per run, as in ``runs.csv``) as a typed ``pandas.DataFrame``.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The rows of :func:`auvctl.app.sweep.execute_runs`.
+    columns : sequence of str
+        The columns, in order (:func:`auvctl.app.sweep.files.row_columns`).
+    grid : sequence of str
+        The ``--grid`` paths: their values are the TOML text of each grid value, read back as
+        numbers when every value of the column is one (else kept as text, e.g. ``[1.0, 1.0]``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``run``, ``grid_point``, ``draw``, ``seed``, ``samples`` int64; ``noise_seed`` Int64
+        (missing: the scenario's own seed); ``status``, ``message`` text; every other column
+        float64, NaN where a row has no value (an invalid draw, a metric undefined for the run).
+    """
+    import pandas as pd
+
+    from auvctl.scenario.loading import parse_value
+
+    data: dict[str, Any] = {}
+    for c in columns:
+        values = [r.get(c) for r in rows]
+        if c in _INT_COLUMNS:
+            data[c] = np.array(values, dtype=np.int64)
+        elif c == "noise_seed":
+            data[c] = pd.array(values, dtype="Int64")
+        elif c in _TEXT_COLUMNS:
+            data[c] = ["" if v is None else str(v) for v in values]
+        elif c in grid:
+            parsed = [parse_value(str(v)) for v in values]
+            numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in parsed)
+            data[c] = np.array(parsed, dtype=np.float64) if numeric else [str(v) for v in values]
+        else:
+            try:
+                data[c] = np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
+            except (TypeError, ValueError):
+                data[c] = [None if v is None else str(v) for v in values]
+    return pd.DataFrame(data, columns=list(columns))
+
+
+__all__ = [
+    "NOT_LOGGED",
+    "TABLE_CHANNELS",
+    "Format",
+    "RecordedRun",
+    "column_name",
+    "default_path",
+    "export_run",
+    "frame",
+    "read_run",
+    "run_meta",
+    "sweep_frame",
+    "to_arrow",
+    "units",
+    "write",
+]
