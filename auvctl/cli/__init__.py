@@ -41,7 +41,7 @@ def _main(
 _run.register(app)
 _scenarios.register(app)
 
-for _name in ("analyze", "compare", "report", "sweep"):
+for _name in ("analyze", "compare", "export", "report", "sweep"):
     try:  # command groups delivered by later issues register themselves when present
         __import__(f"auvctl.cli.{_name}", fromlist=["register"]).register(app)
     except ModuleNotFoundError as _exc:

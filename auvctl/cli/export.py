@@ -1,0 +1,53 @@
+"""``auvctl export``: a run directory's samples as a Parquet or CSV table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from auvctl.cli.common import fail, user_errors
+
+_SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
+
+
+def register(app: typer.Typer) -> None:
+    app.command("export")(export)
+
+
+def export(
+    run_dir: Annotated[Path, typer.Argument(help="a run directory (with run.json and run.mcap)")],
+    fmt: Annotated[
+        str | None,
+        typer.Option("--format", "-f", help="parquet or csv (default: from the --out suffix, else parquet)"),
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="the file to create (default ./<run directory name>.<format>); never overwritten"
+        ),
+    ] = None,
+) -> None:
+    """Write RUN_DIR's samples (read from run.mcap) as a table: one row per sample.
+
+    Columns: t, then eta.x ... eta.psi, nu.u ... nu.r, ref.*, error.*, tau_cmd.*, tau_act.*,
+    tau_dist.*, tau.* (per DOF: surge, sway, heave, yaw) and current.x, current.y; the same
+    columns as Run.to_pandas() (docs/api.md). Parquet carries the units in its schema metadata;
+    CSV has none. An existing file is never overwritten. Exit codes: 0 written, 2 invalid input
+    (not a run directory, an existing --out, a bad --format).
+    """
+    from auvctl.app.export import Format, export_run
+
+    allowed = ", ".join(f.value for f in Format)
+    if fmt is not None and fmt not in {f.value for f in Format}:
+        fail(f"--format {fmt!r}: allowed: {allowed}")
+    suffix = _SUFFIXES.get(out.suffix.lower()) if out is not None else None
+    if fmt is not None and out is not None and suffix is not None and suffix != fmt:
+        fail(f"--out {out}: a .{out.suffix.lstrip('.')} file, but --format {fmt}; give matching ones")
+    chosen = Format(fmt or suffix or Format.PARQUET.value)
+    with user_errors():
+        path, notices = export_run(run_dir, chosen, out)
+    for notice in notices:
+        typer.echo(f"note: {notice}", err=True)
+    typer.echo(str(path))
