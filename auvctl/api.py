@@ -141,7 +141,9 @@ class Run:
             if c not in CHANNELS:
                 raise ValueError(f"no channel {c!r}; channels: {', '.join(CHANNELS)}")
             if c in NOT_LOGGED and self.source != "memory":
-                raise ValueError(f"{c} is not in {self.source} (the log files do not record it); a run in memory has it")
+                raise ValueError(
+                    f"{c} is not in {self.source} (the log files do not record it); a run in memory has it"
+                )
         where = "memory" if self.source == "memory" else str(Path(self.run_dir or ".") / self.source)
         return frame(self.trajectory, channels, info, run_meta(self.manifest, where))
 
@@ -188,7 +190,9 @@ def _toml(value: Any) -> str:
     if isinstance(value, int):
         return str(value)
     if isinstance(value, float):
-        return repr(value) if math.isfinite(value) else ("nan" if math.isnan(value) else ("inf" if value > 0 else "-inf"))
+        if math.isnan(value):
+            return "nan"
+        return repr(value) if math.isfinite(value) else ("inf" if value > 0 else "-inf")
     if isinstance(value, str):
         return json.dumps(value)  # a JSON string is a TOML basic string
     if isinstance(value, Mapping):
@@ -343,7 +347,7 @@ def load_run(path: str | Path, band: float = 0.02) -> Run:
     rec = read_run(Path(path), band)
     m = rec.manifest
     try:
-        status = Status(m.get("status"))
+        status = Status(str(m.get("status")))
     except ValueError:  # a manifest of another version: never claim ok for it
         status = Status.ERROR
     return Run(status, str(m.get("message", "")), rec.metrics, m, rec.trajectory, rec.run_dir, tuple(rec.notices),

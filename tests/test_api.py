@@ -139,7 +139,7 @@ def test_load_run_reads_back_what_the_run_computed(tmp_path):
     # case 1 has no actuator limits and no current: tau_act = tau_cmd and current = 0 exactly
     assert back.to_pandas().equals(made.to_pandas())
     assert back.to_pandas().attrs["run"]["source"] == str(tmp_path / "r" / "run.mcap")
-    with pytest.raises(ValueError, match="ref_dot is not in run.mcap"):
+    with pytest.raises(ValueError, match=r"ref_dot is not in run\.mcap"):
         back.to_pandas(channels=["ref_dot"])
 
 
@@ -165,7 +165,7 @@ def test_load_run_of_a_directory_that_is_not_a_run(tmp_path):
     with pytest.raises(CompareError, match="not a directory"):
         auvctl.load_run(tmp_path / "missing")
     auvctl.run("case1", "hsmc", overrides=SHORT, out=tmp_path / "r", mcap=False, rerun=False)
-    with pytest.raises(CompareError, match="no run.mcap"):
+    with pytest.raises(CompareError, match=r"no run\.mcap"):
         auvctl.load_run(tmp_path / "r")
 
 
@@ -177,7 +177,8 @@ def test_sweep_in_memory_equals_the_sweep_directory(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
     disk = auvctl.sweep("case1", "hsmc", out=tmp_path / "sw", **kw)
     assert mem.equals(disk) and disk.attrs["sweep"]["sweep_dir"] == str(tmp_path / "sw")
-    assert mem["grid_point"].tolist() == [0] * 4 + [1] * 4 and mem["controllers.hsmc.k"].tolist() == [1.0] * 4 + [2.0] * 4
+    assert mem["grid_point"].tolist() == [0] * 4 + [1] * 4
+    assert mem["controllers.hsmc.k"].tolist() == [1.0] * 4 + [2.0] * 4
     assert ((mem["vehicle.m"] - 18.5).abs() <= 0.1 * 18.5).all() and (mem["initial.x"].abs() <= 0.5).all()
     assert mem["vehicle.m"].iloc[:4].tolist() == mem["vehicle.m"].iloc[4:].tolist()  # same draws per grid point
     assert (mem["status"] == "ok").all() and (mem["samples"] == 201).all()

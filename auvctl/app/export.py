@@ -196,7 +196,8 @@ def _blank_unrecorded(
     differ from the reader's stand-ins (``tau_cmd``, zero)."""
     if CURRENT_TOPIC in (data.get("message_counts") or {}):
         return traj, []
-    notices, changes = [], {}
+    notices: list[str] = []
+    changes: dict[str, Any] = {}
     acts = scenario.get("actuators") or {}
     if any(a.get("max") is not None or a.get("rate") is not None or a.get("time_constant") for a in acts.values()):
         changes["tau_act"] = np.full_like(traj.tau_act, np.nan)
