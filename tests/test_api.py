@@ -262,3 +262,21 @@ def test_quickstart_notebook_runs_in_this_venv(tmp_path, monkeypatch):
         assert facts["x_rmse"][name] == auvctl.run("case1", name).metrics["dofs"]["x"]["rmse"]
     assert {p.name for p in tmp_path.iterdir()} <= {"kernels", "jupyter_runtime_dir", "ipythondir",
                                                    "mplconfigdir"}  # the notebook wrote nothing  # fmt: skip
+
+
+def test_docs_column_table_is_the_channels():
+    """docs/api.md's table of the tidy columns says what CHANNELS defines (no drift between them)."""
+    lines = (ROOT / "docs" / "api.md").read_text(encoding="utf-8").splitlines()
+    start = lines.index(next(line for line in lines if line.startswith("| `t` |")))
+    table = {}
+    for line in lines[start:]:
+        if not line.startswith("| `"):
+            break
+        cols, unit, what = (cell.strip() for cell in line.strip("|").split("|"))
+        table[tuple(c.strip("` ") for c in cols.split(","))] = (tuple(u.strip() for u in unit.split(",")), what)
+    assert table.pop(("t",)) == (("s",), "time of the sample, k dt")
+    expected = {
+        tuple(f"{n}.{lab}" for lab in CHANNELS[n].labels): (CHANNELS[n].units, CHANNELS[n].description)
+        for n in TABLE_CHANNELS
+    }
+    assert table == expected
