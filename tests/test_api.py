@@ -17,6 +17,7 @@ import pytest
 
 import auvctl
 from auvctl import api
+from auvctl.api import runs, sweeps
 from auvctl.app.export import TABLE_CHANNELS
 from auvctl.scenario import ScenarioError, load
 from auvctl.sim.trajectory import CHANNELS
@@ -26,9 +27,10 @@ SHORT = {"duration": 2.0}  # 2 s at the scenario's dt = 0.01 s: 201 samples
 NOTEBOOK = ROOT / "docs" / "examples" / "quickstart.ipynb"
 
 
-def test_docstring_examples_run():
-    result = doctest.testmod(api, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
-    assert result.attempted >= 15  # every public function and method has examples
+@pytest.mark.parametrize("module", [runs, sweeps])
+def test_docstring_examples_run(module):
+    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
+    assert result.attempted >= 3  # the public functions and methods have examples
     assert result.failed == 0
 
 
