@@ -209,6 +209,20 @@ def test_sweep_options_as_lists_and_bad_specs():
         auvctl.sweep("case1", "hsmc", vary={"vehicle.m": "10%"}, runs=2, overrides=SHORT, metrics="heavy")
 
 
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_a_law_that_raises_is_a_result_in_memory_as_on_disk(tmp_path, monkeypatch, engine):
+    from auvctl import controllers
+
+    monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.test_faults:Boom")  # raises at t >= 0.5 s
+    mem = auvctl.run("case1", "boom", overrides=SHORT, engine=engine)
+    disk = auvctl.run("case1", "boom", overrides=SHORT, engine=engine, out=tmp_path / "r", rerun=False)
+    assert mem.status == disk.status == "error" and "controller bug" in mem.message
+    assert mem.manifest["samples"] == disk.manifest["samples"] == 50  # t = 0 .. 0.49 s, every sample computed
+    assert np.array_equal(mem.trajectory.eta, disk.trajectory.eta)
+    assert "RuntimeError: controller bug" in mem.manifest["traceback"]
+    assert mem.metrics == disk.metrics and mem.metrics is not None
+
+
 # --- the notebook -------------------------------------------------------------------------------
 
 

@@ -294,7 +294,11 @@ def simulate(loaded: Loaded, controller_name: str, options: RunOptions | None = 
         traj = Trajectory.concat(
             out.blocks, status=out.status, t_end=sim.t_end, message=out.message, info_labels=sim.info_labels
         )
-        metrics = compute_metrics(traj, plan, options.band)
+        try:
+            metrics = compute_metrics(traj, plan, options.band)
+        except Exception as exc:  # as execute: the run's samples stand, its status says the metrics failed
+            out.status, out.message = Status.ERROR, f"computing the metrics failed: {type(exc).__name__}: {exc}"
+            out.traceback += traceback.format_exc()
     if out.traceback:
         manifest["traceback"] = out.traceback[-4000:]
     manifest.update(
