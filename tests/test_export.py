@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from importlib.metadata import version
 
 import numpy as np
 import pandas as pd
@@ -55,7 +56,7 @@ def test_parquet_holds_every_sample_with_its_unit(recorded, tmp_path):
     meta = table.schema.metadata
     assert json.loads(meta[b"units"]) == UNITS
     about = json.loads(meta[b"auvctl"])
-    assert about["version"] == auvctl.__version__
+    assert about["version"] == version("auvctl")  # the installed distribution's metadata
     assert about["run"]["run_id"] == run.manifest["run_id"] and about["run"]["status"] == "ok"
     assert about["run"]["source"] == str(run_dir / "run.mcap")
 

@@ -220,14 +220,14 @@ def to_arrow(df: Any) -> Any:
     pandas' ``PANDAS_ATTRS`` (so ``pandas.read_parquet`` gives back ``attrs``)."""
     import pyarrow as pa
 
-    from auvctl import __version__
+    from auvctl.app.manifest import software
 
     table = pa.Table.from_pandas(df, preserve_index=False)
     unit = df.attrs.get("units", {})
     fields = [f.with_metadata({"unit": unit[f.name]}) if f.name in unit else f for f in table.schema]
     meta = dict(table.schema.metadata or {})
     meta[b"units"] = json.dumps(unit).encode()
-    meta[b"auvctl"] = json.dumps({"version": __version__, "run": df.attrs.get("run")}, default=str).encode()
+    meta[b"auvctl"] = json.dumps({"version": software()["auvctl"], "run": df.attrs.get("run")}, default=str).encode()
     meta[b"PANDAS_ATTRS"] = json.dumps(df.attrs, default=str).encode()
     return pa.Table.from_arrays(table.columns, schema=pa.schema(fields, metadata=meta))
 
