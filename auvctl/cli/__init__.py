@@ -11,6 +11,7 @@ import typer
 from auvctl.cli import analyze as _analyze
 from auvctl.cli import compare as _compare
 from auvctl.cli import controllers as _controllers
+from auvctl.cli import export as _export
 from auvctl.cli import report as _report
 from auvctl.cli import run as _run
 from auvctl.cli import scenarios as _scenarios
@@ -44,7 +45,7 @@ def _main(
     """Experiments with the underactuated 4-DOF AUV of Vu et al. (2024): run, analyse, compare, report."""
 
 
-for _module in (_run, _scenarios, _controllers, _analyze, _compare, _sweep, _tune, _report):
+for _module in (_run, _scenarios, _controllers, _analyze, _compare, _sweep, _tune, _report, _export):
     _module.register(app)
 
 
