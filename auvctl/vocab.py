@@ -50,4 +50,21 @@ class Switching(StrEnum):
     TANH = "tanh"
 
 
-__all__ = ["EXIT_CODES", "Engine", "Status", "Switching"]
+class Distribution(StrEnum):
+    """How a sweep's or a tuning study's --vary/--robust spread is drawn: uniform within
+    +-spread, or normal with the spread as one standard deviation."""
+
+    UNIFORM = "uniform"
+    NORMAL = "normal"
+
+
+class ModelChoice(StrEnum):
+    """Which vehicle a controller is built on when a sweep or a tuning study draws the vehicle's
+    coefficients: ``nominal`` (the scenario's, as designed; the drawn vehicle is the plant it
+    meets: robustness to model error) or ``drawn`` (the controller knows each drawn vehicle)."""
+
+    NOMINAL = "nominal"
+    DRAWN = "drawn"
+
+
+__all__ = ["EXIT_CODES", "Distribution", "Engine", "ModelChoice", "Status", "Switching"]

@@ -334,6 +334,20 @@ CASES = [
         ("bad.toml", "vehicle", "no vehicle named `paper-table3`", "did you mean `paper-table2`"),
     ),
     Case(
+        "unknown-model-name",
+        "a controller model (`model`) naming no vehicle",
+        _scenario(model='"paper-table3"'),
+        [],
+        ("bad.toml", "model", "no vehicle named `paper-table3`"),
+    ),
+    Case(
+        "model-not-dissipative",
+        "a controller model whose damping is not dissipative",
+        _scenario(model="{m = 18.5, I_z = 1.57}"),
+        [],
+        ("bad.toml", "model", "not dissipative"),
+    ),
+    Case(
         "vehicle-is-device",
         "a vehicle path that is a device (/proc/kmsg used to hang the read)",
         _scenario(vehicle='"/dev/null"'),

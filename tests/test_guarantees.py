@@ -300,7 +300,7 @@ def test_an_unreachable_scheduler_is_a_clear_error_within_seconds(tmp_path):
 
 def test_an_interrupted_sweep_keeps_its_finished_runs(tmp_path):
     out = tmp_path / "s"
-    cmd = [*CLI, "sweep", "case1", "-c", "hsmc", "--runs", "400", "--chunk-size", "10", "--vary", "vehicle.m=5%",
+    cmd = [*CLI, "sweep", "case1", "-c", "hsmc", "--runs", "4000", "--chunk-size", "10", "--vary", "vehicle.m=5%",
            "--set", "duration=20", "--out", str(out), "--no-plot"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
     try:
@@ -316,7 +316,7 @@ def test_an_interrupted_sweep_keeps_its_finished_runs(tmp_path):
             proc.wait()
     assert proc.returncode == 130
     manifest = json.loads((out / "sweep.json").read_text())
-    assert manifest["status"] == "interrupted" and 0 < manifest["runs_done"] < 400
+    assert manifest["status"] == "interrupted" and 0 < manifest["runs_done"] < 4000
     import csv
 
     with (out / "runs.csv").open() as fh:

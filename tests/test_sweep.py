@@ -129,3 +129,31 @@ def test_cli_sweep_writes_its_files_and_never_overwrites(tmp_path):
     assert again.exit_code == 2 and "not empty" in again.output
     assert CliRunner().invoke(app, [*args, "--force"]).exit_code == 0
     assert list(csv.DictReader((out / "runs.csv").open())) == rows  # same seed, same results
+
+
+def test_drawn_vehicles_meet_the_nominal_controller_unless_asked_otherwise():
+    """--model nominal (the default): each drawn vehicle is the plant, the controller keeps the
+    scenario's; it equals single runs with `model` pinned. --model drawn: the controller knows
+    each drawn vehicle, as single runs with the vehicle overridden alone."""
+    from auvctl.app.plan import build
+    from auvctl.sim.engine import Simulation
+    from auvctl.vocab import ModelChoice
+
+    loaded = load("case1", SETS)
+    rows = {}
+    for model in ModelChoice:
+        opts = sweep.SweepOptions(runs=3, seed=4, vary=("vehicle.m=20%",), metrics="light", model=model)
+        plan = sweep.plan_sweep(loaded, "hsmc", opts)
+        with executor() as ex:
+            rows[model] = sweep.execute_runs(plan.runs_doc, "hsmc", plan.runs, ex, 3, metrics="light")
+    for run, (nominal_row, drawn_row) in enumerate(zip(rows[ModelChoice.NOMINAL], rows[ModelChoice.DRAWN])):
+        m = nominal_row["vehicle.m"]
+        assert m == drawn_row["vehicle.m"] != 18.5
+        for model, extra, row in ((ModelChoice.NOMINAL, ["model=paper-table2"], nominal_row),
+                                  (ModelChoice.DRAWN, [], drawn_row)):  # fmt: skip
+            single = load("case1", [*SETS, f"vehicle.m={m!r}", *extra])
+            p = build(single.scenario, "hsmc")
+            assert (p.spec.model.m == 18.5) == (model is ModelChoice.NOMINAL) and p.spec.plant.m == m
+            traj = Simulation(p.spec).run()
+            assert row["x_final"] == pytest.approx(abs(traj.error[-1, 0]), rel=1e-12, abs=1e-15), (run, model)
+        assert nominal_row["x_final"] != drawn_row["x_final"]  # model error shows

@@ -427,18 +427,21 @@ def test_robust_score_is_the_aggregate_over_the_drawn_vehicles():
     assert len(masses) == 3 and all(abs(m - 18.5) <= 1.85 for m in masses) and len(set(masses)) == 3
     res = run(setup)
     t = res.study.trials[0]  # the scenario's gains, scored on the three drawn vehicles
-    per_draw = [_objective_of("case1", (*SHORT, f"vehicle.m={m!r}", f"noise.seed={d}")) for d, m in enumerate(masses)]
+    # each draw as a single run: the drawn plant, the controller on Table 2's vehicle (the scenario's `model`)
+    per_draw = [_objective_of("case1", (*SHORT, f"vehicle.m={m!r}", "model=paper-table2", f"noise.seed={d}"))
+                for d, m in enumerate(masses)]  # fmt: skip
     assert t.value == pytest.approx(np.mean(per_draw), rel=1e-12)
 
 
 def test_nominal_model_keeps_the_controller_on_the_nominal_vehicle():
-    setup = prepare(TuneSettings("case1", "hsmc", trials=1, overrides=SHORT, robust=("vehicle.m=10%",), draws=2,
-                                 model="nominal"))  # fmt: skip
+    setup = prepare(TuneSettings("case1", "hsmc", trials=1, overrides=SHORT, robust=("vehicle.m=10%",), draws=2))
     spec = setup.evaluator.specs(setup.space.gains(setup.start_params))[0]
+    # the default: the controller keeps the nominal vehicle, the drawn one is the plant
     assert spec.model.m == 18.5 and spec.plant.m == setup.problem.draws[0].values["vehicle.m"] != 18.5
-    drawn = prepare(TuneSettings("case1", "hsmc", trials=1, overrides=SHORT, robust=("vehicle.m=10%",), draws=2))
+    drawn = prepare(TuneSettings("case1", "hsmc", trials=1, overrides=SHORT, robust=("vehicle.m=10%",), draws=2,
+                                 model="drawn"))  # fmt: skip
     spec = drawn.evaluator.specs(drawn.space.gains(drawn.start_params))[0]
-    assert spec.model.m == spec.plant.m != 18.5  # the default: the controller follows the drawn plant
+    assert spec.model.m == spec.plant.m != 18.5  # --model drawn: the controller follows the drawn plant
 
 
 # -- two objectives; Dask; bad input ---------------------------------------------------------------------

@@ -159,7 +159,7 @@ class Run:
 
 def run(
     scenario: str | Path | Scenario,
-    controller: str = "hsmc",
+    controller: str | None = None,
     overrides: Overrides = None,
     out: str | Path | None = None,
     *,
@@ -177,8 +177,9 @@ def run(
     scenario : str, Path or Scenario
         A scenario name (``auvctl scenarios``), a path to a ``.toml`` file, or a validated
         :class:`~auvctl.scenario.Scenario`.
-    controller : str
-        A registered controller: ``"hsmc"``, ``"backstepping"``, ``"openloop"``.
+    controller : str, optional
+        A registered controller: ``"hsmc"``, ``"backstepping"``, ``"openloop"``; default: the
+        scenario's ``controller`` (``case1``: hsmc), else ``"openloop"``.
     overrides : dict or list of str, optional
         Fields to change, as ``auvctl run --set`` does: ``{"dt": 0.005,
         "controllers.hsmc.k": 2}`` or ``["dt=0.005", "controllers.hsmc.k=2"]``; validated

@@ -7,7 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from auvctl.api.inputs import Overrides, load_scenario, sweep_specs
-from auvctl.vocab import Status
+from auvctl.vocab import ModelChoice, Status
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -17,7 +17,7 @@ if TYPE_CHECKING:
 
 def sweep(
     scenario: str | Path | Scenario,
-    controller: str = "hsmc",
+    controller: str | None = None,
     vary: Mapping[str, Any] | Sequence[str] | None = None,
     runs: int = 100,
     *,
@@ -28,6 +28,7 @@ def sweep(
     noise_seed: str | int = "scenario",
     metrics: str = "full",
     band: float = 0.02,
+    model: ModelChoice | str = ModelChoice.NOMINAL,
     threads: int | None = None,
     workers: int | None = None,
     dask: str | None = None,
@@ -42,8 +43,8 @@ def sweep(
     ----------
     scenario : str, Path or Scenario
         The nominal scenario (a name, a path, or a :class:`~auvctl.scenario.Scenario`).
-    controller : str
-        A registered controller.
+    controller : str, optional
+        A registered controller; default: the scenario's ``controller``.
     vary : dict or list of str, optional
         Drawn fields: ``{"vehicle.m": "10%", "initial.x": 0.5}`` (relative with ``%``, else
         absolute in the field's unit) or ``["vehicle.m=10%", "initial.x=0.5"]``.
@@ -64,6 +65,10 @@ def sweep(
         All tracking metrics per run, or the final/max/RMS errors only.
     band : float
         Settling band, a fraction.
+    model : {"nominal", "drawn"}
+        The vehicle the controller is built on when ``vary`` draws the vehicle's coefficients:
+        the scenario's (``nominal``, default: the drawn vehicle is the plant it meets) or each
+        drawn one (``drawn``).
     threads, workers, dask
         Where the runs execute (``auvctl sweep --threads/--workers/--dask``).
     out : str or Path, optional
@@ -105,7 +110,7 @@ def sweep(
     loaded = load_scenario(scenario, overrides)
     options = SweepOptions(runs=runs, seed=seed, vary=sweep_specs(vary, False), grid=sweep_specs(grid, True),
                            distribution=cast(Distribution, distribution), noise_seed=noise_seed, metrics=metrics,
-                           band=band, threads=threads, workers=workers, dask=dask,
+                           band=band, model=ModelChoice(model), threads=threads, workers=workers, dask=dask,
                            out=None if out is None else Path(out), force=force)  # fmt: skip
     if out is None:
         rows = _sweep_in_memory(loaded, controller, options)
@@ -125,20 +130,13 @@ def sweep(
 def _sweep_in_memory(loaded: Loaded, controller: str, options: Any) -> list[dict[str, Any]]:
     """The rows of a sweep without its directory: planned and executed as :func:`run_sweep` does."""
     from auvctl.app.executor import chunk_size, executor
-    from auvctl.app.plan import build
-    from auvctl.app.sweep import execute_runs
-    from auvctl.app.sweep.plan import GridSpec, SweepError, VarySpec, plan_runs, resolve_vary
+    from auvctl.app.sweep import execute_runs, plan_sweep
 
-    if options.metrics not in ("full", "light"):
-        raise SweepError(f"metrics must be full or light, got {options.metrics!r}", field="metrics")
-    nominal = loaded.scenario.model_dump(mode="json")
-    vary = resolve_vary([VarySpec.parse(v) for v in options.vary], nominal)
-    grid = [GridSpec.parse(g) for g in options.grid]
-    specs = plan_runs(nominal, options.runs, options.seed, vary, grid, options.distribution, options.noise_seed)
-    build(loaded.scenario, controller, loaded.file, loaded.text)  # the nominal scenario must run
+    plan = plan_sweep(loaded, controller, options)
     with executor(options.workers, options.dask) as ex:
-        size = chunk_size(len(specs), ex.workers, options.chunk_size)
-        return execute_runs(nominal, controller, specs, ex, size, options.metrics, options.band, options.threads)
+        size = chunk_size(len(plan.runs), ex.workers, options.chunk_size)
+        return execute_runs(plan.runs_doc, plan.controller, plan.runs, ex, size, options.metrics, options.band,
+                            options.threads)  # fmt: skip
 
 
 __all__ = ["sweep"]

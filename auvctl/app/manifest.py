@@ -16,7 +16,7 @@ from typing import Any
 
 from auvctl.app.files import write_json_atomic
 
-_PACKAGES = ("numpy", "scipy", "pydantic", "typer", "rerun-sdk", "mcap", "numba")
+_PACKAGES = ("numpy", "scipy", "pydantic", "typer", "rerun-sdk", "mcap", "numba", "pandas", "pyarrow", "optuna")
 
 
 class ManifestError(ValueError):

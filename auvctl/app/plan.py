@@ -166,20 +166,39 @@ def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> Ru
     )
 
 
+def vehicle_and_split(scenario: Scenario, file: Path | None = None) -> tuple[Vehicle, Split]:
+    """The plant's vehicle, and the split of the vehicle the controller is built on (the
+    scenario's ``model``, else the same vehicle).
+
+    Raises
+    ------
+    ScenarioError
+        A vehicle whose M or D is unusable (field ``vehicle`` or ``model``), or a split refused.
+    """
+    try:
+        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
+    except ModelError as exc:
+        raise ScenarioError(str(exc), file=file, field="vehicle") from None
+    model = vehicle
+    if scenario.model is not None:
+        try:
+            model = Vehicle.from_params(scenario.model.coefficients())
+        except ModelError as exc:
+            raise ScenarioError(str(exc), file=file, field="model") from None
+    try:
+        split = Split.of(model, scenario.actuated)
+    except ModelError as exc:
+        raise ScenarioError(str(exc), file=file, field="actuated") from None
+    return vehicle, split
+
+
 def build(scenario: Scenario, controller_name: str, file: Path | None = None, text: str | None = None) -> Plan:
     """Model, controller and run specification for a scenario; raises ScenarioError on bad input.
 
     ``file`` and ``text`` (the scenario file and its source) let errors name the line.
     """
     gains = check_gains(scenario, file, text)
-    try:
-        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
-    except ModelError as exc:
-        raise ScenarioError(str(exc), file=file, field="vehicle") from None
-    try:
-        split = Split.of(vehicle, scenario.actuated)
-    except ModelError as exc:
-        raise ScenarioError(str(exc), file=file, field="actuated") from None
+    vehicle, split = vehicle_and_split(scenario, file)
     controller = build_controller(scenario, controller_name, split, file, text)
     spec = run_spec(scenario, vehicle, controller)
     return Plan(scenario, vehicle, split, controller, controller_name, spec, gains)
@@ -195,4 +214,5 @@ __all__ = [
     "controller_params",
     "resolve_controller",
     "run_spec",
+    "vehicle_and_split",
 ]

@@ -242,7 +242,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
     return RunResult(run_dir, manifest.data, traj, out.status, notices)
 
 
-def simulate(loaded: Loaded, controller_name: str, options: RunOptions | None = None) -> RunResult:
+def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOptions | None = None) -> RunResult:
     """One run in memory, without a run directory or log files (the Python API's ``out=None``).
 
     The same checks as :func:`execute` (:func:`prepare`), the same manifest (never written:
@@ -255,8 +255,8 @@ def simulate(loaded: Loaded, controller_name: str, options: RunOptions | None = 
     ----------
     loaded : Loaded
         The validated scenario, with its file and overrides.
-    controller_name : str
-        A registered controller.
+    controller_name : str, optional
+        A registered controller; default: the scenario's ``controller``.
     options : RunOptions, optional
         ``band``, ``engine`` and ``keep`` are used.
 
@@ -273,6 +273,7 @@ def simulate(loaded: Loaded, controller_name: str, options: RunOptions | None = 
     options = options or RunOptions()
     options = RunOptions(band=options.band, engine=options.engine, keep=options.keep, sinks=SinkOptions(False, False))
     t0 = time.perf_counter()
+    controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
     plan, sim = prepare(loaded, controller_name, options)
     manifest = _initial_manifest(loaded, plan, sim, f"{plan.scenario.name}-{controller_name}-{utc_stamp()}")
     out = _Outcome()

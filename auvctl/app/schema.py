@@ -25,16 +25,13 @@ def scenario_schema() -> dict[str, Any]:
         "properties": props,
         "additionalProperties": False,
     }
-    # A vehicle may also be a name from the vehicle library or a path to a vehicle file.
-    vehicle = schema["properties"]["vehicle"]
-    schema["properties"]["vehicle"] = {
-        "anyOf": [
-            vehicle,
-            {
-                "type": "string",
-                "description": "a vehicle name from the library (e.g. paper-table2) or a path to a vehicle file, "
-                "relative to the scenario file",
-            },
-        ]
+    # A vehicle (and the controller's model) may also be a name from the vehicle library or a path.
+    by_name = {
+        "type": "string",
+        "description": "a vehicle name from the library (e.g. paper-table2) or a path to a vehicle file, "
+        "relative to the scenario file",
     }
+    schema["properties"]["vehicle"] = {"anyOf": [schema["properties"]["vehicle"], by_name]}
+    model = schema["properties"]["model"]
+    schema["properties"]["model"] = {**model, "anyOf": [*model["anyOf"], by_name]}
     return schema

@@ -20,7 +20,9 @@ def run(
     controller: Annotated[
         str | None,
         typer.Option(
-            "--controller", "-c", help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`)"
+            "--controller",
+            "-c",
+            help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
         ),
     ] = None,
     out: Annotated[

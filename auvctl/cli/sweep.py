@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from auvctl.cli.common import fail, user_errors
+from auvctl.vocab import Distribution, ModelChoice
 
 
 def register(app: typer.Typer) -> None:
@@ -19,7 +20,9 @@ def sweep(
     controller: Annotated[
         str | None,
         typer.Option(
-            "--controller", "-c", help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`)"
+            "--controller",
+            "-c",
+            help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
         ),
     ] = None,
     runs: Annotated[int, typer.Option("--runs", "-n", min=1, help="draws per grid point")] = 100,
@@ -39,8 +42,17 @@ def sweep(
         typer.Option("--set", "-s", help="override a field of the nominal scenario: dotted.path=value (repeatable)"),
     ] = None,
     distribution: Annotated[
-        str, typer.Option("--distribution", help="uniform: within +-spread; normal: spread is one standard deviation")
-    ] = "uniform",
+        Distribution,
+        typer.Option("--distribution", help="uniform: within +-spread; normal: spread is one standard deviation"),
+    ] = Distribution.UNIFORM,
+    model: Annotated[
+        ModelChoice,
+        typer.Option(
+            "--model",
+            help="the vehicle the controller is built on when --vary draws vehicle.*: nominal (the scenario's; "
+            "the drawn vehicle is the plant) or drawn (the controller knows each drawn vehicle)",
+        ),
+    ] = ModelChoice.NOMINAL,
     noise_seed: Annotated[
         str,
         typer.Option(
@@ -115,7 +127,7 @@ def sweep(
         controller = resolve_controller(loaded.scenario, controller, loaded.file, loaded.text)
         options = SweepOptions(
             runs=runs, seed=seed, vary=tuple(vary or ()), grid=tuple(grid or ()), distribution=distribution,
-            noise_seed=noise_seed_v, metrics=metrics, band=band, chunk_size=chunk_size, threads=threads,
+            model=model, noise_seed=noise_seed_v, metrics=metrics, band=band, chunk_size=chunk_size, threads=threads,
             workers=workers, dask=dask, plot=not no_plot, out=out, force=force,
         )  # fmt: skip
         with Progress(

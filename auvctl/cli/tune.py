@@ -10,6 +10,7 @@ from typing import Annotated, Any
 import typer
 
 from auvctl.cli.common import fail, user_errors
+from auvctl.vocab import ModelChoice
 
 
 def register(app: typer.Typer) -> None:
@@ -42,9 +43,13 @@ def tune(
         str, typer.Option("--distribution", help="uniform within +-spread, or normal with spread = 1 std")
     ] = "uniform",
     model: Annotated[
-        str,
-        typer.Option("--model", help="the controller's model in a draw: drawn (as run and sweep) or nominal"),
-    ] = "drawn",
+        ModelChoice,
+        typer.Option(
+            "--model",
+            help="the vehicle the controller is built on when --robust draws vehicle.*: nominal (the scenario's; "
+            "the drawn vehicle is the plant) or drawn (the controller knows each drawn vehicle)",
+        ),
+    ] = ModelChoice.NOMINAL,
     space: Annotated[
         list[str] | None,
         typer.Option(
@@ -112,7 +117,7 @@ def tune(
         draws=draws,
         aggregate=aggregate,
         distribution=distribution,
-        model=model,
+        model=model.value,
         storage=storage,
         study=study,
         sampler=sampler,
@@ -144,11 +149,9 @@ def tune(
     try:
         with user_errors(), _progress(console, quiet, settings.trials, setup) as advance:
             result = run(setup, should_stop=lambda: stop["asked"], on_batch=advance)
+        files = write_all(run_dir, result, sys.argv, started, plots=not no_plot)  # a first Ctrl-C here waits
     finally:
         signal.signal(signal.SIGINT, previous)
-    try:
-        files = write_all(run_dir, result, sys.argv, started, plots=not no_plot)
-    finally:
         release(run_dir)
     best = best_trial(result)
     if quiet:

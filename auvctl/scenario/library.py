@@ -123,7 +123,7 @@ def find(name_or_path: str | Path) -> Path:
     )
 
 
-def find_vehicle(reference: str, base: Path, owner: Path | str) -> Path:
+def find_vehicle(reference: str, base: Path, owner: Path | str, field: str = "vehicle") -> Path:
     """The vehicle file a scenario's ``vehicle = "..."`` names.
 
     Parameters
@@ -134,6 +134,8 @@ def find_vehicle(reference: str, base: Path, owner: Path | str) -> Path:
         The directory of the scenario file (the working directory for ``--set vehicle=...``).
     owner : Path or str
         The scenario file, for errors.
+    field : str
+        The field that names it (``vehicle``, or ``model``), for errors.
 
     Raises
     ------
@@ -143,12 +145,12 @@ def find_vehicle(reference: str, base: Path, owner: Path | str) -> Path:
     """
     if "\x00" in reference or not reference.strip():
         raise ScenarioError(
-            f"{reference!r} is neither a vehicle name nor a path to a vehicle file", file=owner, field="vehicle"
+            f"{reference!r} is neither a vehicle name nor a path to a vehicle file", file=owner, field=field
         )
     if is_path(reference):
         path = Path(reference)
         path = path if path.is_absolute() else base / path
-        check_regular(path, "vehicle file", owner, "vehicle")
+        check_regular(path, "vehicle file", owner, field)
         return path
     known = vehicles()
     if reference in known:
@@ -160,7 +162,7 @@ def find_vehicle(reference: str, base: Path, owner: Path | str) -> Path:
         f"(looked in {', '.join(str(d) for d in vehicle_dirs())}); a path to a .toml file "
         "(relative to the scenario file) works too",
         file=owner,
-        field="vehicle",
+        field=field,
     )
 
 

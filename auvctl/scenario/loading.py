@@ -23,16 +23,18 @@ from auvctl.scenario.library import available, find, find_vehicle, package_dir, 
 from auvctl.scenario.models import Scenario
 
 
-def _resolve_vehicle(doc: dict[str, Any], base: Path, file: Path | str) -> tuple[Path, str] | None:
-    """Inline the vehicle file ``doc["vehicle"]`` names (a name, or a path relative to ``base``);
-    return its path and text (for errors in its coefficients)."""
-    vehicle = doc.get("vehicle")
+def _resolve_vehicle(
+    doc: dict[str, Any], base: Path, file: Path | str, key: str = "vehicle"
+) -> tuple[Path, str] | None:
+    """Inline the vehicle file ``doc[key]`` names (a name, or a path relative to ``base``);
+    return its path and text (for errors in its coefficients). ``key``: ``vehicle`` or ``model``."""
+    vehicle = doc.get(key)
     if not isinstance(vehicle, str):
         return None
-    vpath = find_vehicle(vehicle, base, file)
-    params, text = read_toml(vpath, "vehicle file", file, "vehicle")
+    vpath = find_vehicle(vehicle, base, file, key)
+    params, text = read_toml(vpath, "vehicle file", file, key)
     params.setdefault("source", str(vpath))
-    doc["vehicle"] = params
+    doc[key] = params
     return vpath, text
 
 
@@ -163,11 +165,13 @@ def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), t
     doc = copy.deepcopy(doc)
     base = file.resolve().parent if file else Path.cwd()
     vehicle = _resolve_vehicle(doc, base, where)
+    _resolve_vehicle(doc, base, where, "model")
     for assignment in overrides:
         apply_override(doc, assignment)
     if overrides:
         check_depth(doc, file, "the scenario after the overrides")
     vehicle = _resolve_vehicle(doc, Path.cwd(), where) or vehicle  # --set vehicle=name-or-path
+    _resolve_vehicle(doc, Path.cwd(), where, "model")  # --set model=name-or-path
     try:
         return Scenario.model_validate(doc)
     except ValidationError as exc:

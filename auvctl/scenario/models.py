@@ -181,6 +181,11 @@ class Scenario(Strict):
         None, description="the controller `auvctl run` uses when none is given (a registry name, e.g. hsmc)"
     )
     vehicle: VehicleParams
+    model: VehicleParams | None = Field(
+        None,
+        description="the vehicle the controller's law is built on, if not `vehicle` (a name, a path or inline): "
+        "a controller whose model differs from the plant it drives",
+    )
     actuated: list[DofName] = Field(..., description="the DOFs that carry a force, in input order")
     duration: FiniteFloat = Field(..., gt=0, description="[s] horizon")
     dt: FiniteFloat = Field(..., gt=0, description="[s] fixed RK4 step; control held over each step")
@@ -243,6 +248,11 @@ class Scenario(Strict):
             )
         checks.signals(self, steps)
         return self
+
+    @property
+    def model_vehicle(self) -> VehicleParams:
+        """The vehicle the controller is built on: ``model``, else ``vehicle``."""
+        return self.model if self.model is not None else self.vehicle
 
     @property
     def steps(self) -> int:

@@ -13,6 +13,7 @@ interrupted sweep (SIGINT/SIGTERM) keeps and writes every chunk it finished, wit
 
 from __future__ import annotations
 
+import copy
 import sys
 import time
 import traceback
@@ -31,7 +32,7 @@ from auvctl.app.sweep import files, stats
 from auvctl.app.sweep.execute import run_chunk
 from auvctl.app.sweep.plan import Distribution, GridSpec, SweepError, SweepRun, VarySpec, plan_runs, resolve_vary
 from auvctl.scenario import Loaded
-from auvctl.vocab import EXIT_CODES, Status
+from auvctl.vocab import EXIT_CODES, ModelChoice, Status
 
 SWEEP_FILES = ("sweep.json", "runs.csv", "runs.parquet", "summary.json", "hist.png")
 
@@ -48,6 +49,7 @@ class SweepOptions:
     noise_seed: str | int = "scenario"
     metrics: str = "full"
     band: float = 0.02
+    model: ModelChoice = ModelChoice.NOMINAL
     chunk_size: int | None = None
     threads: int | None = None
     workers: int | None = None
@@ -118,6 +120,48 @@ def _dask_version(info: dict[str, Any]) -> dict[str, str]:
     return {"dask": version("dask"), "distributed": version("distributed")}
 
 
+@dataclass(frozen=True)
+class SweepPlan:
+    """A sweep planned and checked, nothing run yet (see :func:`plan_sweep`)."""
+
+    controller: str
+    nominal: dict[str, Any]  # the nominal scenario, validated, as a document
+    runs_doc: dict[str, Any]  # what each run's overrides apply to (the model pinned for ModelChoice.NOMINAL)
+    model: ModelChoice
+    vary: list[VarySpec]
+    grid: list[GridSpec]
+    runs: list[SweepRun]
+
+
+def pin_model(doc: dict[str, Any]) -> dict[str, Any]:
+    """The scenario document with the controller's model fixed to its vehicle as it stands, so
+    that drawing ``vehicle.*`` changes the plant only (:attr:`ModelChoice.NOMINAL`)."""
+    if doc.get("model") is not None:
+        return doc
+    return {**doc, "model": copy.deepcopy(doc["vehicle"])}  # a copy: a draw of vehicle.* must not reach it
+
+
+def plan_sweep(loaded: Loaded, controller: str | None, options: SweepOptions) -> SweepPlan:
+    """Every run of a sweep drawn up front and the nominal scenario checked, before anything runs.
+
+    Raises
+    ------
+    ScenarioError
+        A malformed --vary/--grid or --metrics, or a nominal scenario the controller cannot run.
+    """
+    if options.metrics not in ("full", "light"):
+        raise SweepError(f"--metrics must be full or light, got {options.metrics!r}", field="--metrics")
+    controller = resolve_controller(loaded.scenario, controller, loaded.file, loaded.text)
+    nominal = loaded.scenario.model_dump(mode="json")
+    vary = resolve_vary([VarySpec.parse(v) for v in options.vary], nominal)
+    grid = [GridSpec.parse(g) for g in options.grid]
+    runs = plan_runs(nominal, options.runs, options.seed, vary, grid, options.distribution, options.noise_seed)
+    build(loaded.scenario, controller, loaded.file, loaded.text)  # the nominal scenario must run
+    model = ModelChoice(options.model)
+    runs_doc = pin_model(nominal) if model is ModelChoice.NOMINAL else nominal
+    return SweepPlan(controller, nominal, runs_doc, model, vary, grid, runs)
+
+
 def run_sweep(
     loaded: Loaded, controller: str | None, options: SweepOptions, progress: Callable[[int], None] | None = None
 ) -> SweepOutcome:
@@ -129,14 +173,8 @@ def run_sweep(
         Bad input (a malformed --vary/--grid, a nominal scenario the controller cannot run, an
         unreachable scheduler) or an unusable output directory: exit 2, nothing written.
     """
-    if options.metrics not in ("full", "light"):
-        raise SweepError(f"--metrics must be full or light, got {options.metrics!r}", field="--metrics")
-    controller = resolve_controller(loaded.scenario, controller, loaded.file, loaded.text)
-    nominal = loaded.scenario.model_dump(mode="json")
-    vary = resolve_vary([VarySpec.parse(v) for v in options.vary], nominal)
-    grid = [GridSpec.parse(g) for g in options.grid]
-    specs = plan_runs(nominal, options.runs, options.seed, vary, grid, options.distribution, options.noise_seed)
-    build(loaded.scenario, controller, loaded.file, loaded.text)  # the nominal scenario must run
+    plan = plan_sweep(loaded, controller, options)
+    controller, nominal, vary, grid, specs = plan.controller, plan.nominal, plan.vary, plan.grid, plan.runs
     name = loaded.scenario.name
     t0 = time.perf_counter()
     with executor(options.workers, options.dask) as ex:
@@ -161,6 +199,7 @@ def run_sweep(
             "vary": [{"spec": v.text(), "path": v.path, "spread": v.spread, "relative": v.relative,
                       "nominal": v.nominal, "half_width": v.half_width} for v in vary],
             "grid": [{"spec": g.text(), "path": g.path, "values": list(g.values)} for g in grid],
+            "model": plan.model.value,
             "metrics": options.metrics,
             "band": options.band,
             "chunk_size": size,
@@ -171,22 +210,23 @@ def run_sweep(
         })  # fmt: skip
         rows: list[dict[str, Any]] = []
         status, message = Status.ERROR, ""
-        try:
-            manifest.write()
-            with Signals() as signals:
-                try:
-                    execute_runs(nominal, controller, specs, ex, size, options.metrics, options.band,
-                                 options.threads, signals.check, progress, rows)  # fmt: skip
-                    status = Status.OK
-                except Interrupted as exc:
-                    status, message = Status.INTERRUPTED, f"interrupted by {exc.args[0]} after {len(rows)} runs"
-        except BaseException as exc:
-            status, message = Status.ERROR, f"{type(exc).__name__}: {exc}"
-            manifest.data["traceback"] = traceback.format_exc()[-4000:]
-        finally:
-            outcome = _finish(out_dir, manifest, rows, grid, vary, options, name, controller, status, message, t0,
-                              len(specs))  # fmt: skip
-            release(out_dir)
+        # signals are recorded from here to the manifest's last write: one that lands while the
+        # files are being finished cannot leave them (or the manifest) half written
+        with Signals() as signals:
+            try:
+                manifest.write()
+                execute_runs(plan.runs_doc, controller, specs, ex, size, options.metrics, options.band,
+                             options.threads, signals.check, progress, rows)  # fmt: skip
+                status = Status.OK
+            except Interrupted as exc:
+                status, message = Status.INTERRUPTED, f"interrupted by {exc.args[0]} after {len(rows)} runs"
+            except BaseException as exc:
+                status, message = Status.ERROR, f"{type(exc).__name__}: {exc}"
+                manifest.data["traceback"] = traceback.format_exc()[-4000:]
+            finally:
+                outcome = _finish(out_dir, manifest, rows, grid, vary, options, name, controller, status, message,
+                                  t0, len(specs))  # fmt: skip
+                release(out_dir)
     return outcome
 
 
@@ -229,4 +269,13 @@ def _finish(
     return SweepOutcome(out_dir, rows, summary, manifest.data, status, wall, total, [*written, "sweep.json"])
 
 
-__all__ = ["SWEEP_FILES", "SweepOptions", "SweepOutcome", "execute_runs", "run_sweep"]
+__all__ = [
+    "SWEEP_FILES",
+    "SweepOptions",
+    "SweepOutcome",
+    "SweepPlan",
+    "execute_runs",
+    "pin_model",
+    "plan_sweep",
+    "run_sweep",
+]

@@ -32,23 +32,16 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any
 
 import numpy as np
 
 from auvctl.scenario.errors import ScenarioError
+from auvctl.vocab import Distribution
 
 
 class SweepError(ScenarioError):
     """A malformed --vary/--grid option (exit code 2, like any bad input)."""
-
-
-class Distribution(StrEnum):
-    """How a --vary spread is drawn: uniform within +-spread, or normal with spread as one std."""
-
-    UNIFORM = "uniform"
-    NORMAL = "normal"
 
 
 @dataclass(frozen=True)

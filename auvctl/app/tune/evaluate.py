@@ -13,10 +13,11 @@ one seeded generator, uniform within +-spread or normal with the spread as stand
 ``auvctl sweep`` with the same ``--vary``, ``--seed`` and ``--runs K`` simulates the same K
 vehicles. The same draws score every candidate (common random numbers), so candidates differ only by their gains.
 
-Which model the controller is built on (``model``): ``drawn`` (default, as ``auvctl run`` and
-``auvctl sweep`` do) builds the controller from the drawn scenario, so its internal model follows
-the drawn plant; ``nominal`` builds it once from the nominal scenario and simulates it on the drawn
-plant (``RunSpec.model`` nominal, ``RunSpec.plant`` drawn): robustness to model error.
+Which model the controller is built on (``model``, :class:`~auvctl.vocab.ModelChoice`, as in
+``auvctl sweep --model``): ``nominal`` (default) builds it once from the nominal scenario and
+simulates it on the drawn plant (``RunSpec.model`` nominal, ``RunSpec.plant`` drawn): robustness
+to model error; ``drawn`` builds the controller from each drawn scenario, so its internal model
+follows the drawn plant.
 """
 
 from __future__ import annotations
@@ -25,18 +26,11 @@ import hashlib
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import Any
 
 from auvctl.app.tune.objective import Terms, objective_terms
 from auvctl.scenario.errors import ScenarioError
-
-
-class ModelChoice(StrEnum):
-    """Which vehicle the controller's law is built on in a robust study (see the module docstring)."""
-
-    DRAWN = "drawn"
-    NOMINAL = "nominal"
+from auvctl.vocab import ModelChoice
 
 
 @dataclass(frozen=True)
@@ -65,7 +59,7 @@ class Problem:
     draws: tuple[Draw, ...]
     axes: tuple[str, ...]
     actuated: tuple[str, ...]
-    model: ModelChoice = ModelChoice.DRAWN
+    model: ModelChoice = ModelChoice.NOMINAL
 
     def digest(self) -> str:
         """A digest of the problem (what a worker caches its built draws under)."""
@@ -98,24 +92,11 @@ class _Built:
 
 
 def vehicle_split(scenario) -> tuple[Any, Any]:
-    """The vehicle and split of ``scenario``, as :func:`auvctl.app.plan.build` makes them.
+    """The plant's vehicle and the split the controller is built on, as
+    :func:`auvctl.app.plan.build` makes them (:func:`auvctl.app.plan.vehicle_and_split`)."""
+    from auvctl.app.plan import vehicle_and_split
 
-    Raises
-    ------
-    ScenarioError
-        The vehicle's M is unusable, or the split is refused (field ``vehicle`` or ``actuated``).
-    """
-    from auvctl.model import ModelError, Split, Vehicle
-
-    try:
-        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
-    except ModelError as exc:
-        raise ScenarioError(str(exc), field="vehicle") from None
-    try:
-        split = Split.of(vehicle, scenario.actuated)
-    except ModelError as exc:
-        raise ScenarioError(str(exc), field="actuated") from None
-    return vehicle, split
+    return vehicle_and_split(scenario)
 
 
 def _build(doc: dict[str, Any], overrides: Sequence[str] = ()) -> _Built:

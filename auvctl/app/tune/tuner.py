@@ -16,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from auvctl.app.tune.evaluate import Draw, Evaluator, ModelChoice, Outcome, Problem, vehicle_split
+from auvctl.app.tune.evaluate import Draw, Evaluator, Outcome, Problem, vehicle_split
 from auvctl.app.tune.objective import DEFAULT_PENALTY, Aggregate, Objective, ObjectiveError, reachable_axes
 from auvctl.app.tune.space import Space, SpaceError, SpaceSpec, build_space
 from auvctl.app.tune.study import (
@@ -32,6 +32,7 @@ from auvctl.app.tune.study import (
 )
 from auvctl.dofs import POSITIONS
 from auvctl.scenario.errors import ScenarioError
+from auvctl.vocab import ModelChoice
 
 DEFAULT_BATCH = 8  # trials per batch: fixed (not the CPU count) so that a seed gives the same trials anywhere
 DEFAULT_ROBUST_DRAWS = 8  # draws per candidate when --robust is given without --draws
@@ -50,7 +51,7 @@ class TuneSettings:
     draws: int | None = None
     aggregate: str = "mean"
     distribution: str = "uniform"
-    model: str = "drawn"
+    model: str = "nominal"
     storage: str | None = None
     study: str | None = None
     sampler: str | None = None  # None: tpe for one objective, nsga2 for two
