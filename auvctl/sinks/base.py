@@ -15,6 +15,7 @@ at ``(x, y, z)`` rotated by ``psi`` about ``z``: quaternion ``(0, 0, sin(psi/2),
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
@@ -26,8 +27,35 @@ if TYPE_CHECKING:
 # centred on the vehicle's origin. Only a picture: the model's geometry does not depend on it.
 HULL_SIZE: tuple[float, float, float] = (1.6, 0.5, 0.4)
 
-# Path points kept for the 3D path drawings in the MCAP scene (sim-time spacing [s]).
+# Path points kept for the 3D path drawings (sim-time spacing [s]): a point every 0.1 s draws the
+# paths of the paper's cases (speeds below 1 m/s) smoothly at a tenth of the samples' size.
 SCENE_PATH_SPACING = 0.1
+# At most this many points per path in a whole-path drawing (MCAP's /scene/whole_path): past it
+# the spacing doubles, so one message stays below about 1 MB of JSON however long the run.
+WHOLE_PATH_POINTS = 10_000
+# The current's arrow in the 3D views is the distance the water moves in this time [s]
+# (0.2 m/s -> 2 m): long enough to see beside the 1.6 m hull.
+CURRENT_ARROW_SECONDS = 10.0
+
+# The force channels of the actuator chain, by the name the files give them (docs/logs.md):
+# the controller's command, the actuator output, the disturbance, the applied force.
+CONTROL_KINDS: dict[str, str] = {
+    "commanded": "tau_cmd",
+    "actuator": "tau_act",
+    "disturbance": "tau_dist",
+    "applied": "tau",
+}
+# The arrays every sink writes (names, labels and units in auvctl.sim.trajectory.CHANNELS).
+LOGGED = ("eta", "nu", "ref", "error", *CONTROL_KINDS.values(), "current")
+
+
+
+class McapProfile(StrEnum):
+    """How the MCAP file encodes its messages (docs/logs.md)."""
+
+    JSON = "json"  # JSON with jsonschema schemas: Foxglove's panels read it as it is
+    ROS2 = "ros2"  # CDR with ros2msg schemas: `ros2 bag info/play` and ROS 2 tools read it
+
 
 WORLD_FRAME = "world"
 BODY_FRAME = "base_link"
@@ -50,7 +78,13 @@ class RunMeta:
 
 @runtime_checkable
 class Sink(Protocol):
-    """A log file writer fed while the simulation runs."""
+    """A log file writer fed while the simulation runs.
+
+    ``warnings`` holds what went wrong without stopping the file (a live viewer that could not be
+    reached, ...), each said once, for the run's manifest.
+    """
+
+    warnings: list[str]
 
     def open(self, meta: RunMeta) -> None: ...
 
@@ -60,7 +94,13 @@ class Sink(Protocol):
 
 
 def decimation(start: int, n: int, log_every: int) -> slice:
-    """The samples of a block (``start .. start + n - 1``) kept by ``log_every``, as a slice."""
+    """The samples of a block (``start .. start + n - 1``) kept by ``log_every``, as a slice.
+
+    Raises
+    ------
+    ValueError
+        ``log_every`` below 1.
+    """
     if log_every < 1:
         raise ValueError(f"log_every must be >= 1, got {log_every}")
     first = (-start) % log_every
@@ -79,7 +119,7 @@ def time_ns(t: np.ndarray) -> np.ndarray:
 
 
 def yaw_quaternion(psi: np.ndarray) -> np.ndarray:
-    """Quaternions ``(x, y, z, w)`` of a rotation by ``psi`` about ``+z``; shape (n, 4)."""
+    """Quaternions ``(x, y, z, w)`` of a rotation by ``psi`` [rad] about ``+z``; shape (n, 4)."""
     psi = np.asarray(psi, dtype=np.float64)
     q = np.zeros((psi.shape[0], 4))
     q[:, 2] = np.sin(0.5 * psi)
@@ -98,12 +138,15 @@ def info_columns(meta_labels: dict[str, tuple[str, ...]], info: dict[str, np.nda
 
 
 def check_block(block: Block) -> None:
-    """Raise ValueError unless every array of ``block`` has ``len(block.t)`` rows (before any write)."""
+    """Raise ValueError unless every logged array of ``block`` has ``len(block.t)`` rows of its
+    channel's width (checked before anything of the block is written)."""
     n = len(block.t)
-    for name in ("eta", "nu", "ref", "error", "tau_cmd", "tau_dist", "tau"):
-        shape = np.shape(getattr(block, name))
-        if shape != (n, 4):
-            raise ValueError(f"block {name} has shape {shape}, expected ({n}, 4)")
+    from auvctl.sim.trajectory import CHANNELS
+
+    for name in LOGGED:
+        shape, k = np.shape(getattr(block, name)), len(CHANNELS[name].labels)
+        if shape != (n, k):
+            raise ValueError(f"block {name} has shape {shape}, expected ({n}, {k})")
     for name, arr in block.info.items():
         if np.shape(arr)[:1] != (n,):
             raise ValueError(f"block info[{name!r}] has shape {np.shape(arr)}, expected ({n}, k)")

@@ -1,0 +1,140 @@
+"""The default MCAP profile: JSON messages with jsonschema schemas, as Foxglove reads them.
+
+==================  =======================  ===============================================
+topic               schema                   per logged sample unless noted
+==================  =======================  ===============================================
+/auv/state          auvctl.State             t, step, x, y, z, psi, u, v, w, r
+/auv/reference      auvctl.Reference         x, y, z, psi (eta_d)
+/auv/error          auvctl.Error             x, y, z, psi (eta - eta_d)
+/auv/control        auvctl.Control           commanded, actuator, disturbance, applied; each
+                                             {surge, sway, heave, yaw}
+/auv/current        auvctl.Current           x, y: the current's velocity, world frame
+/auv/info           auvctl.Info              {name: {label: value}} (when the controller has
+                                             diagnostics)
+/tf                 foxglove.FrameTransform  world -> base_link
+/auv/pose           foxglove.PoseInFrame     the vehicle's pose in world
+/scene              foxglove.SceneUpdate     hull; per chunk the new path strips
+/scene/whole_path   foxglove.SceneUpdate     once, at close: the whole paths
+/scene/current      foxglove.SceneUpdate     the current's arrow (from the first block with a
+                                             current on)
+==================  =======================  ===============================================
+
+Field names and units come from :data:`auvctl.sim.trajectory.CHANNELS`; the 3D scene is
+explained in :mod:`auvctl.sinks.mcap.foxglove`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auvctl.sim.trajectory import CHANNELS
+from auvctl.sinks.base import CONTROL_KINDS
+from auvctl.sinks.mcap import foxglove as fx
+from auvctl.sinks.mcap.jsonenc import SLOT, JsonEncoder, Template, key
+from auvctl.sinks.mcap.schemas import schema_bytes
+from auvctl.sinks.mcap.writer import Records, McapFileWriter
+
+INT_COLUMNS = frozenset({"step", "sec", "nsec"})
+
+
+def _fields(array: str) -> tuple[str, tuple[str, ...]]:
+    """``"x":#,"y":#,...`` for an array's labels, and its columns ``array.label``."""
+    labels = CHANNELS[array].labels
+    return ",".join(f"{key(lab)}:{SLOT}" for lab in labels), tuple(f"{array}.{lab}" for lab in labels)
+
+
+def _flat(array: str) -> Template:
+    text, cols = _fields(array)
+    return Template("{" + text + "}", cols)
+
+
+def _state() -> Template:
+    eta, ceta = _fields("eta")
+    nu, cnu = _fields("nu")
+    return Template('{"t":' + SLOT + ',"step":' + SLOT + "," + eta + "," + nu + "}", ("t", "step", *ceta, *cnu))
+
+
+def _control() -> Template:
+    parts, cols = [], []
+    for kind, array in CONTROL_KINDS.items():
+        text, c = _fields(array)
+        parts.append(f"{key(kind)}:{{{text}}}")
+        cols.extend(c)
+    return Template("{" + ",".join(parts) + "}", tuple(cols))
+
+
+def info_template(info_keys: list[tuple[str, tuple[str, ...]]]) -> Template:
+    """``{name: {label: value}}`` for the controller's diagnostics; columns ``info.name.label``."""
+    parts, cols = [], []
+    for name, labels in info_keys:
+        parts.append(key(name) + ":{" + ",".join(f"{key(lab)}:{SLOT}" for lab in labels) + "}")
+        cols.extend(f"info.{name}.{lab}" for lab in labels)
+    return Template("{" + ",".join(parts) + "}", tuple(cols))
+
+
+# topic -> (schema, template) of the per-sample topics, in their order within a sample
+SAMPLE_TOPICS: dict[str, tuple[str, Template | None]] = {
+    "/auv/state": ("auvctl.State", _state()),
+    "/auv/reference": ("auvctl.Reference", _flat("ref")),
+    "/auv/error": ("auvctl.Error", _flat("error")),
+    "/auv/control": ("auvctl.Control", _control()),
+    "/auv/current": ("auvctl.Current", _flat("current")),
+    "/auv/info": ("auvctl.Info", None),  # built from the run's labels
+    "/tf": ("foxglove.FrameTransform", fx.TF),
+    "/auv/pose": ("foxglove.PoseInFrame", fx.POSE),
+}
+SCENE_TOPICS = {
+    "/scene": "foxglove.SceneUpdate",
+    "/scene/whole_path": "foxglove.SceneUpdate",
+    "/scene/current": "foxglove.SceneUpdate",
+}
+
+
+class JsonProfile:
+    """Schemas, channels and message encoding of the JSON profile (see the module docstring)."""
+
+    header_profile = ""
+    message_encoding = "json"
+
+    def __init__(self) -> None:
+        self.ch: dict[str, int] = {}
+        self._plain: JsonEncoder | None = None
+        self._with_arrow: JsonEncoder | None = None
+
+    def register(self, w: McapFileWriter, info_keys: list[tuple[str, tuple[str, ...]]]) -> None:
+        """Write the schema and channel records (before any message)."""
+        schema_ids: dict[str, int] = {}
+        labels = dict(info_keys)
+        topics = {t: s for t, (s, _) in SAMPLE_TOPICS.items() if t != "/auv/info" or info_keys} | SCENE_TOPICS
+        for topic, schema in topics.items():
+            if schema not in schema_ids:
+                schema_ids[schema] = w.add_schema(schema, schema_bytes(schema, labels), "jsonschema")
+            self.ch[topic] = w.add_channel(topic, schema_ids[schema], self.message_encoding)
+        sample: list[tuple[int, Template]] = []
+        for topic, (_, tpl) in SAMPLE_TOPICS.items():
+            if topic == "/auv/info":
+                if not info_keys:
+                    continue
+                tpl = info_template(info_keys)
+            assert tpl is not None
+            sample.append((self.ch[topic], tpl))
+        self._plain = JsonEncoder(sample, INT_COLUMNS)
+        self._with_arrow = JsonEncoder([*sample, (self.ch["/scene/current"], fx.CURRENT_ARROW)], INT_COLUMNS)
+
+    def samples(self, cols: dict[str, np.ndarray], log_time: np.ndarray, seq: np.ndarray, arrow: bool) -> Records:
+        """The per-sample messages of a chunk (with the current's arrow when ``arrow``)."""
+        enc = self._with_arrow if arrow else self._plain
+        assert enc is not None
+        return enc.encode(cols, log_time, seq)
+
+    def start(self, ns: int, seq: int) -> Records:
+        """The first sample's scene: the hull."""
+        return Records.single(self.ch["/scene"], ns, seq, fx.hull_update(ns))
+
+    def segment(self, k: int, travelled: np.ndarray, reference: np.ndarray, ns: int, seq: int) -> Records:
+        """Chunk ``k``'s scene: the hull and the new path strips."""
+        return Records.single(self.ch["/scene"], ns, seq, fx.segment_update(ns, k, travelled, reference))
+
+    def whole(self, travelled: np.ndarray, reference: np.ndarray, ns: int, seq: int) -> Records:
+        """The whole paths, stamped ``ns`` (the first sample's time)."""
+        return Records.single(self.ch["/scene/whole_path"], ns, seq, fx.whole_update(ns, travelled, reference))

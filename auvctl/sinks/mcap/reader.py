@@ -1,0 +1,239 @@
+"""Read our MCAP files back into arrays, in either profile, also when the file was cut short.
+
+The file is read record by record from its start: a record counts only when all its bytes are
+there, and a chunk only when its CRC matches (so a file whose writer was killed gives every
+sample of its complete chunks, and a corrupt chunk is an error, not a short read). Records are
+parsed by the ``mcap`` package's record classes; JSON messages by orjson, CDR messages by
+``mcap-ros2-support``'s decoder.
+"""
+
+from __future__ import annotations
+
+import io
+import struct
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import orjson
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
+from mcap.stream_reader import breakup_chunk
+
+from auvctl.sim.trajectory import CHANNELS
+from auvctl.sinks.base import CONTROL_KINDS
+from auvctl.sinks.mcap.writer import MAGIC
+
+_OPCODE_NAMES = {int(op): op.name.lower() for op in Opcode}
+
+
+def _scan(f, size: int, validate_crcs: bool):
+    """(records, truncation text or None): every complete record, chunks broken up into theirs."""
+    if f.read(len(MAGIC)) != MAGIC:
+        raise ValueError("not an MCAP file (bad magic)")
+    pos = len(MAGIC)
+    records: list[Any] = []
+    while True:
+        if pos == size:
+            return records, f"the file ends at byte {pos} after a complete record, before its footer"
+        head = f.read(9)
+        if len(head) < 9:
+            return records, f"the file ends at byte {size} inside a record header"
+        op, length = struct.unpack("<BQ", head)
+        if pos + 9 + length > size:
+            name = _OPCODE_NAMES.get(op, f"0x{op:02x}")
+            return records, f"the file ends at byte {size} inside a {name} record that starts at byte {pos}"
+        body = f.read(length)
+        pos += 9 + length
+        stream = ReadDataStream(io.BytesIO(body))
+        if op == Opcode.CHUNK:
+            records.extend(breakup_chunk(Chunk.read(stream), validate_crc=validate_crcs))
+        elif op in _PARSERS:
+            records.append(_PARSERS[op](stream, length))
+        if op == Opcode.FOOTER:
+            return records, None
+
+
+_PARSERS = {
+    Opcode.HEADER: lambda s, n: Header.read(s),
+    Opcode.SCHEMA: lambda s, n: Schema.read(s),
+    Opcode.CHANNEL: lambda s, n: Channel.read(s),
+    Opcode.MESSAGE: lambda s, n: Message.read(s, n),
+    Opcode.METADATA: lambda s, n: Metadata.read(s),
+    Opcode.ATTACHMENT: lambda s, n: Attachment.read(s),
+    Opcode.FOOTER: lambda s, n: Footer.read(s),
+}
+
+
+def _num(v: Any) -> float:
+    return np.nan if v is None else float(v)
+
+
+def _get(msg: Any, name: str) -> Any:
+    return msg[name] if isinstance(msg, dict) else getattr(msg, name)
+
+
+def read_mcap(path: str | Path, *, validate_crcs: bool = True) -> dict[str, Any]:
+    """Arrays by topic and field of one of our MCAP files (either profile), with its metadata.
+
+    Parameters
+    ----------
+    path : path
+        The file.
+    validate_crcs : bool
+        Check every chunk's CRC (a mismatch raises).
+
+    Returns
+    -------
+    dict
+        ``t`` (n,), ``step`` (n,), ``log_time`` (n,) ns, ``eta``/``nu``/``ref``/``error`` (n, 4),
+        ``tau_cmd``/``tau_act``/``tau_dist``/``tau`` (n, 4), ``current`` (n, 2), ``info``
+        {name: (n, k)} with ``info_labels``, ``metadata`` {record: {key: value}},
+        ``attachments`` {name: bytes}, ``scenario`` (the parsed ``scenario.json`` or None),
+        ``status`` (the ``status`` record, or {}), ``message_counts`` {topic: count},
+        ``header`` (profile, library), ``truncated`` and ``warnings``. JSON ``null`` (a
+        non-finite value) reads back as NaN. Files written before the actuator chain and the
+        current were logged have no ``actuator`` forces nor ``/auv/current``: they read back
+        as ``tau_act = tau_cmd`` (no actuator limits then) and ``current = 0``, and
+        ``warnings`` says so. A file cut short (its writer killed) gives the samples of its
+        complete chunks, ``truncated = True`` and a warning naming where it ends; a per-sample
+        topic that was cut within a chunk is trimmed to the samples every topic has.
+
+    Raises
+    ------
+    ValueError
+        Not an MCAP file.
+    mcap.exceptions.McapError
+        A chunk whose CRC does not match (with ``validate_crcs``).
+    """
+    size = Path(path).stat().st_size
+    with open(path, "rb") as f:
+        records, cut = _scan(f, size, validate_crcs)
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    decoders: dict[int, Any] = {}
+    ros2 = None
+    rows: dict[str, list[tuple[int, int, Any]]] = defaultdict(list)
+    metadata: dict[str, dict[str, str]] = {}
+    attachments: dict[str, bytes] = {}
+    header = {"profile": "", "library": ""}
+    for r in records:
+        if isinstance(r, Message):
+            ch = channels[r.channel_id]
+            dec = decoders.get(r.channel_id)
+            if dec is None:
+                if ch.message_encoding == "json":
+                    dec = orjson.loads
+                else:
+                    if ros2 is None:
+                        from mcap_ros2.decoder import DecoderFactory
+
+                        ros2 = DecoderFactory()
+                    dec = ros2.decoder_for(ch.message_encoding, schemas.get(ch.schema_id))
+                    if dec is None:
+                        raise ValueError(f"{path}: no decoder for {ch.message_encoding!r} on {ch.topic}")
+                decoders[r.channel_id] = dec
+            rows[ch.topic].append((r.log_time, r.sequence, r.data if ch.topic.startswith("/scene") else dec(r.data)))
+        elif isinstance(r, Schema):
+            schemas[r.id] = r
+        elif isinstance(r, Channel):
+            channels[r.id] = r
+        elif isinstance(r, Metadata):
+            metadata[r.name] = dict(r.metadata)
+        elif isinstance(r, Attachment):
+            attachments[r.name] = bytes(r.data)
+        elif isinstance(r, Header):
+            header = {"profile": r.profile, "library": r.library}
+    out = _arrays(rows)
+    out["metadata"] = metadata
+    out["attachments"] = attachments
+    scen = attachments.get("scenario.json")
+    out["scenario"] = orjson.loads(scen) if scen is not None else None
+    out["status"] = metadata.get("status", {})
+    out["message_counts"] = {topic: len(v) for topic, v in rows.items()}
+    out["header"] = header
+    out["truncated"] = cut is not None
+    warnings = list(out.pop("_warnings"))
+    if cut is not None:
+        warnings.insert(
+            0,
+            f"{path}: {cut}: read the {len(out['t'])} samples of its complete chunks; the summary, the "
+            "status record and the whole-path scene are missing (was the run killed?)",
+        )
+    out["warnings"] = warnings
+    return out
+
+
+def _arrays(rows: dict[str, list[tuple[int, int, Any]]]) -> dict[str, Any]:
+    state = rows.get("/auv/state", [])
+    per_sample = [t for t in ("/auv/state", "/auv/reference", "/auv/error", "/auv/control") if t in rows]
+    n = min((len(rows[t]) for t in per_sample), default=0)
+    for extra in ("/auv/current", "/auv/info"):
+        if extra in rows:
+            n = min(n, len(rows[extra]))
+    state = state[:n]
+    out: dict[str, Any] = {
+        "t": np.array([_num(_get(d, "t")) for _, _, d in state], dtype=np.float64),
+        "step": np.array([int(_get(d, "step")) for _, _, d in state], dtype=np.int64),
+        "log_time": np.array([lt for lt, _, _ in state], dtype=np.int64),
+    }
+
+    def table(topic: str, array: str, group: str | None = None) -> np.ndarray:
+        labels = CHANNELS[array].labels
+        msgs = rows.get(topic, [])[:n]
+        if group is None:
+            vals = [[_num(_get(d, lab)) for lab in labels] for _, _, d in msgs]
+        else:
+            vals = [[_num(_get(_get(d, group), lab)) for lab in labels] for _, _, d in msgs]
+        return np.array(vals, dtype=np.float64).reshape(-1, len(labels))
+
+    warnings: list[str] = []
+    out["eta"], out["nu"] = table("/auv/state", "eta"), table("/auv/state", "nu")
+    out["ref"], out["error"] = table("/auv/reference", "ref"), table("/auv/error", "error")
+    control = rows.get("/auv/control", [])
+    has_actuator = bool(control) and _has(control[0][2], "actuator")
+    for kind, array in CONTROL_KINDS.items():
+        if kind == "actuator" and not has_actuator:
+            continue
+        out[array] = table("/auv/control", array, kind)
+    if not has_actuator:
+        out["tau_act"] = out["tau_cmd"].copy()
+        if control:
+            warnings.append("no actuator output in the file (written before it was logged): tau_act = tau_cmd")
+    if "/auv/current" in rows:
+        out["current"] = table("/auv/current", "current")
+    else:
+        out["current"] = np.zeros((n, len(CHANNELS["current"].labels)))
+        if n:
+            warnings.append("no /auv/current in the file (written before it was logged): current = 0")
+    out["info"], out["info_labels"] = _info(rows.get("/auv/info", [])[:n])
+    out["_warnings"] = warnings
+    return out
+
+
+def _has(msg: Any, name: str) -> bool:
+    return name in msg if isinstance(msg, dict) else hasattr(msg, name)
+
+
+def _info(msgs: list[tuple[int, int, Any]]) -> tuple[dict[str, np.ndarray], dict[str, tuple[str, ...]]]:
+    if not msgs:
+        return {}, {}
+    first = msgs[0][2]
+    if isinstance(first, dict):  # JSON: {name: {label: value}}
+        labels = {name: tuple(d) for name, d in first.items()}
+        info = {
+            name: np.array([[_num(d.get(name, {}).get(lab)) for lab in labs] for _, _, d in msgs], dtype=np.float64)
+            for name, labs in labels.items()
+        }
+        return info, labels
+    # CDR: labels "name.label" beside their values
+    full = list(first.labels)
+    groups: dict[str, list[int]] = defaultdict(list)
+    for j, lab in enumerate(full):
+        groups[lab.split(".", 1)[0]].append(j)
+    values = np.array([list(d.values) for _, _, d in msgs], dtype=np.float64)
+    info = {name: values[:, idx] for name, idx in groups.items()}
+    labels = {name: tuple(full[j].split(".", 1)[1] for j in idx) for name, idx in groups.items()}
+    return info, labels

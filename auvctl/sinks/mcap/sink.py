@@ -1,0 +1,214 @@
+"""The MCAP sink: a run streamed into an ``.mcap`` file, chunk by chunk, in either profile.
+
+For every message ``log_time = publish_time = round(t * 1e9)`` ns of sim time and ``sequence``
+is the sample index ``k`` (mod 2**32). Topics: :mod:`auvctl.sinks.mcap.json_profile` (the
+default, for Foxglove) or :mod:`auvctl.sinks.mcap.ros2` (CDR, for ROS 2 tools).
+
+Also in the file: a metadata record ``run`` (run_id, scenario_name, controller, dt, actuated,
+software versions, info labels, log_every, profile), the resolved scenario as the attachment
+``scenario.json``, and at close a metadata record ``status`` (status, message, steps logged).
+Nothing comes from the wall clock: the same run gives the same bytes.
+
+Each ``write`` ends with whole chunks handed to the operating system, so a process killed
+between blocks leaves every sample written so far in complete, CRC-checked chunks
+(:func:`auvctl.sinks.mcap.reader.read_mcap` reads such a file).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import IO, TYPE_CHECKING
+
+from auvctl.sinks.base import McapProfile, RunMeta, check_block, decimation, info_columns, time_ns
+from auvctl.sinks.columns import InfoKeys, sample_columns
+from auvctl.sinks.mcap.jsonenc import compact
+from auvctl.sinks.mcap.writer import Records, McapFileWriter
+from auvctl.sinks.paths import PathTrace
+
+if TYPE_CHECKING:
+    from auvctl.sim.trajectory import Block
+
+CHUNK_SAMPLES = 2000  # logged samples per chunk: ~2 MB of JSON before zstd; a path strip each
+
+
+def make_profile(profile: McapProfile | str):
+    """The encoder of an MCAP profile (imports only what the profile needs)."""
+    profile = McapProfile(profile)
+    if profile is McapProfile.ROS2:
+        from auvctl.sinks.mcap.ros2 import Ros2Profile
+
+        return Ros2Profile()
+    from auvctl.sinks.mcap.json_profile import JsonProfile
+
+    return JsonProfile()
+
+
+class McapSink:
+    """Streams a run into an MCAP file (see the module docstring).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (its directory is made).
+    log_every : int
+        Keep sample 0 and every ``log_every``-th sample.
+    profile : McapProfile
+        ``json`` (default, Foxglove) or ``ros2`` (CDR).
+    compression : str
+        Chunk compression: ``zstd``, ``lz4`` or ``""``.
+    chunk_samples : int
+        Logged samples per chunk at most.
+
+    Raises
+    ------
+    ValueError
+        ``log_every`` below 1, or an unknown profile.
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        log_every: int = 1,
+        *,
+        profile: McapProfile | str = McapProfile.JSON,
+        compression: str = "zstd",
+        chunk_samples: int = CHUNK_SAMPLES,
+    ):
+        if log_every < 1:
+            raise ValueError(f"log_every must be >= 1, got {log_every}")
+        self.path = Path(path)
+        self.log_every = int(log_every)
+        self.profile = McapProfile(profile)
+        self.compression = compression
+        self.chunk_samples = max(1, int(chunk_samples))
+        self.meta: RunMeta | None = None
+        self.steps_logged = 0
+        self.warnings: list[str] = []
+        self._f: IO[bytes] | None = None
+        self._w: McapFileWriter | None = None
+        self._enc = None
+        self._closed = False
+        self._info_keys: InfoKeys = []
+        self._info_fixed = False
+        self._paths: PathTrace | None = None
+        self._segments = 0
+        self._first: tuple[int, int] | None = None  # (log time, step) of the first logged sample
+        self._last_ns: int | None = None
+        self._arrow = False
+
+    def open(self, meta: RunMeta) -> None:
+        """Create the file: header, schemas, channels, the ``run`` metadata, ``scenario.json``.
+
+        The channels are made here, so the controller's diagnostics are those named by
+        ``meta.info_labels``; with none named, the first block's ``info`` arrays (labels
+        ``"0", "1", ...``) are used and nothing is written before it.
+        """
+        if self._f is not None:
+            raise RuntimeError("McapSink.open called twice")
+        self.meta = meta
+        self._paths = PathTrace(meta.dt)
+        self._enc = make_profile(self.profile)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._f = open(self.path, "wb")  # noqa: SIM115 - open across write() calls, closed by close()
+        if meta.info_labels:
+            self._start({str(k): tuple(str(x) for x in v) for k, v in meta.info_labels.items()})
+
+    def _start(self, labels: dict[str, tuple[str, ...]]) -> None:
+        import mcap
+
+        assert self._f is not None and self.meta is not None
+        meta = self.meta
+        self._info_keys = list(labels.items())
+        self._info_fixed = True
+        w = McapFileWriter(self._f, profile=self._enc.header_profile, compression=self.compression)
+        w.start(library=f"auvctl; mcap-python {getattr(mcap, '__version__', '?')}")
+        self._enc.register(w, self._info_keys)
+        w.add_metadata(
+            "run",
+            {
+                "run_id": str(meta.run_id),
+                "scenario_name": str(meta.scenario_name),
+                "controller": str(meta.controller),
+                "dt": repr(float(meta.dt)),
+                "actuated": compact(list(meta.actuated)).decode(),
+                "software": compact(dict(meta.software)).decode(),
+                "info_labels": compact({k: list(v) for k, v in self._info_keys}).decode(),
+                "log_every": str(self.log_every),
+                "profile": self.profile.value,
+                "axes": "world x, y, z right-handed, z up (z = -10 is 10 m deep); psi about +z",
+                **{f"version.{k}": str(v) for k, v in meta.software.items()},
+            },
+        )
+        scenario = json.dumps(meta.scenario, indent=2, sort_keys=True, allow_nan=True, default=str).encode()
+        w.add_attachment("scenario.json", "application/json", scenario)
+        w.flush()
+        self._w = w
+
+    def write(self, block: Block) -> None:
+        """Write the logged samples of ``block`` as whole chunks (each with its path strip)."""
+        if self._f is None or self.meta is None:
+            raise RuntimeError("McapSink.write before open")
+        if self._closed:
+            raise RuntimeError("McapSink.write after close")
+        check_block(block)
+        n = len(block)
+        if n == 0:
+            return
+        if self._w is None:
+            self._start(info_columns({}, block.info) if block.info else {})
+        assert self._w is not None and self._paths is not None
+        self._paths.add(block)
+        if not self._arrow and bool((block.current != 0).any()):
+            self._arrow = True  # from this block on, the current's arrow (docs/logs.md)
+        span = self.log_every * self.chunk_samples
+        for r0 in range(decimation(block.start, n, self.log_every).start, n, span):
+            self._write_chunk(block, slice(r0, min(n, r0 + span), self.log_every))
+        self._w.flush()
+
+    def _write_chunk(self, block: Block, rows: slice) -> None:
+        assert self._w is not None and self._paths is not None
+        cols = sample_columns(block, rows, self._info_keys)
+        ns, step = time_ns(cols["t"]), cols["step"]
+        parts = []
+        if self._first is None:
+            self._first = (int(ns[0]), int(step[0]))
+            parts.append(self._enc.start(*self._first))
+        parts.append(self._enc.samples(cols, ns, step, self._arrow))
+        seg = self._paths.segment(int(step[-1]))
+        if seg is not None:
+            parts.append(self._enc.segment(self._segments, seg[0], seg[1], int(ns[-1]), int(step[-1])))
+            self._segments += 1
+        self._w.write_chunk(Records.join(parts))
+        self.steps_logged += int(step.size)
+        self._last_ns = int(ns[-1])
+
+    def close(self, status: str, message: str = "") -> None:
+        """Finish the file: the whole paths, the ``status`` record, summary, footer. Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        f = self._f
+        if f is None:
+            return
+        try:
+            if self._w is None:
+                self._start({})
+            w = self._w
+            assert w is not None
+            if not w.finished:
+                if self._first is not None and self._paths is not None:
+                    travelled, reference = self._paths.whole()
+                    w.write_chunk(self._enc.whole(travelled, reference, *self._first))
+                w.add_metadata(
+                    "status",
+                    {
+                        "status": str(status),
+                        "message": str(message),
+                        "steps_logged": str(self.steps_logged),
+                        "last_log_time_ns": "" if self._last_ns is None else str(self._last_ns),
+                    },
+                )
+                w.finish()
+        finally:
+            f.close()

@@ -1,0 +1,327 @@
+"""The MCAP container: a file writer that takes whole chunks of message records built with numpy.
+
+A chunk's messages arrive as :class:`Records`: the message records' bytes, already built by
+whole chunks (JSON by :mod:`auvctl.sinks.mcap.assemble`, fixed-size CDR by
+:func:`fixed_records`, the few scene messages one at a time), with each record's channel, log
+time and offset. The writer compresses them (zstd) and writes the chunk and one message index
+per channel, built with numpy. No Python work is done per message.
+
+The file layout is the one the ``mcap`` package writes (MCAP specification, "Records"): magic,
+header, schemas, channels, metadata, attachments, chunks each followed by its message indexes,
+data end, then at :meth:`McapFileWriter.finish` the summary (schemas, channels, statistics,
+chunk, attachment and metadata indexes), the summary offsets, the footer (with the summary CRC)
+and the closing magic. Every chunk carries the CRC of its uncompressed records. The ``mcap``
+package's record classes encode everything but the messages.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import IO, Any
+
+import numpy as np
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (
+    Attachment,
+    AttachmentIndex,
+    Channel,
+    Chunk,
+    ChunkIndex,
+    DataEnd,
+    Footer,
+    Header,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+    SummaryOffset,
+)
+
+MAGIC = b"\x89MCAP0\r\n"
+
+# Message record header: opcode, record length, channel id, sequence, log time, publish time.
+MSG_HDR = np.dtype([("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("log", "<u8"), ("pub", "<u8")])
+assert MSG_HDR.itemsize == 31
+_HDR_FIXED = MSG_HDR.itemsize - 9  # bytes of a message record after its opcode and length
+
+
+@dataclass
+class Records:
+    """Message records for one chunk, in file order: their bytes and, per record, its channel,
+    log time and offset in ``data``."""
+
+    data: bytes
+    channel: np.ndarray
+    log_time: np.ndarray
+    offset: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Number of messages."""
+        return int(self.channel.shape[0])
+
+    @staticmethod
+    def single(channel: int, log_time: int, sequence: int, payload: bytes) -> Records:
+        """One message record."""
+        head = struct.pack("<BQHIQQ", Opcode.MESSAGE, len(payload) + _HDR_FIXED, channel, sequence % (1 << 32),
+                           log_time, log_time)  # fmt: skip
+        one = np.ones(1, dtype=np.int64)
+        return Records(head + payload, one * channel, one * log_time, one * 0)
+
+    @staticmethod
+    def join(parts: list[Records]) -> Records:
+        """The records of ``parts`` one after the other."""
+        parts = [r for r in parts if r.size]
+        if not parts:
+            empty = np.zeros(0, dtype=np.int64)
+            return Records(b"", empty, empty, empty)
+        if len(parts) == 1:
+            return parts[0]
+        starts = np.cumsum([0] + [len(r.data) for r in parts[:-1]])
+        return Records(
+            b"".join(r.data for r in parts),
+            np.concatenate([r.channel for r in parts]),
+            np.concatenate([r.log_time for r in parts]),
+            np.concatenate([r.offset + s for r, s in zip(parts, starts.tolist())]),
+        )
+
+
+def fixed_records(channels: list[int], payloads: list[np.ndarray], log_time: np.ndarray, sequence: np.ndarray) -> Records:
+    """Records of messages of fixed sizes, one per channel and sample, interleaved sample by sample.
+
+    ``payloads[c]`` is an (m, size_c) uint8 array: channel ``channels[c]``'s payload per sample.
+    One structured array holds a sample's records one after the other, so the chunk is built
+    with one copy per field and no per-message work.
+    """
+    m = int(log_time.shape[0])
+    fields, offsets, pos = [], [], 0
+    for c, pl in enumerate(payloads):
+        fields.append((f"h{c}", MSG_HDR))
+        fields.append((f"p{c}", np.uint8, (pl.shape[1],)))
+        offsets.append(pos)
+        pos += MSG_HDR.itemsize + pl.shape[1]
+    rec = np.empty(m, dtype=np.dtype(fields))
+    for c, (ch, pl) in enumerate(zip(channels, payloads)):
+        h = rec[f"h{c}"]
+        h["op"] = Opcode.MESSAGE
+        h["len"] = pl.shape[1] + _HDR_FIXED
+        h["ch"] = ch
+        h["seq"] = np.asarray(sequence, dtype=np.int64) % (1 << 32)
+        h["log"] = log_time
+        h["pub"] = log_time
+        rec[f"p{c}"] = pl
+    T = len(channels)
+    offset = (np.arange(m, dtype=np.int64)[:, None] * pos + np.array(offsets, dtype=np.int64)[None, :]).ravel()
+    return Records(
+        rec.tobytes(), np.tile(np.array(channels, dtype=np.int64), m), np.repeat(np.asarray(log_time), T), offset
+    )
+
+
+class McapFileWriter:
+    """Writes an MCAP file whose messages arrive as whole chunks (see :meth:`write_chunk`).
+
+    Parameters
+    ----------
+    stream : binary file
+        Where the file goes (written sequentially, never sought).
+    profile : str
+        The header's profile (``""`` or ``"ros2"``).
+    compression : str
+        ``"zstd"``, ``"lz4"`` or ``""`` (none).
+    level : int
+        zstd compression level (1: fast; the JSON text compresses about 8:1).
+    """
+
+    def __init__(self, stream: IO[bytes], profile: str = "", compression: str = "zstd", level: int = 1):
+        if compression not in ("zstd", "lz4", ""):
+            raise ValueError(f"unknown compression {compression!r}")
+        self._f = stream
+        self._pos = 0
+        self.profile = profile
+        self._compression = compression
+        if compression == "zstd":
+            import zstandard
+
+            self._compress: Any = zstandard.ZstdCompressor(level=level).compress
+        elif compression == "lz4":
+            import lz4.frame
+
+            self._compress = lz4.frame.compress
+        else:
+            self._compress = bytes
+        self.schemas: dict[int, Schema] = {}
+        self.channels: dict[int, Channel] = {}
+        self._chunk_indexes: list[ChunkIndex] = []
+        self._attachment_indexes: list[AttachmentIndex] = []
+        self._metadata_indexes: list[MetadataIndex] = []
+        self._counts: dict[int, int] = defaultdict(int)
+        self._message_count = 0
+        self._t_min: int | None = None
+        self._t_max = 0
+        self.finished = False
+
+    def _write(self, data: bytes) -> None:
+        self._f.write(data)
+        self._pos += len(data)
+
+    def _record(self, record) -> bytes:
+        b = RecordBuilder()
+        record.write(b)
+        return b.end()
+
+    def start(self, library: str) -> None:
+        """Magic and header."""
+        self._write(MAGIC + self._record(Header(profile=self.profile, library=library)))
+
+    def add_schema(self, name: str, data: bytes, encoding: str) -> int:
+        """A schema record; returns its id."""
+        sid = len(self.schemas) + 1
+        self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
+        self._write(self._record(self.schemas[sid]))
+        return sid
+
+    def add_channel(self, topic: str, schema_id: int, encoding: str) -> int:
+        """A channel record; returns its id."""
+        cid = len(self.channels) + 1
+        self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=encoding, schema_id=schema_id, metadata={})
+        self._write(self._record(self.channels[cid]))
+        return cid
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """A metadata record (indexed in the summary)."""
+        raw = self._record(Metadata(name=name, metadata=dict(data)))
+        self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(raw), name=name))
+        self._write(raw)
+
+    def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
+        """An attachment record (indexed in the summary); times are 0: nothing from the wall clock."""
+        raw = self._record(
+            Attachment(create_time=0, log_time=log_time, name=name, media_type=media_type, data=data)
+        )
+        self._attachment_indexes.append(
+            AttachmentIndex(
+                offset=self._pos,
+                length=len(raw),
+                log_time=log_time,
+                create_time=0,
+                data_size=len(data),
+                name=name,
+                media_type=media_type,
+            )
+        )
+        self._write(raw)
+
+    def write_chunk(self, records: Records) -> None:
+        """Write ``records`` as one chunk plus its message indexes.
+
+        Everything is built in memory first and written with one call, so an error while
+        building leaves the file as it was.
+        """
+        if records.size == 0:
+            return
+        data, starts = records.data, records.offset
+        channel = np.asarray(records.channel, dtype=np.int64)
+        log_time = np.asarray(records.log_time, dtype=np.int64)
+        t0, t1 = int(log_time.min()), int(log_time.max())
+        compressed = self._compress(data)
+        chunk_raw = self._record(
+            Chunk(
+                compression=self._compression,
+                data=compressed,
+                message_start_time=t0,
+                message_end_time=t1,
+                uncompressed_crc=zlib.crc32(data),
+                uncompressed_size=len(data),
+            )
+        )
+        chunk_offset = self._pos
+        index_parts = []
+        index_offsets: dict[int, int] = {}
+        at = chunk_offset + len(chunk_raw)
+        counts = {}
+        for cid in np.unique(channel).tolist():
+            sel = channel == cid
+            pairs = np.empty((int(sel.sum()), 2), dtype="<u8")
+            pairs[:, 0] = log_time[sel]
+            pairs[:, 1] = starts[sel]
+            body = pairs.tobytes()
+            part = struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 2 + 4 + len(body), cid, len(body)) + body
+            index_offsets[cid] = at
+            at += len(part)
+            index_parts.append(part)
+            counts[cid] = len(pairs)
+        index_raw = b"".join(index_parts)
+        self._write(chunk_raw + index_raw)
+        self._chunk_indexes.append(
+            ChunkIndex(
+                message_start_time=t0,
+                message_end_time=t1,
+                chunk_start_offset=chunk_offset,
+                chunk_length=len(chunk_raw),
+                message_index_offsets=index_offsets,
+                message_index_length=len(index_raw),
+                compression=self._compression,
+                compressed_size=len(compressed),
+                uncompressed_size=len(data),
+            )
+        )
+        for cid, c in counts.items():
+            self._counts[cid] += c
+        self._message_count += records.size
+        self._t_min = t0 if self._t_min is None else min(self._t_min, t0)
+        self._t_max = max(self._t_max, t1)
+
+    def flush(self) -> None:
+        """Hand what is written to the operating system."""
+        self._f.flush()
+
+    def finish(self) -> None:
+        """Write data end, the summary section, the summary offsets and the footer."""
+        if self.finished:
+            return
+        self.finished = True
+        self._write(self._record(DataEnd(data_section_crc=0)))
+        summary_start = self._pos
+        sb = RecordBuilder()
+        offsets: list[SummaryOffset] = []
+
+        def group(opcode: int, records) -> None:
+            start = sb.count
+            for r in records:
+                r.write(sb)
+            if sb.count > start:
+                offsets.append(
+                    SummaryOffset(group_opcode=opcode, group_start=summary_start + start, group_length=sb.count - start)
+                )
+
+        group(Opcode.SCHEMA, self.schemas.values())
+        group(Opcode.CHANNEL, self.channels.values())
+        stats = Statistics(
+            message_count=self._message_count,
+            schema_count=len(self.schemas),
+            channel_count=len(self.channels),
+            attachment_count=len(self._attachment_indexes),
+            metadata_count=len(self._metadata_indexes),
+            chunk_count=len(self._chunk_indexes),
+            message_start_time=self._t_min or 0,
+            message_end_time=self._t_max,
+            channel_message_counts={cid: self._counts.get(cid, 0) for cid in self.channels},
+        )
+        group(Opcode.STATISTICS, [stats])
+        group(Opcode.CHUNK_INDEX, self._chunk_indexes)
+        group(Opcode.ATTACHMENT_INDEX, self._attachment_indexes)
+        group(Opcode.METADATA_INDEX, self._metadata_indexes)
+        summary_offset_start = summary_start + sb.count
+        for o in offsets:
+            o.write(sb)
+        summary = sb.end()
+        crc = zlib.crc32(summary)
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 20, summary_start, summary_offset_start), crc)
+        self._write(summary)
+        footer = Footer(summary_start=summary_start, summary_offset_start=summary_offset_start, summary_crc=crc)
+        self._write(self._record(footer) + MAGIC)
+        self._f.flush()

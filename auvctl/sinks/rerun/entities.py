@@ -1,0 +1,138 @@
+"""What a run puts into a Rerun recording, entity by entity (used by the sink and the overlay).
+
+Time lines: ``sim_time`` (a duration, ``round(t * 1e9)`` ns) and ``step`` (the sample index k).
+
+- ``/state/{x,y,z,psi,u,v,w,r}``, ``/reference/{x,y,z,psi}``, ``/error/{x,y,z,psi}``: scalars
+- ``/control/{commanded,actuator,disturbance,applied}/{surge,sway,heave,yaw}``: the actuator
+  chain's forces [N, N m]
+- ``/current/{x,y}``: the current's velocity [m/s], world frame
+- ``/info/<name>/<label>``: the controller's diagnostics
+- ``/world``: static ``ViewCoordinates.RIGHT_HAND_Z_UP`` (the paper's axes)
+- ``/world/vehicle``: ``Transform3D`` per sample; ``/world/vehicle/hull``: static ``Boxes3D``
+- ``/world/current``: ``Arrows3D`` per sample at the vehicle, the current's displacement in
+  ``CURRENT_ARROW_SECONDS``
+- ``/world/travelled_path``, ``/world/reference_path``: ``LineStrips3D``, one strip per block
+  with the path points new in it (every ``SCENE_PATH_SPACING`` s), so each point is logged once
+
+Array names, labels and units come from :data:`auvctl.sim.trajectory.CHANNELS`; one
+``send_columns`` call per entity and block.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+from auvctl.sim.trajectory import CHANNELS
+from auvctl.sinks.base import CONTROL_KINDS, CURRENT_ARROW_SECONDS, HULL_SIZE, time_ns, yaw_quaternion
+
+# entity group -> arrays, for the scalar series (state holds eta and nu)
+SERIES: dict[str, tuple[str, ...]] = {"state": ("eta", "nu"), "reference": ("ref",), "error": ("error",)}
+AXIS_COLORS = {"x": (230, 60, 60), "y": (60, 170, 60), "z": (60, 110, 230), "psi": (200, 140, 20)}
+REF_COLOR = (150, 150, 150)
+DOF_COLORS = {"surge": (230, 60, 60), "sway": (60, 170, 60), "heave": (60, 110, 230), "yaw": (200, 140, 20)}
+CURRENT_COLOR = (50, 200, 230)
+TRAVELLED_COLOR = (30, 130, 255)
+
+
+def esc(part: str) -> str:
+    """An entity path part, escaped."""
+    return rr.escape_entity_path_part(str(part))
+
+
+def scalar_entities(prefix: str = "") -> dict[str, tuple[str, int]]:
+    """Entity path -> (array, column) of every scalar series of a run."""
+    out: dict[str, tuple[str, int]] = {}
+    for group, arrays in SERIES.items():
+        for array in arrays:
+            for j, label in enumerate(CHANNELS[array].labels):
+                out[f"{prefix}/{group}/{label}"] = (array, j)
+    for kind, array in CONTROL_KINDS.items():
+        for j, label in enumerate(CHANNELS[array].labels):
+            out[f"{prefix}/control/{kind}/{label}"] = (array, j)
+    for j, label in enumerate(CHANNELS["current"].labels):
+        out[f"{prefix}/current/{label}"] = ("current", j)
+    return out
+
+
+def time_columns(t: np.ndarray, step: np.ndarray) -> list:
+    """The two index columns of a batch: ``step`` and ``sim_time`` (ns, rounded)."""
+    return [
+        rr.TimeColumn("step", sequence=np.asarray(step, dtype=np.int64)),
+        rr.TimeColumn("sim_time", duration=time_ns(t).astype("timedelta64[ns]")),
+    ]
+
+
+def send_series(
+    rec: rr.RecordingStream,
+    prefix: str,
+    arrays: dict[str, np.ndarray],
+    info: dict[str, np.ndarray],
+    info_labels: dict[str, tuple[str, ...]],
+    index: list,
+) -> None:
+    """Send the scalar entities of one batch of samples under ``prefix``."""
+    for path, (array, j) in scalar_entities(prefix).items():
+        rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=arrays[array][:, j]))
+    for name, arr in info.items():
+        arr = np.asarray(arr, dtype=np.float64).reshape(arr.shape[0], -1)
+        labels = info_labels.get(name) or tuple(str(j) for j in range(arr.shape[1]))
+        for j, label in enumerate(labels[: arr.shape[1]]):
+            rec.send_columns(
+                f"{prefix}/info/{esc(name)}/{esc(label)}", indexes=index, columns=rr.Scalars.columns(scalars=arr[:, j])
+            )
+
+
+def log_series_styles(rec: rr.RecordingStream, prefix: str, label: str = "", color=None) -> None:
+    """Static names and colours of the series (once per run)."""
+    tag = f" [{label}]" if label else ""
+    for path, (array, j) in scalar_entities(prefix).items():
+        name = CHANNELS[array].labels[j]
+        group = path.split("/")[-2]
+        if array == "ref":
+            style = rr.SeriesLines(names=f"{name}_ref{tag}", colors=[REF_COLOR])
+        elif array == "error":
+            style = rr.SeriesLines(names=f"e_{name}{tag}", colors=[color or AXIS_COLORS[name]])
+        elif array == "eta":
+            style = rr.SeriesLines(names=name + tag, colors=[color or AXIS_COLORS[name]])
+        elif array in CONTROL_KINDS.values():
+            style = rr.SeriesLines(names=f"{name} {group}{tag}", colors=[color or DOF_COLORS[name]])
+        else:
+            style = rr.SeriesLines(names=f"{group} {name}{tag}" if array == "current" else name + tag)
+        rec.log(path, style, static=True)
+
+
+def log_world(rec: rr.RecordingStream, vehicle: str = "/world/vehicle", color=(255, 190, 30), label=None) -> None:
+    """The world's axes and the vehicle's hull (static)."""
+    rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    half = [0.5 * float(s) for s in HULL_SIZE]
+    boxes = rr.Boxes3D(half_sizes=[half], colors=[color], fill_mode="solid", labels=[label] if label else None)
+    rec.log(f"{vehicle}/hull", boxes, static=True)
+
+
+def send_vehicle(rec: rr.RecordingStream, entity: str, eta: np.ndarray, index: list) -> None:
+    """The vehicle's pose per sample (translation x, y, z; quaternion of psi)."""
+    rec.send_columns(
+        entity,
+        indexes=index,
+        columns=rr.Transform3D.columns(translation=eta[:, :3], quaternion=yaw_quaternion(eta[:, 3])),
+    )
+
+
+def send_current(rec: rr.RecordingStream, eta: np.ndarray, current: np.ndarray, index: list) -> None:
+    """The current as an arrow at the vehicle per sample (world frame, z = 0 component)."""
+    vectors = np.zeros((current.shape[0], 3))
+    vectors[:, :2] = current * CURRENT_ARROW_SECONDS
+    rec.send_columns(
+        "/world/current",
+        indexes=index,
+        columns=rr.Arrows3D.columns(origins=eta[:, :3], vectors=vectors).partition(np.ones(current.shape[0], int)),
+    )
+
+
+def send_strips(rec: rr.RecordingStream, travelled: np.ndarray, reference: np.ndarray, t: float, step: int) -> None:
+    """One new strip of each path, at the time of the block's last sample."""
+    rec.set_time("step", sequence=int(step))
+    rec.set_time("sim_time", duration=np.timedelta64(int(time_ns(np.array([t]))[0]), "ns"))
+    rec.log("/world/travelled_path", rr.LineStrips3D([travelled], colors=[TRAVELLED_COLOR]))
+    rec.log("/world/reference_path", rr.LineStrips3D([reference], colors=[REF_COLOR]))

@@ -1,0 +1,97 @@
+"""One ``.rrd`` holding several finished runs, overlaid for comparison (the paper's Figs. 5-7).
+
+Each run ``name`` gets the entities of :mod:`auvctl.sinks.rerun.entities` under
+``/runs/<name>/`` (``/runs/<name>/state/x``, ``/runs/<name>/control/applied/surge``, ...),
+and in 3D ``/world/runs/<name>/path`` (its whole travelled path, static) and
+``/world/runs/<name>/vehicle`` (its pose per sample, with a hull). ``/world/reference_path`` is
+the first run's reference path (static). Written in this process (no worker: a finished run's
+arrays are at hand).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+import rerun as rr
+
+from auvctl.sinks.base import LOGGED, decimation, info_columns
+from auvctl.sinks.rerun import entities as ent
+from auvctl.sinks.rerun.blueprint import eye, overlay_blueprint
+from auvctl.sinks.rerun.framing import eye_numbers
+from auvctl.sinks.rerun.recorder import APPLICATION_ID
+
+if TYPE_CHECKING:
+    from auvctl.sim.trajectory import Trajectory
+
+PALETTE = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+]
+
+
+def run_entity(name: str) -> str:
+    """The entity path part of a run name (escaped)."""
+    return rr.escape_entity_path_part(str(name))
+
+
+def write_overlay(
+    path: Path, runs: list[tuple[str, Trajectory]], *, log_every: int = 1, recording_id: str | None = None
+) -> None:
+    """Write ``runs`` (name, trajectory) into one ``.rrd`` with an overlaying blueprint.
+
+    Raises
+    ------
+    ValueError
+        No runs, or two runs with the same name.
+    """
+    if not runs:
+        raise ValueError("no runs to overlay")
+    names = [str(n) for n, _ in runs]
+    if len(set(names)) != len(names):
+        raise ValueError(f"run names must be unique: {names}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ref0 = runs[0][1].ref
+    shared = all(tr.ref.shape == ref0.shape and np.array_equal(tr.ref, ref0) for _, tr in runs)
+    rec = rr.RecordingStream(
+        APPLICATION_ID, recording_id=recording_id or "overlay-" + "-".join(names), make_default=False
+    )
+    points = np.vstack([np.vstack([tr.eta[:, :3], tr.ref[:, :3]]) for _, tr in runs])
+    duration = max(float(tr.t[-1]) for _, tr in runs)
+    blueprint = overlay_blueprint([run_entity(n) for n in names], shared, eye(eye_numbers(points)), duration)
+    rec.set_sinks(rr.FileSink(str(path)), default_blueprint=blueprint)
+    try:
+        rec.send_recording_name("overlay: " + ", ".join(names))
+        rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        rec.log("/world/reference_path", rr.LineStrips3D([ref0[::log_every, :3]], colors=[ent.REF_COLOR]), static=True)
+        for j, (name, tr) in enumerate(runs):
+            p = run_entity(name)
+            color = PALETTE[j % len(PALETTE)]
+            pre = f"/runs/{p}"
+            ent.log_series_styles(rec, pre, label=name, color=color)
+            s = decimation(tr.start, len(tr), log_every)
+            step = np.arange(tr.start + s.start, tr.start + len(tr), log_every, dtype=np.int64)
+            if step.size == 0:
+                continue
+            arrays = {k: getattr(tr, k)[s] for k in LOGGED}
+            info = {k: np.asarray(v)[s] for k, v in tr.info.items()}
+            labels = info_columns(getattr(tr, "info_labels", {}) or {}, tr.info)
+            index = ent.time_columns(tr.t[s], step)
+            ent.send_series(rec, pre, arrays, info, labels, index)
+            eta = arrays["eta"]
+            rec.log(f"/world/runs/{p}/path", rr.LineStrips3D([eta[:, :3]], colors=[color]), static=True)
+            ent.send_vehicle(rec, f"/world/runs/{p}/vehicle", eta, index)
+            ent.log_world(rec, vehicle=f"/world/runs/{p}/vehicle", color=color, label=name)
+    finally:
+        rec.flush()
+        rec.disconnect()

@@ -1,0 +1,136 @@
+"""Writes one run into an ``.rrd`` file and, best effort, to a live viewer: where rerun is imported.
+
+The file and the live viewer are two recording streams with the same recording id: the file's
+stream only writes to disk and never waits on the network; the live stream sends to a gRPC
+viewer and is flushed with a timeout after each block. When the viewer cannot be reached in
+time, or goes away, this is said once in :attr:`RrdRecorder.warnings`, the live stream is
+dropped without waiting, and the file goes on. Used in the sink's worker process
+(:mod:`auvctl.sinks.rerun.worker`) or in the run's own process.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import rerun as rr
+
+from auvctl.sinks.rerun import entities as ent
+from auvctl.sinks.rerun.blueprint import default_blueprint, eye
+
+APPLICATION_ID = "auvctl"
+
+
+class RrdRecorder:
+    """The recording streams of one run.
+
+    Parameters
+    ----------
+    opening : dict
+        ``path``, ``run_id``, ``properties`` (the ``run`` recording property), ``scenario_text``,
+        ``info_labels``, ``eye`` (camera numbers or None), ``duration``, ``live`` (bool),
+        ``live_url`` (None: spawn a viewer on ``spawn_port``), ``live_timeout_s``.
+    """
+
+    def __init__(self, opening: dict[str, Any]):
+        self.warnings: list[str] = []
+        self.steps_logged = 0
+        self.labels: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in opening["info_labels"].items()}
+        self.timeout = float(opening.get("live_timeout_s", 2.0))
+        blueprint = default_blueprint(self.labels, eye(opening.get("eye")), opening.get("duration"))
+        self.file = self._stream(opening["run_id"])
+        self.file.set_sinks(rr.FileSink(str(opening["path"])), default_blueprint=blueprint)
+        self.live: rr.RecordingStream | None = None
+        if opening.get("live"):
+            self._connect(opening, blueprint)
+        for rec in self.streams():
+            self._header(rec, opening)
+
+    @staticmethod
+    def _stream(run_id: str) -> rr.RecordingStream:
+        return rr.RecordingStream(APPLICATION_ID, recording_id=run_id, make_default=False, make_thread_default=False)
+
+    def streams(self) -> list[rr.RecordingStream]:
+        """The file's stream, and the live one while it works."""
+        return [self.file] + ([self.live] if self.live is not None else [])
+
+    def _connect(self, opening: dict[str, Any], blueprint) -> None:
+        url = opening.get("live_url")
+        try:
+            live = self._stream(opening["run_id"])
+            if url is None:
+                port = int(opening.get("spawn_port", 9876))
+                live.spawn(port=port, connect=False)
+                url = f"rerun+http://127.0.0.1:{port}/proxy"
+            live.set_sinks(rr.GrpcSink(url), default_blueprint=blueprint)
+            self.live = live
+            self.flush_live(f"connecting to the live viewer at {url}")
+        except Exception as exc:  # noqa: BLE001 - no viewer: say so, write the file
+            self._drop_live(f"no live viewer: {type(exc).__name__}: {exc}; the file is still written")
+
+    def _drop_live(self, warning: str) -> None:
+        self.warnings.append(warning)
+        live, self.live = self.live, None
+        if live is not None:
+            try:
+                live.flush(timeout_sec=0.0)  # starts the flush, never waits
+            except Exception:  # noqa: BLE001
+                pass
+            # the stream is not disconnected: a disconnect would wait for the unsent data
+
+    def flush_live(self, doing: str) -> None:
+        """Wait at most the live timeout for the viewer to take what was sent; drop it if not."""
+        if self.live is None:
+            return
+        try:
+            self.live.flush(timeout_sec=self.timeout)
+        except Exception as exc:  # noqa: BLE001
+            self._drop_live(
+                f"the live viewer did not answer within {self.timeout:g} s while {doing} ({exc}); it is no longer "
+                "sent to, the file is still written"
+            )
+
+    def _header(self, rec: rr.RecordingStream, opening: dict[str, Any]) -> None:
+        rec.send_recording_name(opening["run_id"])
+        rec.send_property("run", rr.AnyValues(**opening["properties"]))
+        text = "```json\n" + opening["scenario_text"] + "\n```"
+        rec.log("/run/scenario", rr.TextDocument(text, media_type="text/markdown"), static=True)
+        ent.log_world(rec)
+        ent.log_series_styles(rec, "")
+
+    def write(self, batch: dict[str, Any]) -> None:
+        """One block's logged samples: ``t``, ``step``, the arrays, ``info``, and the new path strip
+        (``strip``: travelled and reference points, or None)."""
+        for name, labels in batch.get("info_labels", {}).items():
+            self.labels.setdefault(name, tuple(labels))
+        t, step = batch["t"], batch["step"]
+        for rec in self.streams():
+            if t.size:
+                index = ent.time_columns(t, step)
+                ent.send_series(rec, "", batch["arrays"], batch["info"], self.labels, index)
+                eta = batch["arrays"]["eta"]
+                ent.send_vehicle(rec, "/world/vehicle", eta, index)
+                ent.send_current(rec, eta, batch["arrays"]["current"], index)
+            if batch.get("strip") is not None:
+                travelled, reference, t_strip, step_strip = batch["strip"]
+                ent.send_strips(rec, travelled, reference, t_strip, step_strip)
+        self.steps_logged += int(np.size(t))
+        self.flush_live(f"sending samples up to step {int(step[-1]) if np.size(step) else 0}")
+
+    def close(self, status: str, message: str) -> None:
+        """The status, then the file flushed and finalised (footer); the live stream let go."""
+        text = f"**status:** {status}\n\n**steps logged:** {self.steps_logged}\n\n{message}".rstrip() + "\n"
+        for rec in self.streams():
+            rec.send_property(
+                "status", rr.AnyValues(status=str(status), message=str(message), steps_logged=int(self.steps_logged))
+            )
+            rec.log("/run/status", rr.TextDocument(text, media_type="text/markdown"), static=True)
+        self.flush_live("closing")
+        try:
+            self.file.flush()
+        finally:
+            self.file.disconnect()  # closes the file sink: writes the footer
+        if self.live is not None:
+            self.live.flush(timeout_sec=0.0)
+            self.live = None
+
