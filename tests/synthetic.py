@@ -1,4 +1,9 @@
-"""Smooth synthetic trajectories, cut into blocks, for testing the sinks without a simulation."""
+"""Smooth synthetic trajectories, cut into blocks, for testing the sinks without a simulation.
+
+The actuator output differs from the command (the command clipped to +-8 N, as a saturating
+actuator would) and the current is not zero, so that every force channel and the current are
+told apart when read back.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +13,10 @@ from auvctl.sim.trajectory import Block
 from auvctl.sinks.base import RunMeta
 
 
-def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = True) -> list[Block]:
+def make_blocks(
+    n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = True, current: bool = True
+) -> list[Block]:
+    """``n`` samples at ``dt`` in blocks of ``size``; with ``info``, a diagnostic ``S`` (2 columns)."""
     t = np.arange(n) * dt
     eta = np.stack(
         [5 * np.sin(0.05 * t), 5 * np.cos(0.05 * t) - 5, -10 + 0.5 * np.sin(0.1 * t), 0.3 * np.sin(0.2 * t)], 1
@@ -16,7 +24,9 @@ def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = T
     nu = np.stack([np.cos(t), np.sin(t), 0.1 * np.cos(t), 0.05 + 0 * t], 1)
     ref = eta + 0.01 * np.cos(t)[:, None]
     cmd = np.stack([10 * np.sin(t), 5 * np.cos(t), 0 * t, 0 * t], 1)
+    act = np.clip(cmd, -8.0, 8.0)
     dist = np.stack([0.3 * np.sin(3 * t), 0 * t, 0 * t, 0 * t], 1)
+    cur = np.stack([0.2 + 0.05 * np.sin(0.01 * t), 0.1 + 0 * t], 1) if current else np.zeros((n, 2))
     blocks = []
     for s in range(0, n, size):
         sl = slice(s, min(n, s + size))
@@ -32,10 +42,10 @@ def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = T
                 ref_ddot=0 * ref[sl],
                 error=eta[sl] - ref[sl],
                 tau_cmd=cmd[sl],
-                tau_act=cmd[sl],
+                tau_act=act[sl],
                 tau_dist=dist[sl],
-                tau=cmd[sl] + dist[sl],
-                current=np.zeros((len(t[sl]), 2)),
+                tau=act[sl] + dist[sl],
+                current=cur[sl],
                 info=inf,
             )
         )
@@ -43,6 +53,7 @@ def make_blocks(n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = T
 
 
 def make_meta(info: bool = True) -> RunMeta:
+    """The identity of a synthetic run (dt 0.01 s; diagnostics ``S``: s1, s2 with ``info``)."""
     return RunMeta(
         run_id="case1-hsmc-20261213T010203Z",
         scenario_name="case1",

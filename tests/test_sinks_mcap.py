@@ -1,4 +1,5 @@
-"""MCAP sink: checked through the mcap package's reader (CRCs validated) and `rerun mcap check`."""
+"""MCAP sink (JSON profile): checked through the mcap package's reader (CRCs validated), jsonschema,
+and `rerun mcap check`; files cut short read back by read_mcap."""
 
 from __future__ import annotations
 
@@ -8,19 +9,29 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import jsonschema
 import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from auvctl.sim.trajectory import Trajectory
+from auvctl.sim.trajectory import CHANNELS, Trajectory
+from auvctl.sinks import McapSink, read_mcap
 from auvctl.sinks.base import RunMeta
-from auvctl.sinks.mcap_sink import McapSink
-from auvctl.sinks.readers import read_mcap
 from tests.synthetic import make_blocks, make_meta
 
 RERUN = shutil.which("rerun") or str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "rerun")
-PER_STEP = ("/auv/state", "/auv/reference", "/auv/error", "/auv/control", "/tf", "/auv/pose", "/auv/info")
-FOXGLOVE = {"/tf": "foxglove.FrameTransform", "/auv/pose": "foxglove.PoseInFrame", "/scene": "foxglove.SceneUpdate"}
+PER_STEP = (
+    "/auv/state",
+    "/auv/reference",
+    "/auv/error",
+    "/auv/control",
+    "/auv/current",
+    "/tf",
+    "/auv/pose",
+    "/auv/info",
+    "/scene/current",
+)
+FORCES = {"commanded": "tau_cmd", "actuator": "tau_act", "disturbance": "tau_dist", "applied": "tau"}
 
 
 def write_file(path: Path, blocks, log_every: int = 1, meta: RunMeta | None = None, status: str = "ok") -> McapSink:
@@ -37,7 +48,7 @@ def read_raw(path: Path):
     with open(path, "rb") as f:
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
-        msgs = [(ch.topic, sc.name, m) for sc, ch, m in reader.iter_messages(log_time_order=True)]
+        msgs = [(ch.topic, sc, m) for sc, ch, m in reader.iter_messages(log_time_order=True)]
         meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
         att = {a.name: bytes(a.data) for a in reader.iter_attachments()}
     return summary, msgs, meta, att
@@ -48,6 +59,10 @@ def mcap_check(path: Path) -> str:
     out = subprocess.run([RERUN, "mcap", "check", str(path)], capture_output=True, text=True, env=env, timeout=120)
     assert out.returncode == 0, out.stdout + out.stderr
     return out.stdout
+
+
+def decoded(msgs, topic: str) -> list[dict]:
+    return [json.loads(m.data) for tp, _, m in msgs if tp == topic]
 
 
 @pytest.fixture(scope="module")
@@ -69,31 +84,48 @@ def test_counts_and_values(tmp_path, blocks, traj, log_every):
     summary, msgs, _, _ = read_raw(path)
     counts = {summary.channels[c].topic: k for c, k in summary.statistics.channel_message_counts.items()}
     for topic in PER_STEP:
-        assert counts[topic] == n
+        assert counts[topic] == n, topic
         assert sum(1 for tp, _, _ in msgs if tp == topic) == n
-    assert 1 <= counts["/scene"] <= len(blocks) + 1
-    state = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/state"]
+    assert counts["/scene/whole_path"] == 1
+    state = decoded(msgs, "/auv/state")
     t = traj.t[keep]
     assert [d["t"] for d in state] == t.tolist()
     assert [d["step"] for d in state] == np.flatnonzero(keep).tolist()
     ns = np.rint(t * 1e9).astype(np.int64).tolist()
     for topic in PER_STEP:
-        times = [(m.log_time, m.publish_time) for tp, _, m in msgs if tp == topic]
-        assert times == list(zip(ns, ns))
-    np.testing.assert_array_equal([[d[k] for k in ("x", "y", "z", "psi")] for d in state], traj.eta[keep])
-    np.testing.assert_array_equal([[d[k] for k in ("u", "v", "w", "r")] for d in state], traj.nu[keep])
-    ctl = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/control"]
-    np.testing.assert_array_equal(
-        [[d["applied"][k] for k in ("surge", "sway", "heave", "yaw")] for d in ctl], traj.tau[keep]
-    )
-    np.testing.assert_array_equal(
-        [[d["disturbance"][k] for k in ("surge", "sway", "heave", "yaw")] for d in ctl], traj.tau_dist[keep]
-    )
-    ref = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/reference"]
-    np.testing.assert_array_equal([[d[k] for k in ("x", "y", "z", "psi")] for d in ref], traj.ref[keep])
-    info = [json.loads(m.data) for tp, _, m in msgs if tp == "/auv/info"]
+        times = [(m.log_time, m.publish_time, m.sequence) for tp, _, m in msgs if tp == topic]
+        assert times == list(zip(ns, ns, np.flatnonzero(keep).tolist()))
+    np.testing.assert_array_equal([[d[k] for k in CHANNELS["eta"].labels] for d in state], traj.eta[keep])
+    np.testing.assert_array_equal([[d[k] for k in CHANNELS["nu"].labels] for d in state], traj.nu[keep])
+    ctl = decoded(msgs, "/auv/control")
+    for kind, array in FORCES.items():
+        got = [[d[kind][k] for k in CHANNELS[array].labels] for d in ctl]
+        np.testing.assert_array_equal(got, getattr(traj, array)[keep], err_msg=kind)
+    cur = decoded(msgs, "/auv/current")
+    np.testing.assert_array_equal([[d["x"], d["y"]] for d in cur], traj.current[keep])
+    ref = decoded(msgs, "/auv/reference")
+    np.testing.assert_array_equal([[d[k] for k in CHANNELS["ref"].labels] for d in ref], traj.ref[keep])
+    info = decoded(msgs, "/auv/info")
     np.testing.assert_array_equal([[d["S"]["s1"], d["S"]["s2"]] for d in info], traj.info["S"][keep])
     mcap_check(path)
+
+
+def test_every_message_validates_against_its_schema(tmp_path, blocks):
+    """Each channel's schema (ours built from CHANNELS, Foxglove's from its file) accepts every
+    message written under it, and requires every field we write."""
+    path = tmp_path / "run.mcap"
+    write_file(path, blocks[:2])
+    summary, msgs, _, _ = read_raw(path)
+    for cid, ch in summary.channels.items():
+        schema = summary.schemas[ch.schema_id]
+        assert schema.encoding == "jsonschema" and ch.message_encoding == "json"
+        validator = jsonschema.Draft202012Validator(json.loads(schema.data))
+        batch = [json.loads(m.data) for tp, _, m in msgs if tp == ch.topic]
+        assert batch, ch.topic
+        for msg in batch[:50] + batch[-5:]:
+            errors = list(validator.iter_errors(msg))
+            assert not errors, (ch.topic, [e.message for e in errors[:3]])
+        assert set(json.loads(schema.data)["required"]) == set(batch[0]), ch.topic
 
 
 def test_reader_roundtrip(tmp_path, blocks, traj):
@@ -101,52 +133,79 @@ def test_reader_roundtrip(tmp_path, blocks, traj):
     write_file(path, blocks, 2)
     d = read_mcap(path)
     keep = slice(0, None, 2)
-    for name in ("t", "eta", "nu", "ref", "error", "tau_cmd", "tau_dist", "tau"):
+    for name in ("t", "eta", "nu", "ref", "error", "tau_cmd", "tau_act", "tau_dist", "tau", "current"):
         np.testing.assert_array_equal(d[name], getattr(traj, name)[keep], err_msg=name)
     np.testing.assert_array_equal(d["info"]["S"], traj.info["S"][keep])
     assert d["info_labels"] == {"S": ("s1", "s2")}
     assert d["scenario"] == make_meta().scenario
     assert d["metadata"]["run"]["run_id"] == "case1-hsmc-20261213T010203Z"
-    assert d["metadata"]["run"]["controller"] == "hsmc"
+    assert d["metadata"]["run"]["profile"] == "json"
     assert json.loads(d["metadata"]["run"]["software"])["auvctl"] == "0.1.0"
     assert d["status"]["status"] == "ok"
+    assert d["truncated"] is False and d["warnings"] == []
 
 
-def test_foxglove_messages(tmp_path, blocks, traj):
+def test_scene_strips_add_up_to_the_path_and_the_whole_path_is_stamped_first(tmp_path, blocks, traj):
+    """/scene: the hull, then strips holding each path point once (joined end to end); the
+    whole path on its own topic at the first sample's time (what Foxglove shows after a seek)."""
     path = tmp_path / "run.mcap"
     write_file(path, blocks)
-    summary, msgs, _, _ = read_raw(path)
-    by_topic = {summary.channels[c].topic: summary.schemas[summary.channels[c].schema_id] for c in summary.channels}
-    for topic, schema in by_topic.items():
-        assert (
-            schema.encoding == "jsonschema"
-            and summary.channels[
-                next(c for c in summary.channels if summary.channels[c].topic == topic)
-            ].message_encoding
-            == "json"
-        )
-        js = json.loads(schema.data)
-        first = json.loads(next(m.data for tp, _, m in msgs if tp == topic))
-        assert set(js.get("required", [])) <= set(first), topic
-    for topic, name in FOXGLOVE.items():
-        assert by_topic[topic].name == name
-    tf = [json.loads(m.data) for tp, _, m in msgs if tp == "/tf"]
-    psi = traj.eta[:, 3]
-    assert tf[0]["parent_frame_id"] == "world" and tf[0]["child_frame_id"] == "base_link"
-    q = np.array([[d["rotation"][k] for k in "xyzw"] for d in tf])
-    np.testing.assert_allclose(q[:, 2], np.sin(psi / 2), atol=1e-15)
-    np.testing.assert_allclose(q[:, 3], np.cos(psi / 2), atol=1e-15)
-    np.testing.assert_array_equal([[d["translation"][k] for k in "xyz"] for d in tf], traj.eta[:, :3])
-    stamp = np.array([d["timestamp"]["sec"] * 10**9 + d["timestamp"]["nsec"] for d in tf])
-    np.testing.assert_array_equal(stamp, np.rint(traj.t * 1e9).astype(np.int64))
-    pose = json.loads(next(m.data for tp, _, m in msgs if tp == "/auv/pose"))
-    assert pose["frame_id"] == "world" and set(pose["pose"]) == {"position", "orientation"}
-    scenes = [json.loads(m.data) for tp, _, m in msgs if tp == "/scene"]
-    ids = [e["id"] for e in scenes[-1]["entities"]]
-    assert ids == ["hull", "reference_path", "travelled_path"]
+    _, msgs, _, _ = read_raw(path)
+    scenes = decoded(msgs, "/scene")
+    assert [e["id"] for e in scenes[0]["entities"]] == ["hull"]
     hull = scenes[0]["entities"][0]
     assert hull["frame_id"] == "base_link" and hull["frame_locked"] and len(hull["cubes"]) == 1
-    assert len(scenes[-1]["entities"][1]["lines"][0]["points"]) == len(range(0, len(traj), 10))
+    strips = []
+    for k, sc in enumerate(scenes[1:]):
+        ids = [e["id"] for e in sc["entities"]]
+        assert ids == ["hull", f"reference_path/{k}", f"travelled_path/{k}"]
+        strips.append([[p["x"], p["y"], p["z"]] for p in sc["entities"][2]["lines"][0]["points"]])
+    every = np.arange(0, len(traj), 10)  # SCENE_PATH_SPACING 0.1 s at dt 0.01 s
+    joined = strips[0] + [p for s in strips[1:] for p in s[1:]]  # each strip starts at the last point
+    for a, b in zip(strips, strips[1:]):
+        assert a[-1] == b[0]
+    np.testing.assert_array_equal(joined, traj.eta[every, :3])
+    (whole,) = [(m.log_time, json.loads(m.data)) for tp, _, m in msgs if tp == "/scene/whole_path"]
+    assert whole[0] == 0  # stamped at the first sample: the latest message of its topic at any time
+    travelled = [[p["x"], p["y"], p["z"]] for p in whole[1]["entities"][1]["lines"][0]["points"]]
+    expect = np.vstack([traj.eta[every, :3], traj.eta[-1:, :3]])  # and the last sample
+    np.testing.assert_array_equal(travelled, expect)
+
+
+def test_current_arrow_points_along_the_current(tmp_path, blocks, traj):
+    path = tmp_path / "run.mcap"
+    write_file(path, blocks[:1])
+    _, msgs, _, _ = read_raw(path)
+    arrows = [d["entities"][0]["arrows"][0] for d in decoded(msgs, "/scene/current")]
+    n = len(arrows)
+    q = np.array([[a["pose"]["orientation"][k] for k in "zw"] for a in arrows])
+    heading = 2 * np.arctan2(q[:, 0], q[:, 1])
+    np.testing.assert_allclose(heading, np.arctan2(traj.current[:n, 1], traj.current[:n, 0]), atol=1e-12)
+    length = np.array([a["shaft_length"] + a["head_length"] for a in arrows])
+    np.testing.assert_allclose(length, 10.0 * np.hypot(*traj.current[:n].T), rtol=1e-12)
+    pos = [[a["pose"]["position"][k] for k in "xyz"] for a in arrows]
+    np.testing.assert_array_equal(pos, traj.eta[:n, :3])
+
+
+def test_no_current_no_arrow(tmp_path):
+    path = tmp_path / "still.mcap"
+    write_file(path, make_blocks(n=500, size=250, current=False))
+    _, msgs, _, _ = read_raw(path)
+    assert not [1 for tp, _, _ in msgs if tp == "/scene/current"]
+    assert len(decoded(msgs, "/auv/current")) == 500
+
+
+def test_file_size_per_sample_does_not_grow_with_the_run(tmp_path):
+    """4x the samples, at most 4x the bytes (plus the fixed header and summary): no message
+    repeats what earlier messages hold (the old /scene held the whole path each time)."""
+    sizes = {}
+    for n in (1000, 4000, 16000):
+        path = tmp_path / f"n{n}.mcap"
+        write_file(path, make_blocks(n=n, size=500))
+        sizes[n] = path.stat().st_size
+    fixed = sizes[1000] - (sizes[4000] - sizes[1000]) / 3  # header, schemas, summary
+    per_sample = [(sizes[n] - fixed) / n for n in (1000, 4000, 16000)]
+    assert per_sample[2] <= 1.05 * per_sample[1] <= 1.05 * 1.05 * per_sample[0], (sizes, per_sample)
 
 
 def test_deterministic_payloads(tmp_path, blocks):
@@ -183,7 +242,7 @@ def test_close_after_exception_leaves_valid_file(tmp_path, blocks):
     sink.write(blocks[0])
     bad = make_blocks(n=1400, size=700)[1]
     bad.eta = bad.eta[:10]  # wrong shape: fails inside write
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError):
         sink.write(bad)
     sink.close("error", "IndexError in the simulation")
     sink.close("error", "again")  # idempotent
@@ -218,9 +277,53 @@ def test_info_without_labels_in_meta(tmp_path):
     assert d["info"]["S"].shape == (300, 2)
 
 
-def test_schema_files_are_packaged():
-    from auvctl.sinks.mcap_sink import SCHEMA_OF, load_schema
+def _cut_offsets(data: bytes) -> list[int]:
+    """Byte offsets to cut at: inside the header, inside the first and a middle chunk, between
+    chunks, inside the summary, and one byte short of the end."""
+    from mcap.opcode import Opcode
 
-    for name in set(SCHEMA_OF.values()):
-        d = json.loads(load_schema(name))
-        assert d["title"] == name and d["type"] == "object"
+    starts, pos = [], 8
+    while pos < len(data) - 8:
+        op, length = data[pos], int.from_bytes(data[pos + 1 : pos + 9], "little")
+        starts.append((op, pos, length))
+        pos += 9 + length
+    chunks = [(p, n) for op, p, n in starts if op == Opcode.CHUNK]
+    summary = next(p for op, p, n in starts if op == Opcode.DATA_END)
+    mid = chunks[len(chunks) // 2]
+    return [20, chunks[0][0] + 100, mid[0] + mid[1] // 2, mid[0], summary + 30, len(data) - 1]
+
+
+def test_a_file_cut_short_reads_back_its_complete_chunks(tmp_path, blocks, traj):
+    """SIGKILL leaves a file without summary or footer: read_mcap returns the samples of the
+    complete chunks (CRC-checked), flags it and says where it ends."""
+    path = tmp_path / "whole.mcap"
+    write_file(path, blocks)
+    data = path.read_bytes()
+    full = read_mcap(path)
+    ends = {0, *np.cumsum([len(b) for b in blocks]).tolist()}  # a chunk per block of 700 here
+    for cut in _cut_offsets(data):
+        part = tmp_path / f"cut{cut}.mcap"
+        part.write_bytes(data[:cut])
+        d = read_mcap(part)
+        n = len(d["t"])
+        assert d["truncated"] is (cut < len(data)), cut
+        assert d["warnings"] and f"byte {cut}" in d["warnings"][0]
+        assert n in ends, (cut, n)  # whole chunks only
+        for name in ("t", "eta", "tau_act", "current"):
+            np.testing.assert_array_equal(d[name], full[name][:n], err_msg=f"{name} cut at {cut}")
+        assert d["step"].tolist() == list(range(n))
+    corrupt = bytearray(data)
+    corrupt[_cut_offsets(data)[2]] ^= 0xFF  # a flipped byte inside a chunk: an error, not a short file
+    (tmp_path / "corrupt.mcap").write_bytes(bytes(corrupt))
+    with pytest.raises(Exception, match="(?i)crc|decompress|corrupt|zstd|frame|error"):
+        read_mcap(tmp_path / "corrupt.mcap")
+
+
+def test_schema_names_and_encodings(tmp_path, blocks):
+    path = tmp_path / "run.mcap"
+    write_file(path, blocks[:1])
+    summary = read_raw(path)[0]
+    by_topic = {ch.topic: summary.schemas[ch.schema_id].name for ch in summary.channels.values()}
+    assert by_topic["/tf"] == "foxglove.FrameTransform" and by_topic["/auv/pose"] == "foxglove.PoseInFrame"
+    assert by_topic["/scene"] == by_topic["/scene/whole_path"] == by_topic["/scene/current"] == "foxglove.SceneUpdate"
+    assert by_topic["/auv/control"] == "auvctl.Control" and by_topic["/auv/current"] == "auvctl.Current"

@@ -53,6 +53,8 @@ def _scan(f, size: int, validate_crcs: bool):
         elif op in _PARSERS:
             records.append(_PARSERS[op](stream, length))
         if op == Opcode.FOOTER:
+            if f.read(len(MAGIC)) != MAGIC:
+                return records, f"the file ends at byte {size}, inside its closing magic"
             return records, None
 
 

@@ -10,7 +10,10 @@ dropped without waiting, and the file goes on. Used in the sink's worker process
 
 from __future__ import annotations
 
+import socket
+import time
 from typing import Any
+from urllib.parse import urlsplit
 
 import numpy as np
 import rerun as rr
@@ -19,6 +22,26 @@ from auvctl.sinks.rerun import entities as ent
 from auvctl.sinks.rerun.blueprint import default_blueprint, eye
 
 APPLICATION_ID = "auvctl"
+
+
+def reachable(url: str, timeout: float) -> bool:
+    """Whether something accepts a TCP connection at ``url``'s host and port within ``timeout`` [s].
+
+    Checked before the gRPC sink is made: rerun's ``set_sinks`` with a ``GrpcSink`` waits about
+    5 s, holding the interpreter, when nothing listens.
+    """
+    parts = urlsplit(url)
+    host, port = parts.hostname or "127.0.0.1", parts.port or 9876
+    deadline = time.monotonic() + timeout
+    while True:
+        left = deadline - time.monotonic()
+        try:
+            with socket.create_connection((host, port), timeout=max(0.05, left)):
+                return True
+        except OSError:
+            if left <= 0.05:
+                return False
+            time.sleep(min(0.1, left))
 
 
 class RrdRecorder:
@@ -41,6 +64,7 @@ class RrdRecorder:
         self.file = self._stream(opening["run_id"])
         self.file.set_sinks(rr.FileSink(str(opening["path"])), default_blueprint=blueprint)
         self.live: rr.RecordingStream | None = None
+        self._dead: list[rr.RecordingStream] = []
         if opening.get("live"):
             self._connect(opening, blueprint)
         for rec in self.streams():
@@ -62,6 +86,8 @@ class RrdRecorder:
                 port = int(opening.get("spawn_port", 9876))
                 live.spawn(port=port, connect=False)
                 url = f"rerun+http://127.0.0.1:{port}/proxy"
+            if not reachable(url, self.timeout):
+                raise ConnectionError(f"nothing answers at {url} within {self.timeout:g} s")
             live.set_sinks(rr.GrpcSink(url), default_blueprint=blueprint)
             self.live = live
             self.flush_live(f"connecting to the live viewer at {url}")
@@ -70,13 +96,11 @@ class RrdRecorder:
 
     def _drop_live(self, warning: str) -> None:
         self.warnings.append(warning)
-        live, self.live = self.live, None
-        if live is not None:
-            try:
-                live.flush(timeout_sec=0.0)  # starts the flush, never waits
-            except Exception:  # noqa: BLE001
-                pass
-            # the stream is not disconnected: a disconnect would wait for the unsent data
+        if self.live is not None:
+            # Kept, not let go: rerun's gRPC client, when dropped while it cannot connect, waits
+            # up to 5 s for a last attempt. The worker process is ended without waiting for that.
+            self._dead.append(self.live)
+        self.live = None
 
     def flush_live(self, doing: str) -> None:
         """Wait at most the live timeout for the viewer to take what was sent; drop it if not."""
@@ -131,6 +155,6 @@ class RrdRecorder:
         finally:
             self.file.disconnect()  # closes the file sink: writes the footer
         if self.live is not None:
-            self.live.flush(timeout_sec=0.0)
+            self._dead.append(self.live)
             self.live = None
 

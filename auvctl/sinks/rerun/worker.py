@@ -240,8 +240,10 @@ class RerunWorker:
             self.proc.kill()
 
     def _reap(self) -> None:
+        # After "closed" the file is final; a worker still alive a moment later is only letting
+        # go of a live viewer connection (rerun waits up to 5 s for one that cannot connect).
         try:
-            self.proc.wait(timeout=10)
+            self.proc.wait(timeout=1.0)
         except subprocess.TimeoutExpired:
             self.kill()
             self.proc.wait(timeout=10)
