@@ -1,4 +1,5 @@
-"""Rerun sink and overlay: checked with `rerun rrd verify` and rerun's own RrdReader."""
+"""Rerun sink (in a worker process and in this process) and overlay: checked with `rerun rrd
+verify` and rerun's own RrdReader."""
 
 from __future__ import annotations
 
@@ -14,11 +15,11 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from auvctl.sim.trajectory import Trajectory
-from auvctl.sinks.overlay import write_overlay
-from auvctl.sinks.readers import read_rrd
-from auvctl.sinks.rerun_sink import RerunSink
+from auvctl.sim.trajectory import CHANNELS, Trajectory
+from auvctl.sinks import RerunSink, read_rrd, write_overlay
 from tests.synthetic import make_blocks, make_meta
+
+FORCES = {"commanded": "tau_cmd", "actuator": "tau_act", "disturbance": "tau_dist", "applied": "tau"}
 
 RERUN = shutil.which("rerun") or str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "rerun")
 
@@ -70,8 +71,8 @@ def blueprint_views(path: Path) -> tuple[set[str], set[str]]:
     return kinds, names
 
 
-def write_run(path: Path, blocks, log_every: int = 1) -> RerunSink:
-    sink = RerunSink(path, log_every=log_every)
+def write_run(path: Path, blocks, log_every: int = 1, worker: bool = True) -> RerunSink:
+    sink = RerunSink(path, log_every=log_every, worker=worker)
     sink.open(make_meta())
     for b in blocks:
         sink.write(b)
@@ -89,10 +90,10 @@ def traj(blocks):
     return Trajectory.concat(blocks)
 
 
-@pytest.mark.parametrize("log_every", [1, 4])
-def test_values_and_counts(tmp_path, blocks, traj, log_every):
+@pytest.mark.parametrize("log_every,worker", [(1, True), (4, True), (1, False)])
+def test_values_and_counts(tmp_path, blocks, traj, log_every, worker):
     path = tmp_path / "run.rrd"
-    write_run(path, blocks, log_every)
+    write_run(path, blocks, log_every, worker)
     verify(path)
     keep = np.arange(len(traj)) % log_every == 0
     data = scalars(path)
@@ -100,8 +101,9 @@ def test_values_and_counts(tmp_path, blocks, traj, log_every):
     expect |= {f"/state/{k}": traj.nu[:, i] for i, k in enumerate(["u", "v", "w", "r"])}
     expect |= {f"/reference/{k}": traj.ref[:, i] for i, k in enumerate(["x", "y", "z", "psi"])}
     expect |= {f"/error/{k}": traj.error[:, i] for i, k in enumerate(["x", "y", "z", "psi"])}
-    for kind, arr in (("commanded", traj.tau_cmd), ("disturbance", traj.tau_dist), ("applied", traj.tau)):
-        expect |= {f"/control/{kind}/{d}": arr[:, i] for i, d in enumerate(("surge", "sway", "heave", "yaw"))}
+    for kind, array in FORCES.items():
+        expect |= {f"/control/{kind}/{d}": getattr(traj, array)[:, i] for i, d in enumerate(CHANNELS[array].labels)}
+    expect |= {"/current/x": traj.current[:, 0], "/current/y": traj.current[:, 1]}
     expect |= {"/info/S/s1": traj.info["S"][:, 0], "/info/S/s2": traj.info["S"][:, 1]}
     assert set(expect) <= set(data)
     for ent, values in expect.items():
@@ -118,13 +120,16 @@ def test_3d_content_and_blueprint(tmp_path, blocks, traj):
     rec = reader.recordings()[0]
     assert rec.recording_id == "case1-hsmc-20261213T010203Z" and rec.application_id == "auvctl"
     seen: dict[str, set[str]] = {}
-    translation = []
+    translation, vectors, strips = [], [], []
     for chunk in reader.stream():
-        cols = set(chunk.to_record_batch().schema.names)
-        seen.setdefault(chunk.entity_path, set()).update(cols)
+        rb = chunk.to_record_batch()
+        seen.setdefault(chunk.entity_path, set()).update(rb.schema.names)
         if chunk.entity_path == "/world/vehicle" and not chunk.is_static:
-            rb = chunk.to_record_batch()
             translation.extend(rb.column("Transform3D:translation").flatten().to_pylist())
+        if chunk.entity_path == "/world/current" and not chunk.is_static:
+            vectors.extend(rb.column("Arrows3D:vectors").flatten().flatten().to_pylist())
+        if chunk.entity_path == "/world/travelled_path" and "LineStrips3D:strips" in rb.schema.names:
+            strips.extend(rb.column("LineStrips3D:strips").to_pylist())
     assert "ViewCoordinates:xyz" in seen["/world"]
     assert "Boxes3D:half_sizes" in seen["/world/vehicle/hull"]
     assert {"Transform3D:translation", "Transform3D:quaternion"} <= seen["/world/vehicle"]
@@ -132,9 +137,18 @@ def test_3d_content_and_blueprint(tmp_path, blocks, traj):
     assert "LineStrips3D:strips" in seen["/world/reference_path"]
     assert "/run/scenario" in seen and "/run/status" in seen
     np.testing.assert_allclose(np.array(translation, dtype=float), traj.eta[:, :3], rtol=1e-6)  # stored as f32
+    # the current's arrow: the water's displacement in 10 s, world frame, no vertical part
+    want = np.column_stack([10.0 * traj.current, np.zeros(len(traj))])
+    np.testing.assert_allclose(np.array(vectors, dtype=float).reshape(-1, 3), want, rtol=1e-6, atol=1e-7)
+    # one strip per block, each point once (a strip starts at the previous strip's last point)
+    pts = [np.array(s[0], dtype=float).reshape(-1, 3) for s in strips]
+    assert len(pts) == len(blocks)
+    joined = np.vstack([pts[0]] + [p[1:] for p in pts[1:]])
+    np.testing.assert_allclose(joined, traj.eta[::10, :3], rtol=1e-6)
     kinds, names = blueprint_views(path)
     assert {"3D", "TimeSeries"} <= kinds
     assert {"x vs reference", "y vs reference", "z vs reference", "psi vs reference", "errors"} <= names
+    assert {f"control: {k}" for k in FORCES} | {"current"} <= names
 
 
 def test_close_after_exception_leaves_valid_file(tmp_path, blocks):
@@ -144,7 +158,7 @@ def test_close_after_exception_leaves_valid_file(tmp_path, blocks):
     sink.write(blocks[0])
     bad = make_blocks(n=1400, size=700)[1]
     bad.eta = bad.eta[:10]
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError):
         sink.write(bad)
     sink.close("error", "boom")
     sink.close("error", "boom")  # idempotent
@@ -159,7 +173,8 @@ def test_read_rrd(tmp_path, blocks, traj):
     path = tmp_path / "run.rrd"
     write_run(path, blocks, 3)
     d = read_rrd(path)
-    for name in ("eta", "nu", "ref", "error", "tau_cmd", "tau_dist", "tau"):
+    assert d["warnings"] == []
+    for name in ("eta", "nu", "ref", "error", "tau_cmd", "tau_act", "tau_dist", "tau", "current"):
         np.testing.assert_array_equal(d[name], getattr(traj, name)[::3], err_msg=name)
     np.testing.assert_array_equal(d["info"]["S"], traj.info["S"][::3])
 
@@ -181,29 +196,60 @@ def test_overlay(tmp_path, traj):
     assert "/world/runs/hsmc/path" in ents and "/world/runs/pid/path" in ents
 
 
-def test_live_streams_to_a_viewer_server(tmp_path, blocks):
-    """live=True with a URL: data goes to a (headless) gRPC server and to the file."""
+def free_port() -> int:
     import socket
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+        return s.getsockname()[1]
+
+
+def wait_for_port(port: int, proc: subprocess.Popen, deadline_s: float = 60.0) -> None:
+    """Until something accepts connections on ``port`` (the server ``proc`` started)."""
+    import socket
+    import time
+
+    end = time.monotonic() + deadline_s
+    while time.monotonic() < end:
+        assert proc.poll() is None, "the viewer server exited"
+        try:
+            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+                return
+        except OSError:
+            time.sleep(0.1)
+    raise AssertionError(f"nothing listens on port {port} after {deadline_s} s")
+
+
+def start_server(port: int) -> subprocess.Popen:
+    """A headless Rerun gRPC server: rerun's binary itself, not the ``rerun`` entry point (a Python
+    wrapper whose child would outlive a kill of the wrapper)."""
+    import rerun_cli
+
+    binary = Path(rerun_cli.__file__).resolve().parent / "rerun"
     env = dict(os.environ, CI="1")
-    server = subprocess.Popen(
-        [RERUN, "--serve-grpc", "--port", str(port), "--headless"],
+    return subprocess.Popen(
+        [str(binary), "--serve-grpc", "--port", str(port), "--headless"],
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
+
+
+def test_live_streams_to_a_viewer_server(tmp_path, blocks):
+    """live=True with a URL: data goes to a (headless) gRPC server and to the file."""
+    port = free_port()
+    server = start_server(port)
     try:
+        wait_for_port(port, server)
         path = tmp_path / "live.rrd"
         sink = RerunSink(path, live=True, live_url=f"rerun+http://127.0.0.1:{port}/proxy")
         sink.open(make_meta())
         for b in blocks:
             sink.write(b)
         sink.close("ok")
+        assert sink.warnings == []
         verify(path)
         assert read_rrd(path)["step"].size == sum(len(b) for b in blocks)
     finally:
-        server.terminate()
+        server.kill()
         server.wait(timeout=30)

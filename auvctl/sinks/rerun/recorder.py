@@ -65,6 +65,7 @@ class RrdRecorder:
         self.file.set_sinks(rr.FileSink(str(opening["path"])), default_blueprint=blueprint)
         self.live: rr.RecordingStream | None = None
         self._dead: list[rr.RecordingStream] = []
+        self.url: str | None = None
         if opening.get("live"):
             self._connect(opening, blueprint)
         for rec in self.streams():
@@ -89,7 +90,7 @@ class RrdRecorder:
             if not reachable(url, self.timeout):
                 raise ConnectionError(f"nothing answers at {url} within {self.timeout:g} s")
             live.set_sinks(rr.GrpcSink(url), default_blueprint=blueprint)
-            self.live = live
+            self.live, self.url = live, url
             self.flush_live(f"connecting to the live viewer at {url}")
         except Exception as exc:  # noqa: BLE001 - no viewer: say so, write the file
             self._drop_live(f"no live viewer: {type(exc).__name__}: {exc}; the file is still written")
@@ -103,8 +104,19 @@ class RrdRecorder:
         self.live = None
 
     def flush_live(self, doing: str) -> None:
-        """Wait at most the live timeout for the viewer to take what was sent; drop it if not."""
+        """Wait at most the live timeout for the viewer to take what was sent; drop it if not.
+
+        rerun's gRPC client buffers what a viewer that went away did not take, and its flush
+        succeeds for seconds after; so the viewer's port is checked first (refused at once when
+        the viewer has exited).
+        """
         if self.live is None:
+            return
+        if self.url is not None and not reachable(self.url, self.timeout):
+            self._drop_live(
+                f"the live viewer at {self.url} went away while {doing}; it is no longer sent to, the file is "
+                "still written"
+            )
             return
         try:
             self.live.flush(timeout_sec=self.timeout)

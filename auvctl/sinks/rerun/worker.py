@@ -3,8 +3,8 @@ beside the simulation instead of in front of it.
 
 The run's process starts the worker (``python -m auvctl.sinks.rerun.worker``) and sends it
 length-prefixed pickles on its standard input: ``("open", opening)``, ``("write", batch)``,
-``("close", status, message)``; the worker answers on its standard output: ``("warning",
-text)``, ``("error", text)``, ``("closed", steps_logged)``.
+``("close", status, message)``, ``("sync",)``; the worker answers on its standard output:
+``("warning", text)``, ``("error", text)``, ``("synced",)``, ``("closed", steps_logged)``.
 
 Robustness (each point is tested in tests/test_sinks_rerun_worker.py):
 
@@ -90,6 +90,8 @@ def serve(inp: IO[bytes], out: IO[bytes]) -> int:
             elif msg[0] == "write":
                 assert rec is not None
                 rec.write(msg[1])
+            elif msg[0] == "sync":
+                send_frame(out, ("synced",))
             elif msg[0] == "close":
                 if rec is not None and not failed:
                     rec.close(msg[1], msg[2])
@@ -199,6 +201,29 @@ class RerunWorker:
                 elif time.monotonic() - t0 > self.stall_timeout_s:
                     self.kill()
                     self._failure = f"the Rerun worker took no block for {self.stall_timeout_s:g} s: stopped"
+
+    def sync(self, timeout_s: float = CLOSE_TIMEOUT_S) -> None:
+        """Wait until the worker has handled everything sent so far.
+
+        Raises
+        ------
+        WorkerError
+            The worker failed, died, or did not answer within ``timeout_s``.
+        """
+        self.send("sync")
+        deadline = time.monotonic() + timeout_s
+        while not self._failure:
+            try:
+                reply = self._replies.get(timeout=0.2)
+            except queue.Empty:
+                if time.monotonic() > deadline:
+                    self._failure = f"the Rerun worker did not answer within {timeout_s:g} s"
+                continue
+            if reply[0] == "synced":
+                return
+            if reply[0] == "eof":
+                self._failure = self._death("while the run waited for it")
+        raise WorkerError(self._failure)
 
     def close(self, status: str, message: str) -> None:
         """Have the worker finalise the file, wait for it (bounded) and reap it. Idempotent.
