@@ -1,7 +1,11 @@
-"""The MCAP's Foxglove messages against Foxglove's own JSON schemas (shared/reference-foxglove-schemas).
+"""The MCAP's Foxglove messages against Foxglove's own layout: the message descriptors of the
+``foxglove-schemas-protobuf`` package (PyPI, published by Foxglove).
 
-Our schema files are our own; this checks that their layout, and every message written under
-them, is what Foxglove's Plot and 3D panels expect.
+Foxglove's JSON encoding of a schema is its protobuf layout with two conventions
+(docs.foxglove.dev, "Message schemas" and "JSON" encoding): times and durations are
+``{"sec": int, "nsec": int}`` (not protobuf's ``seconds``/``nanos``), and enums are their
+numbers. Our schema files (``auvctl/sinks/mcap/schemas/foxglove.*.json``) and every /tf,
+/auv/pose and scene message of a real run are checked against that layout, field by field.
 """
 
 from __future__ import annotations
@@ -10,89 +14,152 @@ import json
 from importlib import resources
 
 import pytest
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from google.protobuf.descriptor import Descriptor, FieldDescriptor
+from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from auvctl.cli import app
-from tests.conftest import FOXGLOVE_SCHEMAS
 
-jsonschema = pytest.importorskip("jsonschema")
-NAMES = ("FrameTransform", "PoseInFrame", "SceneUpdate")
-pytestmark = pytest.mark.skipif(
-    not FOXGLOVE_SCHEMAS.is_dir(), reason="shared/reference-foxglove-schemas not beside the checkout"
-)
+DESCRIPTORS: dict[str, Descriptor] = {
+    "foxglove.FrameTransform": FrameTransform.DESCRIPTOR,
+    "foxglove.PoseInFrame": PoseInFrame.DESCRIPTOR,
+    "foxglove.SceneUpdate": SceneUpdate.DESCRIPTOR,
+}
+TIME_TYPES = ("google.protobuf.Timestamp", "google.protobuf.Duration")
+NUMBER = {FieldDescriptor.TYPE_DOUBLE, FieldDescriptor.TYPE_FLOAT}
+INTEGER = {
+    FieldDescriptor.TYPE_INT32,
+    FieldDescriptor.TYPE_INT64,
+    FieldDescriptor.TYPE_UINT32,
+    FieldDescriptor.TYPE_UINT64,
+    FieldDescriptor.TYPE_FIXED32,
+    FieldDescriptor.TYPE_FIXED64,
+    FieldDescriptor.TYPE_SINT32,
+    FieldDescriptor.TYPE_SINT64,
+    FieldDescriptor.TYPE_ENUM,
+}
 
 
-def _reference(name: str) -> dict:
-    return json.loads((FOXGLOVE_SCHEMAS / f"{name}.json").read_text())
+def json_type(field: FieldDescriptor) -> str:
+    """The JSON type of one value of a (non-repeated view of a) protobuf field."""
+    if field.type == FieldDescriptor.TYPE_MESSAGE:
+        return "object"
+    if field.type in NUMBER:
+        return "number"
+    if field.type in INTEGER:
+        return "integer"
+    if field.type == FieldDescriptor.TYPE_BOOL:
+        return "boolean"
+    return "string"  # string, and bytes (base64)
+
+
+def fields_of(desc: Descriptor) -> dict[str, FieldDescriptor] | None:
+    """Field name -> descriptor; None for a time type (``{sec, nsec}`` in JSON)."""
+    if desc.full_name in TIME_TYPES:
+        return None
+    return {f.name: f for f in desc.fields}
 
 
 def _ours(name: str) -> dict:
-    return json.loads(resources.files("auvctl.sinks").joinpath("schemas", f"foxglove.{name}.json").read_text())
+    return json.loads(resources.files("auvctl.sinks.mcap").joinpath("schemas", f"{name}.json").read_text())
 
 
-def _layout(schema: dict):
-    """Property names and types, recursively (descriptions and required lists left out)."""
-    out = {"type": schema.get("type")}
-    if "properties" in schema:
-        out["properties"] = {k: _layout(v) for k, v in schema["properties"].items()}
-    if "items" in schema:
-        out["items"] = _layout(schema["items"])
-    return out
+def check_schema(schema: dict, desc: Descriptor, path: str) -> None:
+    """Our jsonschema object against a protobuf message: the same fields, each of its JSON type."""
+    assert schema.get("type") == "object", path
+    props = schema.get("properties", {})
+    fields = fields_of(desc)
+    if fields is None:
+        assert set(props) == {"sec", "nsec"}, path
+        return
+    if not props:  # a primitive we never write (its arrays stay empty): named, not laid out
+        assert schema.get("title") == desc.full_name, (path, schema.get("title"))
+        return
+    assert set(props) == set(fields), (path, set(props) ^ set(fields))
+    assert set(schema.get("required", [])) == set(fields), path  # we write every field
+    for name, f in fields.items():
+        sub = props[name]
+        if f.is_repeated:
+            assert sub.get("type") == "array", f"{path}.{name}"
+            sub = sub["items"]
+        if f.type == FieldDescriptor.TYPE_MESSAGE:
+            check_schema(sub, f.message_type, f"{path}.{name}")
+        elif f.type == FieldDescriptor.TYPE_ENUM:
+            assert set(sub["enum"]) <= {v.number for v in f.enum_type.values}, f"{path}.{name}"
+        else:
+            allowed = {json_type(f)} | ({"integer"} if json_type(f) == "number" else set())
+            assert sub.get("type") in allowed, (f"{path}.{name}", sub.get("type"))
 
 
-def _assert_within(ours: dict, ref: dict, path: str) -> None:
-    """Every field our schema declares is Foxglove's, with Foxglove's type (we may leave out
-    primitives we never write, e.g. SceneUpdate's spheres)."""
-    assert ours.get("type") == ref.get("type"), path
-    for key, sub in ours.get("properties", {}).items():
-        assert key in ref.get("properties", {}), f"{path}.{key} is not a Foxglove field"
-        _assert_within(sub, ref["properties"][key], f"{path}.{key}")
-    if "items" in ours:
-        _assert_within(ours["items"], ref["items"], f"{path}[]")
+def check_message(msg, desc: Descriptor, path: str) -> None:
+    """One JSON value against a protobuf message: every field present, none other, types right."""
+    assert isinstance(msg, dict), path
+    fields = fields_of(desc)
+    if fields is None:
+        assert set(msg) == {"sec", "nsec"} and all(type(v) is int for v in msg.values()), (path, msg)
+        assert 0 <= msg["nsec"] < 10**9 and msg["sec"] >= 0, (path, msg)
+        return
+    assert set(msg) == set(fields), (path, set(msg) ^ set(fields))
+    for name, f in fields.items():
+        values = msg[name]
+        if f.is_repeated:
+            assert isinstance(values, list), f"{path}.{name}"
+        else:
+            values = [values]
+        for v in values:
+            where = f"{path}.{name}"
+            if f.type == FieldDescriptor.TYPE_MESSAGE:
+                check_message(v, f.message_type, where)
+            elif json_type(f) == "number":
+                assert type(v) in (int, float), (where, v)
+            elif json_type(f) == "integer":
+                assert type(v) is int, (where, v)
+                if f.type == FieldDescriptor.TYPE_ENUM:
+                    assert v in {e.number for e in f.enum_type.values}, (where, v)
+            elif json_type(f) == "boolean":
+                assert type(v) is bool, (where, v)
+            else:
+                assert isinstance(v, str), (where, v)
 
 
-def _required(schema: dict, path: str = "") -> dict[str, set[str]]:
-    out = {path: set(schema.get("required", []))} if "properties" in schema else {}
-    for k, v in schema.get("properties", {}).items():
-        out.update(_required(v, f"{path}.{k}"))
-    if "items" in schema:
-        out.update(_required(schema["items"], f"{path}[]"))
-    return out
-
-
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", list(DESCRIPTORS))
 def test_our_schema_files_have_foxgloves_layout(name):
-    ours, ref = _ours(name), _reference(name)
-    assert ours["title"] == ref["title"] == f"foxglove.{name}"
-    _assert_within(_layout(ours), _layout(ref), name)
-    # ours may require more (we always write every field), never less
-    mine = _required(ours)
-    for path, needed in _required(ref).items():
-        if path in mine:
-            assert needed <= mine[path], (path, needed - mine[path])
+    ours = _ours(name)
+    assert ours["title"] == name == DESCRIPTORS[name].full_name
+    check_schema(ours, DESCRIPTORS[name], name)
 
 
 @pytest.fixture(scope="module")
 def messages(tmp_path_factory):
-    from mcap.reader import make_reader
-
+    """Every Foxglove-typed message of a real 12 s run of case 1, with a current."""
     out = tmp_path_factory.mktemp("fox") / "run"
-    result = CliRunner().invoke(
-        app, ["run", "case1", "-c", "hsmc", "--out", str(out), "--set", "duration=12", "--no-rerun"]
-    )
-    assert result.exit_code == 0, result.stderr
-    by_schema: dict[str, list[dict]] = {}
+    args = ["run", "case1", "-c", "hsmc", "--out", str(out), "--set", "duration=12", "--no-rerun"]
+    result = CliRunner().invoke(app, [*args, "--set", "current.speed=0.3", "--set", "current.direction=30"])
+    assert result.exit_code == 0, result.output
+    by_topic: dict[str, tuple[str, list]] = {}
     with open(out / "run.mcap", "rb") as f:
-        for schema, _channel, message in make_reader(f, validate_crcs=True).iter_messages():
-            by_schema.setdefault(schema.name, []).append(json.loads(message.data))
-    return by_schema
+        for schema, channel, message in make_reader(f, validate_crcs=True).iter_messages():
+            if schema.name in DESCRIPTORS:
+                by_topic.setdefault(channel.topic, (schema.name, []))[1].append(json.loads(message.data))
+    return by_topic
 
 
-@pytest.mark.parametrize("name", NAMES)
-def test_every_foxglove_message_validates_against_foxgloves_schema(messages, name):
-    validator = jsonschema.Draft7Validator(_reference(name))
-    batch = messages[f"foxglove.{name}"]
-    assert batch
+def test_the_foxglove_topics(messages):
+    assert {t: s for t, (s, _) in messages.items()} == {
+        "/tf": "foxglove.FrameTransform",
+        "/auv/pose": "foxglove.PoseInFrame",
+        "/scene": "foxglove.SceneUpdate",
+        "/scene/whole_path": "foxglove.SceneUpdate",
+        "/scene/current": "foxglove.SceneUpdate",
+    }
+    assert len(messages["/tf"][1]) == len(messages["/auv/pose"][1]) == len(messages["/scene/current"][1]) == 1201
+
+
+@pytest.mark.parametrize("topic", ["/tf", "/auv/pose", "/scene", "/scene/whole_path", "/scene/current"])
+def test_every_foxglove_message_has_foxgloves_layout(messages, topic):
+    name, batch = messages[topic]
     for msg in batch:
-        errors = list(validator.iter_errors(msg))
-        assert not errors, [e.message for e in errors[:3]]
+        check_message(msg, DESCRIPTORS[name], topic)

@@ -1,4 +1,4 @@
-"""A real run's log files, however it ends: normal, diverged, SIGINT, SIGTERM, a failing sink.
+"""A real run's log files, however it ends: normal, diverged, SIGINT, SIGTERM, SIGKILL, a failing sink.
 
 Checked through the formats' own tools (``rerun rrd verify``, ``rerun mcap check``, the mcap
 reader with CRCs), never through our writers.
@@ -21,7 +21,7 @@ import pytest
 from typer.testing import CliRunner
 
 from auvctl.cli import app
-from auvctl.sinks.readers import read_mcap
+from auvctl.sinks import read_mcap, read_rrd
 from tests.test_sinks_mcap import mcap_check
 from tests.test_sinks_rerun import verify
 
@@ -49,6 +49,9 @@ def test_a_normal_run_leaves_valid_files_equal_to_the_manifest(tmp_path):
     assert code == 0 and manifest["status"] == "ok"
     data = _check_files(tmp_path / "r", manifest)
     assert len(data["t"]) == 301
+    rrd = read_rrd(tmp_path / "r" / "run.rrd")
+    for name in ("eta", "tau_cmd", "tau_act", "tau", "current"):  # the two files hold the same samples
+        np.testing.assert_allclose(rrd[name], data[name], rtol=1e-15, err_msg=name)
     # the final error recorded in the file is the manifest's
     for i, axis in enumerate(("x", "y", "z", "psi")):
         assert abs(data["error"][-1, i]) == pytest.approx(
@@ -74,7 +77,7 @@ def test_a_diverged_run_leaves_valid_files(tmp_path):
 def test_a_failing_sink_is_an_error_and_the_other_files_stay_valid(tmp_path, monkeypatch):
     """The MCAP sink hits a full disk on its second block: status error, exit 1; both files valid."""
     from auvctl.sim.engine import BLOCK_SIZE
-    from auvctl.sinks.mcap_sink import McapSink
+    from auvctl.sinks.mcap.sink import McapSink
 
     real_write = McapSink.write
     calls = {"n": 0}
@@ -172,3 +175,41 @@ def test_an_interrupted_run_leaves_valid_files(tmp_path, sig, engine):
     # the files hold every sample up to the last one recorded, and the manifest says which
     assert len(data["t"]) == manifest["samples"]
     assert data["t"][-1] == pytest.approx(manifest["t_end"]) == pytest.approx((manifest["samples"] - 1) * 0.01)
+
+
+def test_a_run_killed_with_sigkill_leaves_readable_files(tmp_path):
+    """No close at all: the MCAP holds its complete chunks (read back, flagged truncated), the
+    .rrd is finalised by its worker; both hold a prefix of the run."""
+    out = tmp_path / "r"
+    cmd = [sys.executable, "-c", "from auvctl.cli import main; main()", "run", "case1", "-c", "hsmc", "--out",
+           str(out), "--set", "duration=20000"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=dict(os.environ, CI="1"))
+    try:
+        deadline = time.monotonic() + 120
+        mcap = out / "run.mcap"
+        while time.monotonic() < deadline and not (mcap.exists() and mcap.stat().st_size > 20_000_000):
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=60)
+    data = read_mcap(mcap)
+    assert data["truncated"] and "killed" in data["warnings"][0]
+    n = len(data["t"])
+    assert n > 0 and data["step"].tolist() == list(range(n))
+    assert json.loads((out / "run.json").read_text())["status"] == "running"  # the manifest never got its end
+    deadline = time.monotonic() + 120  # the worker finalises the .rrd once its input ends
+    while True:
+        try:
+            verify(out / "run.rrd")
+            break
+        except AssertionError:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.2)
+    rrd = read_rrd(out / "run.rrd")
+    m = min(n, rrd["step"].size)
+    assert rrd["step"].tolist() == list(range(rrd["step"].size)) and m > 0
+    np.testing.assert_allclose(rrd["eta"][:m], data["eta"][:m], rtol=1e-15)
