@@ -3,6 +3,7 @@ and `rerun mcap check`; files cut short read back by read_mcap."""
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import shutil
@@ -116,7 +117,7 @@ def test_every_message_validates_against_its_schema(tmp_path, blocks):
     path = tmp_path / "run.mcap"
     write_file(path, blocks[:2])
     summary, msgs, _, _ = read_raw(path)
-    for cid, ch in summary.channels.items():
+    for _cid, ch in summary.channels.items():
         schema = summary.schemas[ch.schema_id]
         assert schema.encoding == "jsonschema" and ch.message_encoding == "json"
         validator = jsonschema.Draft202012Validator(json.loads(schema.data))
@@ -162,7 +163,7 @@ def test_scene_strips_add_up_to_the_path_and_the_whole_path_is_stamped_first(tmp
         strips.append([[p["x"], p["y"], p["z"]] for p in sc["entities"][2]["lines"][0]["points"]])
     every = np.arange(0, len(traj), 10)  # SCENE_PATH_SPACING 0.1 s at dt 0.01 s
     joined = strips[0] + [p for s in strips[1:] for p in s[1:]]  # each strip starts at the last point
-    for a, b in zip(strips, strips[1:]):
+    for a, b in itertools.pairwise(strips):
         assert a[-1] == b[0]
     np.testing.assert_array_equal(joined, traj.eta[every, :3])
     (whole,) = [(m.log_time, json.loads(m.data)) for tp, _, m in msgs if tp == "/scene/whole_path"]
@@ -315,7 +316,7 @@ def test_a_file_cut_short_reads_back_its_complete_chunks(tmp_path, blocks, traj)
     corrupt = bytearray(data)
     corrupt[_cut_offsets(data)[2]] ^= 0xFF  # a flipped byte inside a chunk: an error, not a short file
     (tmp_path / "corrupt.mcap").write_bytes(bytes(corrupt))
-    with pytest.raises(Exception, match="(?i)crc|decompress|corrupt|zstd|frame|error"):
+    with pytest.raises(Exception, match=r"(?i)crc|decompress|corrupt|zstd|frame|error"):
         read_mcap(tmp_path / "corrupt.mcap")
 
 

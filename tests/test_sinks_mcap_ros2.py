@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
-from rosbags.typesys import Stores, get_typestore, get_types_from_msg
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from auvctl.sim.trajectory import CHANNELS, Trajectory
 from auvctl.sinks import McapSink, read_mcap
@@ -143,7 +143,7 @@ def test_profile_encodings_and_values(path, traj):
 def test_a_second_decoder_reads_the_same(path, store):
     """rosbags' CDR decoder (with our definitions registered) reads what mcap-ros2-support reads."""
     _, summary, msgs = _messages(path)
-    for name in OURS + ("auvctl_msgs/msg/Dof4",):
+    for name in (*OURS, "auvctl_msgs/msg/Dof4"):
         store.register(get_types_from_msg(definition(name), name))
     seen = set()
     for topic, schema, m, d in msgs:

@@ -30,7 +30,7 @@ def finish_within(fn, seconds: float = GUARD_S):
     def target():
         try:
             out["value"] = fn()
-        except BaseException as exc:  # noqa: BLE001 - handed to the test
+        except BaseException as exc:
             out["error"] = exc
 
     th = threading.Thread(target=target, daemon=True)

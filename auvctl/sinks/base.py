@@ -49,7 +49,6 @@ CONTROL_KINDS: dict[str, str] = {
 LOGGED = ("eta", "nu", "ref", "error", *CONTROL_KINDS.values(), "current")
 
 
-
 class McapProfile(StrEnum):
     """How the MCAP file encodes its messages (docs/logs.md)."""
 
@@ -84,7 +83,8 @@ class Sink(Protocol):
     reached, ...), each said once, for the run's manifest.
     """
 
-    warnings: list[str]
+    @property
+    def warnings(self) -> list[str]: ...
 
     def open(self, meta: RunMeta) -> None: ...
 

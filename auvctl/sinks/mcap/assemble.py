@@ -25,7 +25,7 @@ def tokens(text, starts, lens):  # pragma: no cover - compiled
     inside = False
     for i in range(text.shape[0]):
         c = text[i]
-        delim = c == COMMA or c == OPEN or c == CLOSE
+        delim = c in (COMMA, OPEN, CLOSE)
         if inside and delim:
             lens[n] = i - starts[n]
             n += 1

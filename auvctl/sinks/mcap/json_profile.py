@@ -32,7 +32,7 @@ from auvctl.sinks.base import CONTROL_KINDS
 from auvctl.sinks.mcap import foxglove as fx
 from auvctl.sinks.mcap.jsonenc import SLOT, JsonEncoder, Template, key
 from auvctl.sinks.mcap.schemas import schema_bytes
-from auvctl.sinks.mcap.writer import Records, McapFileWriter
+from auvctl.sinks.mcap.writer import McapFileWriter, Records
 
 INT_COLUMNS = frozenset({"step", "sec", "nsec"})
 
@@ -55,7 +55,8 @@ def _state() -> Template:
 
 
 def _control() -> Template:
-    parts, cols = [], []
+    parts: list[str] = []
+    cols: list[str] = []
     for kind, array in CONTROL_KINDS.items():
         text, c = _fields(array)
         parts.append(f"{key(kind)}:{{{text}}}")
@@ -65,7 +66,8 @@ def _control() -> Template:
 
 def info_template(info_keys: list[tuple[str, tuple[str, ...]]]) -> Template:
     """``{name: {label: value}}`` for the controller's diagnostics; columns ``info.name.label``."""
-    parts, cols = [], []
+    parts: list[str] = []
+    cols: list[str] = []
     for name, labels in info_keys:
         parts.append(key(name) + ":{" + ",".join(f"{key(lab)}:{SLOT}" for lab in labels) + "}")
         cols.extend(f"info.{name}.{lab}" for lab in labels)

@@ -31,8 +31,10 @@ header. The paths, a few messages, are encoded by ``mcap-ros2-support``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from functools import cache
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
@@ -182,7 +184,7 @@ class Ros2Profile:
     def __init__(self) -> None:
         self.ch: dict[str, int] = {}
         self._layouts: dict[str, tuple[str, CdrLayout]] = {}
-        self._path_encoder = None
+        self._path_encoder: Callable[[Any], bytes] | None = None
 
     def register(self, w: McapFileWriter, info_keys: list[tuple[str, tuple[str, ...]]]) -> None:
         """Write the schema and channel records (before any message)."""
@@ -206,6 +208,7 @@ class Ros2Profile:
             from mcap_ros2._dynamic import serialize_dynamic
 
             self._path_encoder = serialize_dynamic(PATH_TYPE, schema_text(PATH_TYPE))[PATH_TYPE]
+        assert self._path_encoder is not None
         stamp = {"sec": int(ns // 1_000_000_000), "nanosec": int(ns % 1_000_000_000)}
         header = {"stamp": stamp, "frame_id": WORLD_FRAME}
         poses = [

@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import IO, TYPE_CHECKING
+from typing import IO, TYPE_CHECKING, Any
 
 from auvctl.sinks.base import McapProfile, RunMeta, check_block, decimation, info_columns, time_ns
 from auvctl.sinks.columns import InfoKeys, sample_columns
 from auvctl.sinks.mcap.jsonenc import compact
-from auvctl.sinks.mcap.writer import Records, McapFileWriter
+from auvctl.sinks.mcap.writer import McapFileWriter, Records
 from auvctl.sinks.paths import PathTrace
 
 if TYPE_CHECKING:
@@ -87,7 +87,7 @@ class McapSink:
         self.warnings: list[str] = []
         self._f: IO[bytes] | None = None
         self._w: McapFileWriter | None = None
-        self._enc = None
+        self._enc: Any = None  # JsonProfile or Ros2Profile
         self._closed = False
         self._info_keys: InfoKeys = []
         self._info_fixed = False

@@ -90,7 +90,9 @@ class Records:
         )
 
 
-def fixed_records(channels: list[int], payloads: list[np.ndarray], log_time: np.ndarray, sequence: np.ndarray) -> Records:
+def fixed_records(
+    channels: list[int], payloads: list[np.ndarray], log_time: np.ndarray, sequence: np.ndarray
+) -> Records:
     """Records of messages of fixed sizes, one per channel and sample, interleaved sample by sample.
 
     ``payloads[c]`` is an (m, size_c) uint8 array: channel ``channels[c]``'s payload per sample.
@@ -98,7 +100,9 @@ def fixed_records(channels: list[int], payloads: list[np.ndarray], log_time: np.
     with one copy per field and no per-message work.
     """
     m = int(log_time.shape[0])
-    fields, offsets, pos = [], [], 0
+    fields: list[tuple[Any, ...]] = []
+    offsets: list[int] = []
+    pos = 0
     for c, pl in enumerate(payloads):
         fields.append((f"h{c}", MSG_HDR))
         fields.append((f"p{c}", np.uint8, (pl.shape[1],)))
@@ -199,9 +203,7 @@ class McapFileWriter:
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
         """An attachment record (indexed in the summary); times are 0: nothing from the wall clock."""
-        raw = self._record(
-            Attachment(create_time=0, log_time=log_time, name=name, media_type=media_type, data=data)
-        )
+        raw = self._record(Attachment(create_time=0, log_time=log_time, name=name, media_type=media_type, data=data))
         self._attachment_indexes.append(
             AttachmentIndex(
                 offset=self._pos,

@@ -14,8 +14,12 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from auvctl.dofs import DOFS, POSITIONS, VELOCITIES
+from auvctl.sim.trajectory import CHANNELS
 from auvctl.sinks.base import CONTROL_KINDS
+
+POSITIONS = CHANNELS["eta"].labels  # x, y, z, psi
+VELOCITIES = CHANNELS["nu"].labels  # u, v, w, r
+DOFS = CHANNELS["tau"].labels  # surge, sway, heave, yaw
 
 
 def whole_run() -> rrb.VisibleTimeRanges:
@@ -51,9 +55,7 @@ def series(name: str, duration: float | None, **kw: Any) -> rrb.TimeSeriesView:
 
 def spatial_view(paths: list[str], camera: rrb.EyeControls3D | None, name: str = "3D") -> rrb.Spatial3DView:
     """3D view of ``/world``: ``paths`` shown whole at any time, the rest at the time cursor."""
-    return rrb.Spatial3DView(
-        name=name, origin="/world", overrides={p: whole_run() for p in paths}, eye_controls=camera
-    )
+    return rrb.Spatial3DView(name=name, origin="/world", overrides={p: whole_run() for p in paths}, eye_controls=camera)
 
 
 def default_blueprint(

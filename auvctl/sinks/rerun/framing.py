@@ -26,13 +26,13 @@ def eye_numbers(points: np.ndarray) -> tuple[list[float], list[float]]:
 def scenario_points(scenario: dict, samples: int = 200) -> np.ndarray:
     """The reference path and the initial position of a resolved scenario (n, 3)."""
     try:
-        from auvctl.dofs import POSITIONS
         from auvctl.scenario.models import Scenario
+        from auvctl.sim.trajectory import CHANNELS
 
         sc = Scenario.model_validate(scenario)
     except Exception:  # a scenario of a test or of an older version: frame the origin
         return np.zeros((1, 3))
     t = np.linspace(0.0, sc.duration, samples)
-    ref = np.column_stack([sc.reference_signal(a).evaluate(t) for a in POSITIONS[:3]])
+    ref = np.column_stack([sc.reference_signal(a).evaluate(t) for a in CHANNELS["ref"].labels[:3]])
     start = np.array([[sc.initial.x, sc.initial.y, sc.initial.z]])
     return np.vstack([ref, start])

@@ -92,7 +92,7 @@ class RrdRecorder:
             live.set_sinks(rr.GrpcSink(url), default_blueprint=blueprint)
             self.live, self.url = live, url
             self.flush_live(f"connecting to the live viewer at {url}")
-        except Exception as exc:  # noqa: BLE001 - no viewer: say so, write the file
+        except Exception as exc:
             self._drop_live(f"no live viewer: {type(exc).__name__}: {exc}; the file is still written")
 
     def _drop_live(self, warning: str) -> None:
@@ -120,7 +120,7 @@ class RrdRecorder:
             return
         try:
             self.live.flush(timeout_sec=self.timeout)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             self._drop_live(
                 f"the live viewer did not answer within {self.timeout:g} s while {doing} ({exc}); it is no longer "
                 "sent to, the file is still written"
@@ -169,4 +169,3 @@ class RrdRecorder:
         if self.live is not None:
             self._dead.append(self.live)
             self.live = None
-

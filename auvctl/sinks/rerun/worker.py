@@ -99,7 +99,7 @@ def serve(inp: IO[bytes], out: IO[bytes]) -> int:
                 send_frame(out, ("closed", rec.steps_logged if rec is not None else 0))
                 return 0
             tell_warnings()
-        except Exception:  # noqa: BLE001 - told to the run, which raises it as a sink error
+        except Exception:
             failed = True
             send_frame(out, ("error", traceback.format_exc()))
 
