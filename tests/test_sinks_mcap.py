@@ -328,3 +328,45 @@ def test_schema_names_and_encodings(tmp_path, blocks):
     assert by_topic["/tf"] == "foxglove.FrameTransform" and by_topic["/auv/pose"] == "foxglove.PoseInFrame"
     assert by_topic["/scene"] == by_topic["/scene/whole_path"] == by_topic["/scene/current"] == "foxglove.SceneUpdate"
     assert by_topic["/auv/control"] == "auvctl.Control" and by_topic["/auv/current"] == "auvctl.Current"
+
+
+class FullDisk:
+    """A file that takes ``budget`` bytes, then fails every write as a full disk does."""
+
+    def __init__(self, f, budget: int):
+        self.f, self.budget = f, budget
+
+    def write(self, data: bytes) -> int:
+        import errno
+
+        if len(data) > self.budget:
+            self.f.write(data[: self.budget])  # the part that still fitted
+            self.budget = 0
+            raise OSError(errno.ENOSPC, "No space left on device")
+        self.budget -= len(data)
+        return self.f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self.f, name)
+
+
+def test_a_full_disk_at_a_block_leaves_the_blocks_before_it_readable(tmp_path, blocks):
+    """The disk fills during the third block's chunk (written in the background): that write
+    fails, close fails too (no room for the summary), and the file reads back as cut short
+    with the first two blocks."""
+    path = tmp_path / "full.mcap"
+    sink = McapSink(path)
+    sink.open(make_meta())
+    for b in blocks[:2]:
+        sink.write(b)
+    assert sink._w is not None
+    size = path.stat().st_size
+    sink._w._f = FullDisk(sink._w._f, budget=1000)
+    with pytest.raises(OSError, match="No space"):
+        sink.write(blocks[2])
+    with pytest.raises(OSError, match="No space"):
+        sink.close("error", "the disk is full")
+    sink.close("error", "again")  # closed once
+    assert path.stat().st_size == size + 1000
+    d = read_mcap(path)
+    assert d["truncated"] and len(d["t"]) == len(blocks[0]) + len(blocks[1])

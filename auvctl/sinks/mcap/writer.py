@@ -19,6 +19,7 @@ from __future__ import annotations
 import struct
 import zlib
 from collections import defaultdict
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import IO, Any
 
@@ -167,6 +168,8 @@ class McapFileWriter:
         self._t_min: int | None = None
         self._t_max = 0
         self.finished = False
+        self._pool: ThreadPoolExecutor | None = None
+        self._pending: list[Future] = []
 
     def _write(self, data: bytes) -> None:
         self._f.write(data)
@@ -183,6 +186,7 @@ class McapFileWriter:
 
     def add_schema(self, name: str, data: bytes, encoding: str) -> int:
         """A schema record; returns its id."""
+        self._drain()
         sid = len(self.schemas) + 1
         self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
         self._write(self._record(self.schemas[sid]))
@@ -190,6 +194,7 @@ class McapFileWriter:
 
     def add_channel(self, topic: str, schema_id: int, encoding: str) -> int:
         """A channel record; returns its id."""
+        self._drain()
         cid = len(self.channels) + 1
         self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=encoding, schema_id=schema_id, metadata={})
         self._write(self._record(self.channels[cid]))
@@ -197,12 +202,14 @@ class McapFileWriter:
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """A metadata record (indexed in the summary)."""
+        self._drain()
         raw = self._record(Metadata(name=name, metadata=dict(data)))
         self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(raw), name=name))
         self._write(raw)
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
         """An attachment record (indexed in the summary); times are 0: nothing from the wall clock."""
+        self._drain()
         raw = self._record(Attachment(create_time=0, log_time=log_time, name=name, media_type=media_type, data=data))
         self._attachment_indexes.append(
             AttachmentIndex(
@@ -218,13 +225,33 @@ class McapFileWriter:
         self._write(raw)
 
     def write_chunk(self, records: Records) -> None:
-        """Write ``records`` as one chunk plus its message indexes.
+        """Write ``records`` as one chunk plus its message indexes, in the background.
 
-        Everything is built in memory first and written with one call, so an error while
-        building leaves the file as it was.
+        The chunk is compressed and written by one background thread, in order, while the
+        caller builds the next chunk (zstd and the file write release the interpreter). An
+        error there is raised by the next call; :meth:`flush` and every other record wait for
+        the chunks before them. A chunk is built in memory and written with one call.
         """
         if records.size == 0:
             return
+        self._check()
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="mcap-chunks")
+        while len(self._pending) >= 2:  # at most two chunks in memory waiting
+            self._pending.pop(0).result()
+        self._pending.append(self._pool.submit(self._write_chunk_now, records))
+
+    def _check(self) -> None:
+        """Raise the error of a finished background write, if any."""
+        while self._pending and self._pending[0].done():
+            self._pending.pop(0).result()
+
+    def _drain(self) -> None:
+        """Wait for every background write (raising the first error)."""
+        while self._pending:
+            self._pending.pop(0).result()
+
+    def _write_chunk_now(self, records: Records) -> None:
         data, starts = records.data, records.offset
         channel = np.asarray(records.channel, dtype=np.int64)
         log_time = np.asarray(records.log_time, dtype=np.int64)
@@ -278,7 +305,8 @@ class McapFileWriter:
         self._t_max = max(self._t_max, t1)
 
     def flush(self) -> None:
-        """Hand what is written to the operating system."""
+        """Wait for the chunks being written and hand everything to the operating system."""
+        self._drain()
         self._f.flush()
 
     def finish(self) -> None:
@@ -286,6 +314,11 @@ class McapFileWriter:
         if self.finished:
             return
         self.finished = True
+        try:
+            self._drain()
+        finally:
+            if self._pool is not None:
+                self._pool.shutdown(wait=True)
         self._write(self._record(DataEnd(data_section_crc=0)))
         summary_start = self._pos
         sb = RecordBuilder()
