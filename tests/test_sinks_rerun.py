@@ -253,3 +253,15 @@ def test_live_streams_to_a_viewer_server(tmp_path, blocks):
     finally:
         server.kill()
         server.wait(timeout=30)
+
+
+def test_file_size_per_sample_does_not_grow_with_the_run(tmp_path):
+    """4x the samples, at most 4x the bytes (plus a fixed part): nothing is logged again."""
+    sizes = {}
+    for n in (1000, 4000, 16000):
+        path = tmp_path / f"n{n}.rrd"
+        write_run(path, make_blocks(n=n, size=500), worker=False)
+        sizes[n] = path.stat().st_size
+    fixed = sizes[1000] - (sizes[4000] - sizes[1000]) / 3
+    per_sample = [(sizes[n] - fixed) / n for n in (1000, 4000, 16000)]
+    assert per_sample[2] <= 1.05 * per_sample[1] <= 1.05 * 1.05 * per_sample[0], (sizes, per_sample)

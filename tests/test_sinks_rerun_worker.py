@@ -180,3 +180,29 @@ def test_a_run_killed_with_sigkill_still_leaves_a_finalised_rrd(tmp_path):
             proc.wait(timeout=30)
         if worker_pid is not None and not _gone(worker_pid):
             os.kill(worker_pid, signal.SIGKILL)
+
+
+def test_make_sinks_with_a_prestarted_worker(tmp_path):
+    """prestart starts the worker before anything is known of the run; make_sinks hands it to
+    the Rerun sink; an unused prestarted worker closes and exits."""
+    from auvctl.sinks import McapSink, SinkOptions, make_sinks, prestart
+
+    options = SinkOptions(log_every=2)
+    worker = prestart(options)
+    assert worker is not None
+    rerun_sink, mcap_sink = make_sinks(tmp_path, options, worker)
+    assert isinstance(rerun_sink, RerunSink) and isinstance(mcap_sink, McapSink)
+    blocks = make_blocks(n=1000, size=500)
+    for s in (rerun_sink, mcap_sink):
+        s.open(make_meta())
+        for b in blocks:
+            s.write(b)
+    finish_within(lambda: [s.close("ok") for s in (rerun_sink, mcap_sink)])
+    assert rerun_sink.worker is worker and worker.proc.returncode == 0
+    verify(tmp_path / "run.rrd")
+    assert read_rrd(tmp_path / "run.rrd")["step"].tolist() == list(range(0, 1000, 2))
+    assert prestart(SinkOptions(rerun=False)) is None and prestart(SinkOptions(rerun_worker=False)) is None
+    unused = prestart(options)
+    assert unused is not None
+    finish_within(lambda: unused.close("invalid", "the scenario was refused"))
+    assert unused.proc.returncode == 0
