@@ -2,8 +2,9 @@
 beside the simulation instead of in front of it.
 
 The run's process starts the worker (``python -m auvctl.sinks.rerun.worker``) and sends it
-length-prefixed pickles on its standard input: ``("open", opening)``, ``("write", batch)``,
-``("close", status, message)``, ``("sync",)``; the worker answers on its standard output:
+frames (:mod:`auvctl.sinks.rerun.wire`: JSON and raw arrays) on its standard input:
+``("open", opening)``, ``("write", batch)``, ``("close", status, message)``, ``("sync",)``; the
+worker answers on its standard output:
 ``("warning", text)``, ``("error", text)``, ``("synced",)``, ``("closed", steps_logged)``.
 
 Robustness (each point is tested in tests/test_sinks_rerun_worker.py):
@@ -24,10 +25,8 @@ from __future__ import annotations
 
 import contextlib
 import os
-import pickle
 import queue
 import signal
-import struct
 import subprocess
 import sys
 import tempfile
@@ -36,29 +35,11 @@ import time
 import traceback
 from typing import IO, Any
 
+from auvctl.sinks.rerun import wire
+
 QUEUE_BLOCKS = 4
 STALL_TIMEOUT_S = 60.0  # the worker took no block for this long: it is stuck
 CLOSE_TIMEOUT_S = 120.0  # closing: the worker has at most QUEUE_BLOCKS blocks left to write
-_LEN = struct.Struct("<Q")
-
-
-def send_frame(stream: IO[bytes], obj: Any) -> None:
-    """Write one length-prefixed pickle."""
-    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    stream.write(_LEN.pack(len(data)) + data)
-    stream.flush()
-
-
-def read_frame(stream: IO[bytes]) -> Any | None:
-    """Read one length-prefixed pickle; None at the end of the stream (or a cut frame)."""
-    head = stream.read(_LEN.size)
-    if len(head) < _LEN.size:
-        return None
-    n = _LEN.unpack(head)[0]
-    data = stream.read(n)
-    if len(data) < n:
-        return None
-    return pickle.loads(data)
 
 
 def serve(inp: IO[bytes], out: IO[bytes]) -> int:
@@ -71,11 +52,11 @@ def serve(inp: IO[bytes], out: IO[bytes]) -> int:
         nonlocal said
         if rec is not None:
             for w in rec.warnings[said:]:
-                send_frame(out, ("warning", w))
+                wire.send(out, ("warning", w))
             said = len(rec.warnings)
 
     while True:
-        msg = read_frame(inp)
+        msg = wire.receive(inp)
         if msg is None:  # the run's process is gone: finalise what we have
             if rec is not None and not failed:
                 rec.close("interrupted", "the run's process ended without closing the log (killed?)")
@@ -91,17 +72,17 @@ def serve(inp: IO[bytes], out: IO[bytes]) -> int:
                 assert rec is not None
                 rec.write(msg[1])
             elif msg[0] == "sync":
-                send_frame(out, ("synced",))
+                wire.send(out, ("synced",))
             elif msg[0] == "close":
                 if rec is not None and not failed:
                     rec.close(msg[1], msg[2])
                 tell_warnings()
-                send_frame(out, ("closed", rec.steps_logged if rec is not None else 0))
+                wire.send(out, ("closed", rec.steps_logged if rec is not None else 0))
                 return 0
             tell_warnings()
         except Exception:
             failed = True
-            send_frame(out, ("error", traceback.format_exc()))
+            wire.send(out, ("error", traceback.format_exc()))
 
 
 def main() -> int:
@@ -162,7 +143,7 @@ class RerunWorker:
     def _read_loop(self) -> None:
         assert self.proc.stdout is not None
         while True:
-            msg = read_frame(self.proc.stdout)
+            msg = wire.receive(self.proc.stdout)
             if msg is None:
                 self._replies.put(("eof",))
                 return
@@ -186,8 +167,7 @@ class RerunWorker:
         """Queue one message for the worker; raises :class:`WorkerError` if it failed or is stuck."""
         if self._failure:
             raise WorkerError(self._failure)
-        frame = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
-        frame = _LEN.pack(len(frame)) + frame
+        frame = wire.encode(list(msg))
         t0 = time.monotonic()
         while True:
             if self._failure:
