@@ -370,3 +370,39 @@ def test_a_full_disk_at_a_block_leaves_the_blocks_before_it_readable(tmp_path, b
     assert path.stat().st_size == size + 1000
     d = read_mcap(path)
     assert d["truncated"] and len(d["t"]) == len(blocks[0]) + len(blocks[1])
+
+
+def test_a_file_of_the_earlier_layout_reads_back_with_the_command_as_actuator_output(tmp_path, traj):
+    """Written by the mcap package's own writer in the layout auvctl wrote before the actuator
+    output and the current were logged (commanded, disturbance, applied; no /auv/current)."""
+    from mcap.writer import Writer
+
+    path = tmp_path / "old.mcap"
+    n = 50
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="old auvctl")
+        sid = w.register_schema("any", "jsonschema", b"{}")
+        ch = {
+            t: w.register_channel(t, "json", sid)
+            for t in ("/auv/state", "/auv/reference", "/auv/error", "/auv/control")
+        }
+        dofs = CHANNELS["tau"].labels
+        for k in range(n):
+            ns = round(traj.t[k] * 1e9)
+            state = {"t": traj.t[k], "step": k, **dict(zip("x y z psi u v w r".split(), [*traj.eta[k], *traj.nu[k]]))}
+            control = {kind: dict(zip(dofs, getattr(traj, a)[k])) for kind, a in FORCES.items() if kind != "actuator"}
+            for topic, msg in (
+                ("/auv/state", state),
+                ("/auv/reference", dict(zip("x y z psi".split(), traj.ref[k]))),
+                ("/auv/error", dict(zip("x y z psi".split(), traj.error[k]))),
+                ("/auv/control", control),
+            ):
+                w.add_message(ch[topic], log_time=ns, data=json.dumps(msg).encode(), publish_time=ns, sequence=k)
+        w.finish()
+    d = read_mcap(path)
+    np.testing.assert_array_equal(d["tau_act"], traj.tau_cmd[:n])
+    np.testing.assert_array_equal(d["current"], np.zeros((n, 2)))
+    np.testing.assert_array_equal(d["tau"], traj.tau[:n])
+    assert any("tau_act = tau_cmd" in w for w in d["warnings"]) and any("current = 0" in w for w in d["warnings"])
+    assert d["truncated"] is False

@@ -265,3 +265,25 @@ def test_file_size_per_sample_does_not_grow_with_the_run(tmp_path):
     fixed = sizes[1000] - (sizes[4000] - sizes[1000]) / 3
     per_sample = [(sizes[n] - fixed) / n for n in (1000, 4000, 16000)]
     assert per_sample[2] <= 1.05 * per_sample[1] <= 1.05 * 1.05 * per_sample[0], (sizes, per_sample)
+
+
+def test_a_file_of_the_earlier_layout_reads_back_with_the_command_as_actuator_output(tmp_path, traj):
+    """Written with rerun directly in the layout of before (no actuator channel, no current)."""
+    import rerun as rr
+
+    path = tmp_path / "old.rrd"
+    n = 40
+    rec = rr.RecordingStream("auvctl", recording_id="old", make_default=False)
+    rec.set_sinks(rr.FileSink(str(path)))
+    index = [rr.TimeColumn("step", sequence=np.arange(n)), rr.TimeColumn("sim_time", duration=traj.t[:n])]
+    series = {f"/state/{k}": traj.eta[:n, i] for i, k in enumerate(CHANNELS["eta"].labels)}
+    series |= {f"/control/{kind}/{d}": getattr(traj, a)[:n, i] for kind, a in FORCES.items() if kind != "actuator"
+               for i, d in enumerate(CHANNELS[a].labels)}  # fmt: skip
+    for ent, values in series.items():
+        rec.send_columns(ent, indexes=index, columns=rr.Scalars.columns(scalars=values))
+    rec.flush()
+    rec.disconnect()
+    d = read_rrd(path)
+    np.testing.assert_array_equal(d["tau_act"], traj.tau_cmd[:n])
+    np.testing.assert_array_equal(d["current"], np.zeros((n, 2)))
+    assert any("tau_act = tau_cmd" in w for w in d["warnings"]) and any("current = 0" in w for w in d["warnings"])
