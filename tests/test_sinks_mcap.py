@@ -390,12 +390,16 @@ def test_a_file_of_the_earlier_layout_reads_back_with_the_command_as_actuator_ou
         dofs = CHANNELS["tau"].labels
         for k in range(n):
             ns = round(traj.t[k] * 1e9)
-            state = {"t": traj.t[k], "step": k, **dict(zip("x y z psi u v w r".split(), [*traj.eta[k], *traj.nu[k]]))}
+            state = {
+                "t": traj.t[k],
+                "step": k,
+                **dict(zip(["x", "y", "z", "psi", "u", "v", "w", "r"], [*traj.eta[k], *traj.nu[k]])),
+            }
             control = {kind: dict(zip(dofs, getattr(traj, a)[k])) for kind, a in FORCES.items() if kind != "actuator"}
             for topic, msg in (
                 ("/auv/state", state),
-                ("/auv/reference", dict(zip("x y z psi".split(), traj.ref[k]))),
-                ("/auv/error", dict(zip("x y z psi".split(), traj.error[k]))),
+                ("/auv/reference", dict(zip(["x", "y", "z", "psi"], traj.ref[k]))),
+                ("/auv/error", dict(zip(["x", "y", "z", "psi"], traj.error[k]))),
                 ("/auv/control", control),
             ):
                 w.add_message(ch[topic], log_time=ns, data=json.dumps(msg).encode(), publish_time=ns, sequence=k)
