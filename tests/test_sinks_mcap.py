@@ -410,3 +410,25 @@ def test_a_file_of_the_earlier_layout_reads_back_with_the_command_as_actuator_ou
     np.testing.assert_array_equal(d["tau"], traj.tau[:n])
     assert any("tau_act = tau_cmd" in w for w in d["warnings"]) and any("current = 0" in w for w in d["warnings"])
     assert d["truncated"] is False
+
+
+def test_a_corrupt_attachment_or_summary_is_an_error(tmp_path, blocks):
+    """Every CRC the file carries is checked: the scenario attachment's and the summary's."""
+    from mcap.exceptions import McapError
+
+    path = tmp_path / "run.mcap"
+    write_file(path, blocks[:2])
+    data = path.read_bytes()
+    at = data.index(b'"name": "case1"')  # inside scenario.json, the attachment
+    with open(path, "rb") as f:
+        summary_start = make_reader(f).get_summary().chunk_indexes[0].chunk_start_offset  # a known offset
+    footer = data.rindex(b"\x02\x14\x00\x00\x00\x00\x00\x00\x00")  # footer opcode and length 20
+    summary_at = int.from_bytes(data[footer + 9 : footer + 17], "little")
+    assert summary_start < summary_at
+    for offset, what in ((at, "attachment"), (summary_at + 40, "summary")):
+        bad = bytearray(data)
+        bad[offset] ^= 0x01
+        (tmp_path / "bad.mcap").write_bytes(bytes(bad))
+        with pytest.raises(McapError, match=f"CRC mismatch in the {what}"):
+            read_mcap(tmp_path / "bad.mcap")
+    assert read_mcap(path, validate_crcs=True)["truncated"] is False

@@ -1,8 +1,9 @@
 """Read our MCAP files back into arrays, in either profile, also when the file was cut short.
 
 The file is read record by record from its start: a record counts only when all its bytes are
-there, and a chunk only when its CRC matches (so a file whose writer was killed gives every
-sample of its complete chunks, and a corrupt chunk is an error, not a short read). Records are
+there, and a chunk, an attachment and the summary only when their CRCs match (so a file whose
+writer was killed gives every sample of its complete chunks, and a corrupt one is an error, not
+a short read). Records are
 parsed by the ``mcap`` package's record classes; JSON messages by orjson, CDR messages by
 ``mcap-ros2-support``'s decoder.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import io
 import struct
+import zlib
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -18,6 +20,7 @@ from typing import Any
 import numpy as np
 import orjson
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Chunk, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
@@ -46,16 +49,30 @@ def _scan(f, size: int, validate_crcs: bool):
             name = _OPCODE_NAMES.get(op, f"0x{op:02x}")
             return records, f"the file ends at byte {size} inside a {name} record that starts at byte {pos}"
         body = f.read(length)
-        pos += 9 + length
+        start, pos = pos, pos + 9 + length
         stream = ReadDataStream(io.BytesIO(body))
+        if validate_crcs and op == Opcode.ATTACHMENT:
+            _check_crc(body[:-4], body[-4:], f"the attachment at byte {start}")
         if op == Opcode.CHUNK:
             records.extend(breakup_chunk(Chunk.read(stream), validate_crc=validate_crcs))
         elif op in _PARSERS:
             records.append(_PARSERS[op](stream, length))
         if op == Opcode.FOOTER:
+            footer = records[-1]
             if f.read(len(MAGIC)) != MAGIC:
                 return records, f"the file ends at byte {size}, inside its closing magic"
+            if validate_crcs and footer.summary_crc and footer.summary_start:
+                # MCAP: the CRC of the summary section through the footer's summary_offset_start
+                f.seek(footer.summary_start)
+                covered = f.read(start + 1 + 8 + 16 - footer.summary_start)
+                _check_crc(covered, struct.pack("<I", footer.summary_crc), "the summary")
             return records, None
+
+
+def _check_crc(data: bytes, crc: bytes, what: str) -> None:
+    expected = struct.unpack("<I", crc)[0]
+    if expected and zlib.crc32(data) != expected:
+        raise McapError(f"CRC mismatch in {what}: the file is corrupt")
 
 
 _PARSERS = {
@@ -108,7 +125,7 @@ def read_mcap(path: str | Path, *, validate_crcs: bool = True) -> dict[str, Any]
     ValueError
         Not an MCAP file.
     mcap.exceptions.McapError
-        A chunk whose CRC does not match (with ``validate_crcs``).
+        A chunk, an attachment or the summary whose CRC does not match (with ``validate_crcs``).
     """
     size = Path(path).stat().st_size
     with open(path, "rb") as f:
