@@ -179,3 +179,21 @@ def test_read_mcap_reads_both_profiles_alike(path, traj, tmp_path, blocks):
             sink.write(blk)
         sink.close("ok")
     assert a.read_bytes() == b.read_bytes() == path.read_bytes()  # deterministic
+
+
+def _fields(name: str) -> list[str]:
+    lines = (ln.split("#", 1)[0].split() for ln in definition(name).splitlines())
+    return [parts[1] for parts in lines if parts]
+
+
+def test_our_msg_fields_are_the_channels():
+    """The shipped definitions name the fields CHANNELS names (the one list of labels)."""
+    labels = {a: list(CHANNELS[a].labels) for a in ("eta", "nu", "ref", "error", "tau", "current")}
+    assert _fields("auvctl_msgs/msg/State") == ["header", "step", "t", *labels["eta"], *labels["nu"]]
+    assert _fields("auvctl_msgs/msg/Reference") == ["header", *labels["ref"]]
+    assert _fields("auvctl_msgs/msg/Error") == ["header", *labels["error"]]
+    assert _fields("auvctl_msgs/msg/Control") == ["header", *FORCES]
+    assert _fields("auvctl_msgs/msg/Dof4") == labels["tau"]
+    for array in FORCES.values():
+        assert list(CHANNELS[array].labels) == labels["tau"]
+    assert _fields("auvctl_msgs/msg/Current") == ["header", *labels["current"]]
