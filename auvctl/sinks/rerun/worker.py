@@ -86,9 +86,17 @@ def serve(inp: IO[bytes], out: IO[bytes]) -> int:
 
 
 def main() -> int:
-    """Entry point of the worker process."""
+    """Entry point of the worker process: rerun is imported at once, before the first message
+    (the run's process is starting numba meanwhile)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    return serve(sys.stdin.buffer, sys.stdout.buffer)
+    import auvctl.sinks.rerun.recorder  # noqa: F401 - imports rerun, the blueprint and the entities
+
+    code = serve(sys.stdin.buffer, sys.stdout.buffer)
+    # The file is final (flushed, footer written, closed by the recorder's disconnect) and the
+    # answer sent: leave at once, without the interpreter's teardown (~0.1 s with rerun loaded)
+    # nor rerun's wait for a live viewer that went away.
+    sys.stdout.flush()
+    os._exit(code)
 
 
 class WorkerError(RuntimeError):
