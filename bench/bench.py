@@ -173,9 +173,8 @@ def log_cost(spec, repeat: int, log) -> dict:
     """Time the Rerun and MCAP sinks on case 1's real trajectory, log_every 1 and 10."""
     from auvctl.app.manifest import software
     from auvctl.sim import Simulation
+    from auvctl.sinks import McapSink, RerunSink
     from auvctl.sinks.base import RunMeta
-    from auvctl.sinks.mcap_sink import McapSink
-    from auvctl.sinks.rerun_sink import RerunSink
 
     sim = Simulation(spec)
     blocks = list(sim.blocks())

@@ -16,7 +16,6 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 SHARED = ROOT.parent / "shared"  # the project's shared/ folder sits beside the checkout (and in CI)
 PAPER = SHARED / "seed" / "paper-vu-2024-ijtdi.txt"
-FOXGLOVE_SCHEMAS = SHARED / "reference-foxglove-schemas"
 
 
 def table2() -> dict[str, float]:

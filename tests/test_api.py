@@ -147,7 +147,7 @@ def test_load_run_reads_back_what_the_run_computed(tmp_path):
 
 @pytest.mark.parametrize("scenario", ["case1-thrusters", "case1-current"])
 def test_load_run_never_stands_in_for_an_array_the_file_lacks(tmp_path, scenario):
-    from auvctl.sinks.readers import read_mcap
+    from auvctl.sinks import read_mcap
 
     made = auvctl.run(scenario, "hsmc", overrides=SHORT, out=tmp_path / "r", rerun=False)
     back = auvctl.load_run(tmp_path / "r")

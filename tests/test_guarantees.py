@@ -185,7 +185,7 @@ def test_a_full_disk_still_records_the_final_status(tmp_path, monkeypatch):
     rename cannot get space, and the traceback goes into the manifest when traceback.txt cannot
     be written."""
     from auvctl.app import run as run_mod
-    from auvctl.sinks.mcap_sink import McapSink
+    from auvctl.sinks import McapSink
 
     def full(*a, **k):
         raise OSError(errno.ENOSPC, "No space left on device")

@@ -116,14 +116,24 @@ def test_a_dead_worker_is_a_sink_error_not_a_hang(tmp_path):
 
 
 def test_a_failing_worker_says_why(tmp_path):
-    """A file the worker cannot create: the error names it, at the next call."""
-    blocks = make_blocks(n=600, size=300)
+    """A file the worker cannot create: the error names it, at the next call. (The sink itself
+    refuses anything already at its path before the worker sees it: nothing is written through.)"""
+    from auvctl.sinks.rerun.sink import opening
+    from auvctl.sinks.rerun.worker import RerunWorker
+
     target = tmp_path / "a-directory.rrd"
     target.mkdir()
+    with pytest.raises(FileExistsError):
+        run_sink(target, make_blocks(n=600, size=300))
 
     def run():
-        with pytest.raises(WorkerError):
-            run_sink(target, blocks)
+        worker = RerunWorker()
+        try:
+            with pytest.raises(WorkerError, match=r"a-directory\.rrd"):
+                worker.send("open", opening(RerunSink(target), make_meta()))
+                worker.sync()
+        finally:
+            worker.kill()
 
     finish_within(run)
 

@@ -244,7 +244,7 @@ def test_best_toml_runs_as_is_and_reproduces_the_best(tmp_path):
         cwd=elsewhere, capture_output=True, text=True, timeout=300, env={**os.environ, "CI": "1"},
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    from auvctl.sinks.readers import read_mcap
+    from auvctl.sinks import read_mcap
 
     logged = read_mcap(run_dir / "run.mcap")
     terms = objective_terms(_traj(logged["t"], logged["error"], logged["tau_cmd"]), ("x", "y", "psi"), ("surge",))

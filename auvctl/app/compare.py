@@ -151,7 +151,7 @@ def write_outputs(comp: Comparison, out_dir: Path, overlay: bool = True) -> dict
     if overlay:
         trajs = [(r.label, r.trajectory) for r in comp.runs if r.trajectory is not None and len(r.trajectory.t)]
         if trajs:
-            from auvctl.sinks.overlay import write_overlay  # imports rerun: only when an overlay is written
+            from auvctl.sinks import write_overlay  # imports rerun: only when an overlay is written
 
             try:
                 write_overlay(out_dir / "compare.rrd", trajs)

@@ -159,7 +159,7 @@ def read_run(run_dir: Path, band: float = 0.02) -> RecordedRun:
     from auvctl.app.manifest import ManifestError, read_manifest
     from auvctl.app.recorded import CompareError, trajectory_from_mcap
     from auvctl.report.comparison import make_record
-    from auvctl.sinks.readers import read_mcap
+    from auvctl.sinks import read_mcap
 
     run_dir = Path(run_dir)
     if not run_dir.is_dir():

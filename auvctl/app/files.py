@@ -27,7 +27,9 @@ import os
 import tempfile
 from collections.abc import Iterable
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
+
+from auvctl.safeio import create_new, umask
 
 LOCK = ".auvctl.lock"
 
@@ -194,24 +196,12 @@ def clear(directory: Path, owned: Iterable[str]) -> list[str]:
     return removed
 
 
-def create_new(path: Path, mode: str = "wb") -> IO[Any]:
-    """Open a new file for writing; fails if anything (a link included) is already at ``path``."""
-    fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY | os.O_NOFOLLOW, 0o644 & ~_umask())
-    return os.fdopen(fd, mode)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write JSON to a temporary file in the same directory, fsync, then rename it over ``path``."""
     text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=_default) + "\n"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; a manifest is as readable as any file
+        os.fchmod(fd, 0o666 & ~umask())  # mkstemp makes 0600; a manifest is as readable as any file
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(text)
             fh.flush()

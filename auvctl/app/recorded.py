@@ -27,7 +27,7 @@ def is_run_dir(path: Path) -> bool:
 
 
 def trajectory_from_mcap(data: dict[str, Any]):
-    """A :class:`~auvctl.sim.trajectory.Trajectory` from :func:`auvctl.sinks.readers.read_mcap`'s dict.
+    """A :class:`~auvctl.sim.trajectory.Trajectory` from :func:`auvctl.sinks.read_mcap`'s dict.
 
     Arrays the MCAP does not hold (``ref_dot``, ``ref_ddot``; ``nu`` if absent) are NaN; a file
     without the actuator output (one written before actuators existed) has ``tau_act = tau_cmd``
@@ -89,7 +89,7 @@ def load_run(run_dir: Path, band: float = 0.02, label: str | None = None) -> Run
     mcap_path = run_dir / "run.mcap"
     if not mcap_path.is_file():
         raise CompareError(f"{run_dir}: no run.mcap (metrics are recomputed from it; was the run made with --no-mcap?)")
-    from auvctl.sinks.readers import read_mcap
+    from auvctl.sinks import read_mcap
 
     try:
         data = read_mcap(mcap_path)

@@ -42,6 +42,7 @@ from auvctl.app.plan import Plan, build, resolve_controller
 from auvctl.app.signals import Interrupted, Signals
 from auvctl.scenario import Loaded, ScenarioError
 from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
+from auvctl.sinks.options import SinkOptions, make_sinks, prestart
 from auvctl.vocab import EXIT_CODES, Engine, Status
 
 # Every name a run directory may hold (what --force removes: no file of an earlier run survives).
@@ -54,20 +55,6 @@ class Keep(StrEnum):
 
     METRICS = "metrics"
     ALL = "all"
-
-
-@dataclass(frozen=True)
-class SinkOptions:
-    """Which log files a run writes, and how."""
-
-    rerun: bool = True
-    mcap: bool = True
-    log_every: int = 1
-    live: bool = False
-
-    def files(self) -> dict[str, int]:
-        """Log file kind -> log_every, for the files written."""
-        return {k: self.log_every for k, on in (("rrd", self.rerun), ("mcap", self.mcap)) if on}
 
 
 @dataclass(frozen=True)
@@ -146,19 +133,6 @@ def model_facts(plan: Plan) -> dict[str, Any]:
     return facts
 
 
-def _make_sinks(run_dir: Path, opts: SinkOptions) -> list[Any]:
-    sinks: list[Any] = []
-    if opts.rerun:
-        from auvctl.sinks.rerun_sink import RerunSink
-
-        sinks.append(RerunSink(run_dir / "run.rrd", log_every=opts.log_every, live=opts.live))
-    if opts.mcap:
-        from auvctl.sinks.mcap_sink import McapSink
-
-        sinks.append(McapSink(run_dir / "run.mcap", log_every=opts.log_every))
-    return sinks
-
-
 def _kept(blk: Block, keep: Keep) -> Block:
     """The part of a block the run holds on to once the sinks have it (compact copies)."""
     if keep is Keep.ALL:
@@ -175,6 +149,7 @@ class _Outcome:
     message: str = ""
     blocks: list[Block] = field(default_factory=list)
     sink_errors: list[str] = field(default_factory=list)
+    sink_warnings: list[str] = field(default_factory=list)
     traceback: str = ""
 
 
@@ -200,11 +175,17 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
     """
     options = options or RunOptions()
     t0 = time.perf_counter()
-    controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
-    plan, sim = prepare(loaded, controller_name, options)
-    sc = plan.scenario
-    run_dir = output_dir(options.out, f"{sc.name}-{controller_name}-{utc_stamp()}", options.root, options.force,
-                         "run", RUN_FILES)  # fmt: skip
+    worker = prestart(options.sinks)  # the Rerun worker imports rerun while numba starts here
+    try:
+        controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
+        plan, sim = prepare(loaded, controller_name, options)
+        sc = plan.scenario
+        run_dir = output_dir(options.out, f"{sc.name}-{controller_name}-{utc_stamp()}", options.root,
+                             options.force, "run", RUN_FILES)  # fmt: skip
+    except BaseException:
+        if worker is not None:
+            worker.close("invalid", "the run did not start")
+        raise
     manifest = Manifest(run_dir / "run.json", _initial_manifest(loaded, plan, sim, run_dir.name))
     out = _Outcome()
     notices = [sim.notice] if sim.notice else []
@@ -214,7 +195,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
             try:
                 manifest.write()
                 _reserve(manifest.path)
-                sinks = _make_sinks(run_dir, options.sinks)
+                sinks = make_sinks(run_dir, options.sinks, worker)
                 meta = _meta(manifest.data, plan, sim)
                 for s in sinks:
                     s.open(meta)
@@ -239,6 +220,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
                 traj = _finish(manifest, run_dir, out, plan, sim, options, time.perf_counter() - t0)
     finally:
         release(run_dir)
+    notices += [f"warning: {w}" for w in out.sink_warnings]
     return RunResult(run_dir, manifest.data, traj, out.status, notices)
 
 
@@ -377,6 +359,7 @@ def _close_sinks(sinks: list[Any], sim: Any, out: _Outcome, keep: Keep) -> None:
             s.close(out.status, out.message)
         except Exception as exc:
             out.sink_errors.append(f"{type(s).__name__}: {exc}")
+        out.sink_warnings.extend(w for w in getattr(s, "warnings", ()) if w not in out.sink_warnings)
     if out.sink_errors and out.status is Status.OK:
         out.status = Status.ERROR
         out.message = "a log file could not be finalised: " + "; ".join(out.sink_errors)
@@ -438,6 +421,8 @@ def _finish(
     )
     if out.sink_errors:
         fields["sink_errors"] = out.sink_errors
+    if out.sink_warnings:
+        fields["sink_warnings"] = out.sink_warnings
     manifest.data.update(fields)
     _final_write(manifest)
     return traj

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from auvctl.cli.common import user_errors
+from auvctl.sinks.base import McapProfile
 
 
 def register(app: typer.Typer) -> None:
@@ -39,6 +40,20 @@ def run(
     no_mcap: Annotated[bool, typer.Option("--no-mcap", help="do not write run.mcap")] = False,
     log_every: Annotated[int, typer.Option("--log-every", min=1, help="log every N-th step")] = 1,
     live: Annotated[bool, typer.Option("--live", help="also stream to a Rerun viewer while running")] = False,
+    live_url: Annotated[
+        str | None,
+        typer.Option(
+            "--live-url", help="the viewer's address (default: spawn one), e.g. rerun+http://127.0.0.1:9876/proxy"
+        ),
+    ] = None,
+    live_timeout: Annotated[
+        float,
+        typer.Option("--live-timeout", min=0.1, help="[s] at most this long to reach the viewer, and per block"),
+    ] = 2.0,
+    mcap_profile: Annotated[
+        McapProfile,
+        typer.Option("--mcap-profile", help="json (Foxglove's schemas) or ros2 (CDR, ROS 2 message types)"),
+    ] = McapProfile.JSON,
     band: Annotated[
         float,
         typer.Option(
@@ -66,7 +81,8 @@ def run(
 
     with user_errors():
         loaded = load(scenario, set_ or [])
-        sinks = SinkOptions(rerun=not no_rerun, mcap=not no_mcap, log_every=log_every, live=live)
+        sinks = SinkOptions(rerun=not no_rerun, mcap=not no_mcap, log_every=log_every, live=live, live_url=live_url,
+                            live_timeout_s=live_timeout, mcap_profile=mcap_profile)  # fmt: skip
         result = execute(loaded, controller, RunOptions(out=out, force=force, sinks=sinks, band=band, engine=engine))
     for notice in result.notices:
         typer.echo(notice, err=True)

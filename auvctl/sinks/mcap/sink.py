@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
+from auvctl.safeio import create_new
 from auvctl.sinks.base import McapProfile, RunMeta, check_block, decimation, info_columns, time_ns
 from auvctl.sinks.columns import InfoKeys, sample_columns
 from auvctl.sinks.mcap.jsonenc import compact
@@ -110,7 +111,7 @@ class McapSink:
         self._paths = PathTrace(meta.dt)
         self._enc = make_profile(self.profile)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = open(self.path, "wb")  # noqa: SIM115 - open across write() calls, closed by close()
+        self._f = create_new(self.path)  # never through a link, never over a file; closed by close()
         if meta.info_labels:
             self._start({str(k): tuple(str(x) for x in v) for k, v in meta.info_labels.items()})
 

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from auvctl.safeio import create_new
 from auvctl.sinks.base import LOGGED, RunMeta, check_block, decimation, info_columns
 from auvctl.sinks.paths import PathTrace
 
@@ -132,6 +133,7 @@ class RerunSink:
         self._labels = {k: tuple(v) for k, v in meta.info_labels.items()}
         self._paths = PathTrace(meta.dt)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        create_new(self.path).close()  # the file is ours before rerun opens it: no link, nothing replaced
         first = opening(self, meta)
         if self._worker_option is False:
             from auvctl.sinks.rerun.recorder import RrdRecorder
