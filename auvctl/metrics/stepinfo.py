@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from auvctl.metrics.rows import scratch, settling_times
+
 STEP_INFO_KEYS: tuple[str, ...] = (
     "rise_time",
     "settling_time",
@@ -170,50 +172,109 @@ def step_info(
     if not 0.0 <= lo < hi <= 1.0:
         raise ValueError(f"rise_limits must satisfy 0 <= lo < hi <= 1, got {rise_limits}")
 
-    d = y_final - y_init  # step amplitude (MATLAB: characteristics relative to yinit, yfinal)
-    if d == 0.0:
+    if y_final == y_init:
         raise ValueError("zero step amplitude: y_final == y_init, no relative figure is defined")
-    s = np.sign(d)
-    amp = abs(d)
+    return step_info_rows(t, y[None, :], np.array([y_final]), np.array([y_init]), settling_threshold, (lo, hi))[0]
 
-    # Rise time: first samples at or past y_init + lo d and y_init + hi d (python-control:
+
+def step_info_rows(
+    t: np.ndarray,
+    Y: np.ndarray,
+    y_final: np.ndarray,
+    y_init: np.ndarray,
+    settling_threshold: float = 0.02,
+    rise_limits: tuple[float, float] = (0.1, 0.9),
+) -> list[dict[str, float | None]]:
+    """:func:`step_info` of several responses on one time axis, computed together.
+
+    The definitions are those of :func:`step_info`, evaluated for all rows at once (one pass
+    over the data per figure); :func:`step_info` itself calls this with one row. Every figure is
+    exact, not approximated: overshoot and undershoot use ``max_k fl(y[k] - c) = fl(max_k y[k]
+    - c)`` (rounding is monotone), the rise levels ``s (y - y_init - lo d) >= 0`` are compared as
+    ``y - y_init >= lo d`` (``<=`` for a step down; the same test in floating point, since
+    ``fl(a - b)`` has the sign of ``a - b``).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, shape (n,), strictly increasing, finite.
+    Y : numpy.ndarray
+        Responses, shape (k, n), finite (not checked here).
+    y_final, y_init : numpy.ndarray
+        Per row, the final (target) and initial values, shape (k,), with ``y_final != y_init``.
+    settling_threshold : float, optional
+        Settling band as a fraction of the step, in (0, 1).
+    rise_limits : tuple of float, optional
+        Lower and upper rise levels, ``0 <= lo < hi <= 1``.
+
+    Returns
+    -------
+    list of dict
+        One dict per row with the keys of :data:`STEP_INFO_KEYS`, as :func:`step_info` returns.
+    """
+    lo, hi = rise_limits
+    d = y_final - y_init  # step amplitude (MATLAB: characteristics relative to yinit, yfinal)
+    s = np.sign(d)
+    amp = np.abs(d)
+    col = (slice(None), None)
+
+    # Rise time: first samples at or past lo and hi of the step (python-control:
     # np.nonzero(sgnInf * (yout - RiseTimeLimits[i] * InfValue) >= 0)[0][0]).
-    reached_lo = np.flatnonzero(s * (y - y_init - lo * d) >= 0)
-    reached_hi = np.flatnonzero(s * (y - y_init - hi * d) >= 0)
-    k_hi = int(reached_hi[0]) if reached_hi.size else None
-    if reached_lo.size and k_hi is not None:
-        rise_time = float(t[k_hi] - t[reached_lo[0]])
-    else:
-        rise_time = None
+    k, n = Y.shape
+    D = np.subtract(Y, y_init[col], out=scratch("step.D", (k, n)))
+    mask = scratch("step.mask", (n,), bool)
+    k_lo: list[int | None] = []
+    k_hi: list[int | None] = []
+    for i in range(k):
+        # s (y - y_init - c d) >= 0 is y - y_init >= c d for a step up, <= c d for a step down
+        reached = np.greater_equal if s[i] > 0 else np.less_equal
+        for level, found in ((lo, k_lo), (hi, k_hi)):
+            m = reached(D[i], level * d[i], out=mask)
+            j = int(np.argmax(m))
+            found.append(j if m[j] else None)
 
     # Settling time: first sample after the last one with |y - y_final| >= threshold |d|
     # (python-control: np.abs(yout/InfValue - 1) >= SettlingTimeThreshold, generalised to y_init).
-    settling_time = last_exit_time(t, np.abs(y - y_final) >= settling_threshold * amp)
+    dev = np.subtract(Y, y_final[col], out=scratch("step.dev", (k, n)))
+    np.abs(dev, out=dev)
+    settling = settling_times(t, dev, settling_threshold * amp)  # y finite: not (dev < b) is dev >= b
 
-    # Settling min/max after the rise (python-control clamps with the final value).
-    if k_hi is not None:
-        settling_min = float(min(y[k_hi:].min(), y_final))
-        settling_max = float(max(y[k_hi:].max(), y_final))
-    else:
-        settling_min = settling_max = None
-
-    # Overshoot / undershoot in percent of the step (MATLAB stepinfo; python-control for y_init=0).
-    overshoot = float(100.0 * max(0.0, float(np.max(s * (y - y_final)))) / amp)
-    undershoot = float(100.0 * max(0.0, float(np.max(-s * (y - y_init)))) / amp)
+    # Overshoot / undershoot in percent of the step (MATLAB stepinfo; python-control for y_init=0),
+    # from the extremes of y: max_k s (y[k] - c) is max(y) - c for s > 0 and c - min(y) for s < 0.
+    y_max = Y.max(axis=1)
+    y_min = Y.min(axis=1)
+    up = s > 0
+    past_final = np.where(up, y_max - y_final, y_final - y_min)
+    before_init = np.where(up, y_init - y_min, y_max - y_init)
 
     # Peak: largest excursion from y_init (python-control: np.abs(yout).argmax(), first occurrence).
-    k_peak = int(np.argmax(np.abs(y - y_init)))
-    peak = float(abs(y[k_peak] - y_init))
-    peak_time = float(t[k_peak])
+    np.abs(D, out=D)
+    k_peak = np.argmax(D, axis=1)
 
-    return {
-        "rise_time": rise_time,
-        "settling_time": settling_time,
-        "settling_min": settling_min,
-        "settling_max": settling_max,
-        "overshoot": overshoot,
-        "undershoot": undershoot,
-        "peak": peak,
-        "peak_time": peak_time,
-        "steady_state_value": y_final,
-    }
+    out: list[dict[str, float | None]] = []
+    for i in range(Y.shape[0]):
+        a = float(amp[i])
+        yf = float(y_final[i])
+        kl, kh = k_lo[i], k_hi[i]
+        rise_time = float(t[kh] - t[kl]) if kl is not None and kh is not None else None
+        # Settling min/max after the rise (python-control clamps with the final value).
+        if kh is not None:
+            settling_min: float | None = float(min(Y[i, kh:].min(), yf))
+            settling_max: float | None = float(max(Y[i, kh:].max(), yf))
+        else:
+            settling_min = settling_max = None
+        kp = int(k_peak[i])
+        out.append(
+            {
+                "rise_time": rise_time,
+                "settling_time": settling[i],
+                "settling_min": settling_min,
+                "settling_max": settling_max,
+                "overshoot": float(100.0 * max(0.0, float(past_final[i])) / a),
+                "undershoot": float(100.0 * max(0.0, float(before_init[i])) / a),
+                "peak": float(D[i, kp]),
+                "peak_time": float(t[kp]),
+                "steady_state_value": yf,
+            }
+        )
+    return out

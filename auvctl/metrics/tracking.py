@@ -1,7 +1,8 @@
 """Tracking and control-effort metrics of one run.
 
 Pure functions over a trajectory (:class:`auvctl.sim.trajectory.Trajectory`, or any object with
-the arrays ``t`` (n,), ``eta``, ``ref``, ``error``, ``tau_cmd`` (n, 4)). Columns are named by
+the arrays ``t`` (n,), ``eta``, ``ref``, ``error``, ``tau_cmd`` (n, 4); with actuator limits also
+``tau_act``, ``tau``, ``nu``). Columns are named by
 :mod:`auvctl.dofs`: positions ``x, y, z, psi``, forces ``surge, sway, heave, yaw``. Which DOFs
 carry a force is passed in (``actuated``), never guessed from the data.
 
@@ -13,25 +14,32 @@ Every definition, with its formula and source, is in ``docs/metrics.md``. Source
   control textbooks (e.g. Dorf & Bishop, *Modern Control Systems*, "performance indices");
 - the paper (Vu et al. 2024): Fig. 17 "average error compared to the set signal" and Fig. 18
   "error in 3D space", which the paper does not define; the definitions here are ours.
+
+Every figure is computed for all DOFs at once on contiguous rows (:mod:`auvctl.metrics.rows`):
+one pass over the data per figure. ``tests/test_metrics_fast.py`` checks the result against a
+plain per-DOF evaluation of the formulas of ``docs/metrics.md``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from auvctl.dofs import DOFS, POSITIONS
-from auvctl.metrics.stepinfo import STEP_INFO_KEYS, last_exit_time, step_info
-
-# Absolute floor of the settling band, per position DOF, in the DOF's unit (m, m, m, rad).
-# Used when band * |e(t0)| is smaller, e.g. for a reference that starts on target (e(t0) = 0).
-# 1 cm and 0.01 rad (0.57 deg) are below the paper's plotted resolution and well above
-# integration round-off.
-DEFAULT_ABS_FLOOR: dict[str, float] = {"x": 0.01, "y": 0.01, "z": 0.01, "psi": 0.01}
-
-# The paper's reading A (case1/case2): surge and sway carry the two control inputs.
-DEFAULT_ACTUATED: tuple[str, ...] = ("surge", "sway")
+from auvctl.dofs import DOF_INDEX, DOFS, POSITIONS
+from auvctl.metrics.actuators import ACTUATOR_ARRAYS, actuator_section, effort_dicts
+from auvctl.metrics.defaults import DEFAULT_ABS_FLOOR, DEFAULT_ACTUATED, DEFAULT_BAND
+from auvctl.metrics.inputs import check_limits, check_names, read_arrays
+from auvctl.metrics.rows import (
+    as_rows,
+    finite_or_none,
+    held_figures,
+    scratch,
+    settling_times,
+    trapezoid_weights,
+)
+from auvctl.metrics.stepinfo import STEP_INFO_KEYS, last_exit_time, step_info_rows
 
 DOF_METRIC_KEYS: tuple[str, ...] = (
     "constant_reference",
@@ -50,14 +58,6 @@ DOF_METRIC_KEYS: tuple[str, ...] = (
 )
 SERIES_KEYS: tuple[str, ...] = ("mean", "rms", "max", "final")
 CONTROL_KEYS: tuple[str, ...] = ("int_tau_sq", "int_abs_tau", "max_abs_tau", "total_variation")
-
-
-def _num(x) -> float | None:
-    """A plain float, or None if not finite (JSON has no nan/inf)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 def trapezoid(t: np.ndarray, f: np.ndarray) -> float:
@@ -160,16 +160,6 @@ def average_abs_error(traj) -> np.ndarray:
     return np.mean(np.abs(e), axis=1)
 
 
-def _series_summary(x: np.ndarray) -> dict[str, float | None]:
-    """Sample mean, RMS, max and final value of a nonnegative series."""
-    return {
-        "mean": _num(np.mean(x)),
-        "rms": _num(np.sqrt(np.mean(x * x))),
-        "max": _num(np.max(x)),
-        "final": _num(x[-1]),
-    }
-
-
 def _floor_for(abs_floor, name: str) -> float:
     if isinstance(abs_floor, Mapping):
         try:
@@ -183,9 +173,157 @@ def _floor_for(abs_floor, name: str) -> float:
     return value
 
 
-def _is_constant(r: np.ndarray) -> bool:
-    """True if the reference column does not change over the run (up to round-off)."""
-    return bool(np.ptp(r) <= 1e-12 * max(1.0, float(np.max(np.abs(r)))))
+def reference_extremes(ref: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """First, largest and smallest value of each reference column.
+
+    Parameters
+    ----------
+    ref : numpy.ndarray
+        References, shape (n, k).
+
+    Returns
+    -------
+    first, r_max, r_min : numpy.ndarray
+        Each of shape (k,).
+    """
+    R = as_rows(ref, name="rows.a")
+    return R[:, 0].copy(), R.max(axis=1), R.min(axis=1)
+
+
+def position_rows(t, dt, E, ref_extremes, eta, band: float, floors) -> tuple[list[dict], np.ndarray, np.ndarray]:
+    """Error-based figures of ``k`` position DOFs given as rows, plus their step figures.
+
+    Parameters
+    ----------
+    t, dt : numpy.ndarray
+        Sample times (n,) and steps (n - 1,).
+    E : numpy.ndarray
+        Rows (k, n) of the error ``eta - ref``; **overwritten** with ``E^2``.
+    ref_extremes : tuple of numpy.ndarray
+        First, largest and smallest value of each row's reference (:func:`reference_extremes`).
+    eta : numpy.ndarray
+        The positions as columns, shape (n, k): column ``i`` belongs to row ``i`` (only the
+        columns of constant references are read).
+    band : float
+        Relative band, in (0, 1).
+    floors : array_like
+        Absolute floor of each row's band, shape (k,), > 0.
+
+    Returns
+    -------
+    figures : list of dict
+        Per row, the keys of :data:`DOF_METRIC_KEYS` (see :func:`dof_metrics`).
+    A, E2 : numpy.ndarray
+        ``|E|`` (a scratch buffer, valid until the next call) and ``E^2`` (``E`` itself), for
+        the figures over several axes.
+    """
+    k, n = E.shape
+    r0, r_max, r_min = ref_extremes
+    w = trapezoid_weights(dt)
+    e0 = E[:, 0].copy()
+    abs_e0 = np.abs(e0)
+    floors = np.asarray(floors, dtype=float)
+    band_abs = np.maximum(band * abs_e0, floors)
+
+    # overshoot past zero error, percent: max_k -sign(e0) e[k] is max(e) for e0 < 0, -min(e) for
+    # e0 > 0; undefined when the run starts inside the floor (|e0| <= floor), where the ratio has
+    # no meaning, and over a non-finite run (np.maximum propagates nan)
+    e_max, e_min = E.max(axis=1), E.min(axis=1)
+    past_zero = np.where(e0 > 0, -e_min, e_max)
+    overshoot = np.full(k, np.nan)
+    np.divide(100.0 * np.maximum(0.0, past_zero), abs_e0, out=overshoot, where=abs_e0 > floors)
+
+    A = np.abs(E, out=scratch("rows.a", (k, n)))
+    settling = settling_times(t, A, band_abs)  # nan counts as outside
+    E2 = np.square(E, out=E)
+
+    # constant reference: ptp(r) <= 1e-12 max(1, max |r|), with max |r| = max(|max r|, |min r|)
+    constant = (r_max - r_min) <= 1e-12 * np.maximum(1.0, np.maximum(np.abs(r_max), np.abs(r_min)))
+
+    values = np.concatenate(
+        [
+            r0,
+            e0,
+            band_abs,
+            overshoot,
+            A @ w,  # IAE, trapezoidal
+            E2 @ w,  # ISE, trapezoidal
+            A @ (w * (t - t[0])),  # ITAE, trapezoidal
+            np.sqrt((E2 @ np.ones(n)) / n),  # RMSE
+            np.maximum(e_max, -e_min),  # max |e|
+            A[:, -1],  # final |e|
+        ]
+    )
+    cols = np.reshape(finite_or_none(values), (-1, k)).T.tolist()  # per row, in the order above
+    steps = _step_figures(t, eta, r0, np.flatnonzero(constant), band)
+    figures = []
+    for i, (r0_i, e0_i, band_i, os_i, iae, ise, itae, rmse, mx, fin) in enumerate(cols):
+        figures.append(
+            {
+                "constant_reference": bool(constant[i]),
+                "reference_initial": r0_i,
+                "initial_error": e0_i,
+                "band_abs": band_i,
+                "settling_time": settling[i],
+                "overshoot": os_i,
+                "iae": iae,
+                "ise": ise,
+                "itae": itae,
+                "rmse": rmse,
+                "max_abs_error": mx,
+                "final_abs_error": fin,
+                "step": steps.get(i),
+            }
+        )
+    return figures, A, E2
+
+
+def _step_figures(t, eta, r0, rows: np.ndarray, band: float) -> dict[int, dict]:
+    """Step figures of the rows with a constant reference: ``y_init = eta(t0)``, ``y_final = ref``."""
+    out: dict[int, dict] = {}
+    if rows.size == 0:
+        return out
+    target = r0[rows]
+    y0 = eta[0, rows]
+    ok = y0 != target  # a zero step amplitude (starts on target) has no step figures
+    if ok.any():
+        moving = np.flatnonzero(ok)
+        Y = as_rows(eta, rows[moving].tolist(), name="trk.Y")
+        finite = np.isfinite(Y.max(axis=1)) & np.isfinite(Y.min(axis=1))  # nan or inf anywhere: not
+        ok[moving[~finite]] = False  # a diverged run has none either
+        if finite.any():
+            sel = np.flatnonzero(finite)
+            Ys = Y if finite.all() else Y[sel]
+            figures = step_info_rows(t, Ys, target[moving[sel]], Ys[:, 0].copy(), settling_threshold=band)
+            for j, S in zip(moving[sel].tolist(), figures):
+                out[int(rows[j])] = {key: (v if v is None or math.isfinite(v) else None) for key, v in S.items()}
+    for j in np.flatnonzero(~ok).tolist():
+        S = dict.fromkeys(STEP_INFO_KEYS)
+        S["steady_state_value"] = finite_or_none([target[j]])[0]
+        out[int(rows[j])] = S
+    return out
+
+
+def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, float | None]:
+    """Sample mean, RMS, max and final value of a nonnegative series.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The series, shape (n,).
+    sq : numpy.ndarray, optional
+        ``x^2`` if known (saves a pass).
+
+    Returns
+    -------
+    dict
+        ``mean = (1/n) sum x``, ``rms = sqrt((1/n) sum x^2)``, ``max``, ``final = x[n-1]``;
+        None where not finite.
+    """
+    n = x.size
+    ssq = float(np.vecdot(x, x)) if sq is None else float(sq.sum())  # vecdot: x @ x would thread
+    mean, rms, mx, fin = finite_or_none([x.sum() / n, np.sqrt(ssq / n), x.max(), x[-1]])
+    return {"mean": mean, "rms": rms, "max": mx, "final": fin}
 
 
 def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
@@ -215,43 +353,12 @@ def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
         the target or ``eta`` is not finite (a diverged run). Definitions in
         ``docs/metrics.md``.
     """
-    e0 = float(error[0])
-    abs_e = np.abs(error)
-    band_abs = max(band * abs(e0), abs_floor)
-    constant = _is_constant(ref)
-
-    # Overshoot past zero error, relative to the initial error (percent); undefined when the
-    # run starts inside the floor (|e0| <= abs_floor), where the ratio has no meaning.
-    if abs(e0) > abs_floor:
-        overshoot = 100.0 * max(0.0, float(np.max(-np.sign(e0) * error))) / abs(e0)
-    else:
-        overshoot = None
-
-    step = None
-    if constant:
-        target = float(ref[0])
-        if float(eta[0]) != target and np.all(np.isfinite(eta)):
-            step = step_info(t, eta, y_final=target, y_init=float(eta[0]), settling_threshold=band)
-            step = {k: _num(v) for k, v in step.items()}
-        else:  # zero step amplitude (starts on target) or a non-finite (diverged) run
-            step = dict.fromkeys(STEP_INFO_KEYS)
-            step["steady_state_value"] = _num(target)
-
-    return {
-        "constant_reference": constant,
-        "reference_initial": _num(ref[0]),
-        "initial_error": _num(e0),
-        "band_abs": _num(band_abs),
-        "settling_time": error_settling_time(t, error, band_abs),
-        "overshoot": _num(overshoot),
-        "iae": _num(trapezoid(t, abs_e)),
-        "ise": _num(trapezoid(t, error * error)),
-        "itae": _num(trapezoid(t, (t - t[0]) * abs_e)),
-        "rmse": _num(np.sqrt(np.mean(error * error))),
-        "max_abs_error": _num(np.max(abs_e)),
-        "final_abs_error": _num(abs_e[-1]),
-        "step": step,
-    }
+    t = np.asarray(t, dtype=float)
+    E = np.array(error, dtype=float)[None, :]  # a copy: position_rows overwrites it
+    r = np.asarray(ref, dtype=float)
+    extremes = np.array([r[0]]), np.array([r.max()]), np.array([r.min()])
+    figures, _, _ = position_rows(t, np.diff(t), E, extremes, np.asarray(eta, dtype=float)[:, None], band, [abs_floor])
+    return figures[0]
 
 
 def control_metrics(t, tau) -> dict[str, float | None]:
@@ -273,32 +380,29 @@ def control_metrics(t, tau) -> dict[str, float | None]:
         (exact integrals of the held signal), ``max_abs_tau`` = max_{k<n-1} |tau[k]|,
         ``total_variation`` = sum_{k<n-2} |tau[k+1] - tau[k]| (chattering index).
     """
-    applied = tau[:-1]
-    return {
-        "int_tau_sq": _num(zoh_integral(t, tau * tau)),
-        "int_abs_tau": _num(zoh_integral(t, np.abs(tau))),
-        "max_abs_tau": _num(np.max(np.abs(applied))),
-        "total_variation": _num(np.sum(np.abs(np.diff(applied)))),
-    }
+    t = np.asarray(t, dtype=float)
+    return effort_dicts(held_figures(np.diff(t), np.asarray(tau, dtype=float)[None, :]))[0]
 
 
 def tracking_metrics(
     traj,
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     abs_floor: float | Mapping[str, float] | None = None,
     actuated: Sequence[str] = DEFAULT_ACTUATED,
+    limits: Mapping[str, float | None] | None = None,
 ) -> dict:
-    """Tracking and control-effort metrics of one run, JSON-serialisable.
+    """Tracking, control-effort and actuator metrics of one run, JSON-serialisable.
 
     Parameters
     ----------
     traj : Trajectory
         A :class:`auvctl.sim.trajectory.Trajectory`, or any object with arrays ``t`` (n,),
-        ``eta``, ``ref``, ``error`` (= eta - ref) and ``tau_cmd``, each (n, 4), n >= 2.
-        ``error`` is used as given (the heading error is not wrapped here).
+        ``eta``, ``ref``, ``error`` (= eta - ref) and ``tau_cmd``, each (n, 4), n >= 2; with
+        ``limits`` also ``tau_act``, ``tau`` and ``nu``. ``error`` is used as given (the
+        heading error is not wrapped here).
     band : float, optional
-        Relative settling band, in (0, 1). Default 0.02 (2 %, MATLAB's default); the paper's
-        "deviation of less than 5 %" is ``band=0.05``.
+        Relative settling band, in (0, 1). Default :data:`DEFAULT_BAND` (0.02, MATLAB's
+        default); the paper's "deviation of less than 5 %" is ``band=0.05``.
     abs_floor : float or mapping, optional
         Absolute floor of the settling band per position DOF (``x, y, z`` in m, ``psi`` in
         rad); a single float applies to all. Default :data:`DEFAULT_ABS_FLOOR` (0.01 each).
@@ -306,6 +410,10 @@ def tracking_metrics(
         DOFs that carry a control input (names from :data:`auvctl.dofs.DOFS`). Default
         ``("surge", "sway")``, the paper's cases 1 and 2 (reading A); pass the scenario's
         actuation for any other split.
+    limits : mapping, optional
+        The scenario has actuator limits: DOF -> the input's saturation ``max`` (N, N m for
+        yaw) or None (rate limit or lag only). When given, each ``control[dof]`` gains an
+        ``actuator`` entry (see Returns). Default None: no actuator section.
 
     Returns
     -------
@@ -316,44 +424,73 @@ def tracking_metrics(
         ``position_error_3d`` and ``average_abs_error``: each ``{"mean", "rms", "max",
         "final"}`` over the samples of :func:`position_error_3d` / :func:`average_abs_error`;
         ``control``: ``{dof: {"int_tau_sq", "int_abs_tau", "max_abs_tau",
-        "total_variation"}}`` for each actuated DOF, from ``tau_cmd``.
+        "total_variation"}}`` for each actuated DOF, from ``tau_cmd``; with ``limits``, each
+        also holds ``actuator``: the same four figures of ``tau_act`` and those of
+        :func:`auvctl.metrics.actuator_metrics`.
         Undefined or non-finite values are ``None``.
 
     Raises
     ------
     ValueError
-        On malformed arrays, ``band`` outside (0, 1), a non-positive floor or an unknown DOF.
+        On malformed arrays, ``band`` outside (0, 1), a non-positive floor, an unknown DOF or a
+        bad limit.
     """
-    t = np.asarray(traj.t, dtype=float)
-    arrays = {name: np.asarray(getattr(traj, name), dtype=float) for name in ("eta", "ref", "error", "tau_cmd")}
-    n = t.size
-    if t.ndim != 1 or n < 2:
-        raise ValueError(f"t must be 1-D with at least two samples, got shape {t.shape}")
-    if np.any(np.diff(t) <= 0):
-        raise ValueError("t must be strictly increasing")
-    for name, a in arrays.items():
-        if a.shape != (n, 4):
-            raise ValueError(f"{name} must have shape ({n}, 4), got {a.shape}")
     if not 0.0 < band < 1.0:
         raise ValueError(f"band must be in (0, 1), got {band}")
-    unknown = [d for d in actuated if d not in DOFS]
-    if unknown:
-        raise ValueError(f"unknown actuated DOF(s) {unknown}; expected names from {DOFS}")
+    names = check_names(actuated, DOFS, "actuated DOF")
+    maxes = None if limits is None else check_limits(limits, names)
     floors = {p: _floor_for(DEFAULT_ABS_FLOOR if abs_floor is None else abs_floor, p) for p in POSITIONS}
+    needed = ("eta", "ref", "error", "tau_cmd") + (ACTUATOR_ARRAYS if maxes is not None else ())
+    t, dt, a = read_arrays(traj, tuple(dict.fromkeys(needed)))
+    n = t.size
 
-    eta, ref, err, tau_cmd = arrays["eta"], arrays["ref"], arrays["error"], arrays["tau_cmd"]
-    dofs = {p: dof_metrics(t, eta[:, i], ref[:, i], err[:, i], band, floors[p]) for i, p in enumerate(POSITIONS)}
-    control = {d: control_metrics(t, tau_cmd[:, DOFS.index(d)]) for d in DOFS if d in actuated}
+    extremes = reference_extremes(a["ref"])
+    E = as_rows(a["error"], name="trk.E")
+    figures, A, E2 = position_rows(t, dt, E, extremes, a["eta"], band, list(floors.values()))
+
+    # over the three position axes (the heading does not enter): Fig. 18 and our reading of Fig. 17
+    s3 = np.add(E2[0], E2[1], out=scratch("trk.s3", (n,)))
+    s3 += E2[2]
+    e3 = np.sqrt(s3, out=scratch("trk.e3", (n,)))
+    e_avg = np.add(A[0], A[1], out=scratch("trk.avg", (n,)))
+    e_avg += A[2]
+    e_avg /= 3.0
+
+    series = {"position_error_3d": series_summary(e3, s3), "average_abs_error": series_summary(e_avg)}
+
+    cols = [DOF_INDEX[d] for d in names]
+    effort = effort_dicts(held_figures(dt, as_rows(a["tau_cmd"], cols, name="rows.a")))  # A is done with
+    control = dict(zip(names, effort))
+    if maxes is not None:
+        for d, fig in actuator_section(t, dt, a, names, maxes).items():
+            control[d]["actuator"] = fig
 
     return {
         "band": float(band),
         "abs_floor": floors,
-        "actuated": [d for d in DOFS if d in actuated],
+        "actuated": names,
         "t_start": float(t[0]),
         "t_end": float(t[-1]),
         "n_samples": int(n),
-        "dofs": dofs,
-        "position_error_3d": _series_summary(position_error_3d(traj)),
-        "average_abs_error": _series_summary(average_abs_error(traj)),
+        "dofs": dict(zip(POSITIONS, figures)),
+        **series,
         "control": control,
     }
+
+
+__all__ = [
+    "CONTROL_KEYS",
+    "DOF_METRIC_KEYS",
+    "SERIES_KEYS",
+    "average_abs_error",
+    "control_metrics",
+    "dof_metrics",
+    "error_settling_time",
+    "position_error_3d",
+    "position_rows",
+    "reference_extremes",
+    "series_summary",
+    "tracking_metrics",
+    "trapezoid",
+    "zoh_integral",
+]

@@ -1,0 +1,248 @@
+"""Figures of several signals at once: each signal is a row of a ``(k, n)`` array.
+
+A trajectory stores its arrays as ``(n, 4)``, one column per DOF. numpy reduces such a column
+slowly (a strided walk, and along axis 0 of ``(n, 4)`` an inner loop of length 4), so the
+metrics copy the columns they need once into contiguous rows (:func:`as_rows`) and compute
+every figure for all rows together: one pass per figure, not one per figure and DOF.
+
+The large intermediate arrays come from :func:`scratch`: per-thread buffers reused from call to
+call. Fresh arrays of a few hundred kB are mapped from the system and faulted in page by page on
+every call, which cost more than the arithmetic itself (about 400 page faults, over 1 ms, per
+10,001-sample run on the development machine); reusing them costs nothing. Results never
+reference a buffer: every figure leaves as a Python float.
+
+Integrals are weighted sums, evaluated as matrix-vector products: the trapezoidal rule with the
+weights of :func:`trapezoid_weights`, the zero-order hold with the steps ``dt`` over the held
+samples ``0 .. n-2``. They equal the per-sample sums of ``docs/metrics.md`` to round-off (the
+summation order differs). Maxima, minima and first/last crossings are exact.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Sequence
+
+import numpy as np
+
+# Buffers up to this size are kept (per thread, per name) between calls: (4, 10,001) float64 is
+# 320 kB, so runs up to ~32,000 samples reuse theirs; longer runs allocate afresh, where the page
+# faults are a small share of the arithmetic. About 20 names are in use, so at most ~20 MB a thread.
+SCRATCH_KEEP_BYTES = 1 << 20
+
+_LOCAL = threading.local()
+
+
+def scratch(name: str, shape: tuple[int, ...], dtype: type = np.float64) -> np.ndarray:
+    """A reusable, uninitialised array for intermediate results, private to the calling thread.
+
+    Parameters
+    ----------
+    name : str
+        The buffer's name; two arrays alive at once must have different names (each function
+        uses its own prefix).
+    shape : tuple of int
+        The shape wanted.
+    dtype : type, optional
+        float64 (default) or bool.
+
+    Returns
+    -------
+    numpy.ndarray
+        A C-contiguous array of ``shape``, contents undefined; it is overwritten by the next
+        call with the same name on this thread, so never return it.
+    """
+    store = getattr(_LOCAL, "store", None)
+    if store is None:
+        store = _LOCAL.store = {}
+    size = math.prod(shape)
+    key = (name, np.dtype(dtype).char)
+    buf = store.get(key)
+    if buf is None or buf.size < size:
+        buf = np.empty(size, dtype=dtype)
+        if buf.nbytes <= SCRATCH_KEEP_BYTES:
+            store[key] = buf
+    return buf[:size].reshape(shape)
+
+
+def as_rows(a: np.ndarray, cols: Sequence[int] | None = None, name: str | None = None) -> np.ndarray:
+    """Columns of an ``(n, m)`` array as contiguous float64 rows.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        Samples, shape (n, m).
+    cols : sequence of int, optional
+        The columns to take, in this order; default all.
+    name : str, optional
+        Copy into the :func:`scratch` buffer of this name instead of a new array.
+
+    Returns
+    -------
+    numpy.ndarray
+        A C-contiguous array of shape (len(cols), n): row ``i`` is column ``cols[i]``.
+    """
+    cols = range(a.shape[1]) if cols is None else cols
+    shape = (len(cols), a.shape[0])
+    out = np.empty(shape) if name is None else scratch(name, shape)
+    for i, c in enumerate(cols):
+        out[i] = a[:, c]
+    return out
+
+
+def trapezoid_weights(dt: np.ndarray) -> np.ndarray:
+    """Weights ``w`` with ``sum_k w[k] f[k]`` = the trapezoidal integral of samples ``f``.
+
+    Parameters
+    ----------
+    dt : numpy.ndarray
+        Steps ``t[k+1] - t[k]``, shape (n - 1,), n >= 2.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (n,): ``w[0] = dt[0] / 2``, ``w[k] = (dt[k-1] + dt[k]) / 2``, ``w[n-1] = dt[n-2] / 2``,
+        so that ``w @ f = sum_k dt[k] (f[k] + f[k+1]) / 2``.
+    """
+    w = np.empty(dt.size + 1)
+    w[0] = 0.5 * dt[0]
+    w[-1] = 0.5 * dt[-1]
+    np.add(dt[:-1], dt[1:], out=w[1:-1])
+    w[1:-1] *= 0.5
+    return w
+
+
+def settling_times(t: np.ndarray, X: np.ndarray, band: np.ndarray) -> list[float | None]:
+    """Per row, the first time after which ``X < band`` holds to the end (the band's exit rule).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, shape (n,).
+    X : numpy.ndarray
+        Nonnegative deviations (such as ``|e|``), shape (k, n); nan counts as outside.
+    band : numpy.ndarray
+        Each row's band, shape (k,).
+
+    Returns
+    -------
+    list of float or None
+        Per row, as :func:`auvctl.metrics.stepinfo.last_exit_time` with ``outside = not (X <
+        band)``: ``t[j + 1]`` for the last sample ``j`` outside, ``t[0]`` if no sample is
+        outside, ``None`` if the last one is (not settled).
+    """
+    k, n = X.shape
+    # outside, in reversed time: the first True of a row is the last sample outside, and argmax
+    # on a contiguous boolean row stops there (a reversed view would be copied first)
+    rev = np.less(X[:, ::-1], band[:, None], out=scratch("rows.outside", (k, n), bool))
+    np.logical_not(rev, out=rev)
+    first = np.argmax(rev, axis=1).tolist()
+    out: list[float | None] = []
+    for i, r in enumerate(first):
+        if not rev[i, r]:  # no sample outside: argmax found none
+            out.append(float(t[0]))
+        elif r == 0:  # the last sample is outside
+            out.append(None)
+        else:
+            out.append(float(t[n - r]))  # sample j = n - 1 - r is the last outside; t[j + 1]
+    return out
+
+
+def held_figures(dt: np.ndarray, X: np.ndarray) -> dict[str, np.ndarray]:
+    """Figures of zero-order-held signals: sample ``k`` acts over ``[t[k], t[k+1])``.
+
+    Parameters
+    ----------
+    dt : numpy.ndarray
+        Steps, shape (n - 1,).
+    X : numpy.ndarray
+        Signals, shape (k, n); the last sample of each is never applied and does not enter.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        Each of shape (k,): ``int_sq = sum_{j<n-1} X[j]^2 dt_j``, ``int_abs = sum_{j<n-1}
+        |X[j]| dt_j``, ``max_abs = max_{j<n-1} |X[j]|``, ``total_variation = sum_{j<n-2}
+        |X[j+1] - X[j]|`` (the total variation of the held signal over ``[t[0], t[n-1])``).
+    """
+    k, n = X.shape
+    H = X[:, :-1]
+    absH = np.abs(H, out=scratch("held.abs", (k, n - 1)))
+    sq = np.square(H, out=scratch("held.sq", (k, n - 1)))
+    return {
+        "int_sq": sq @ dt,
+        "int_abs": absH @ dt,
+        "max_abs": absH.max(axis=1),
+        "total_variation": held_total_variation(X),
+    }
+
+
+def held_total_variation(X: np.ndarray) -> np.ndarray:
+    """Total variation of zero-order-held signals over ``[t[0], t[n-1])``.
+
+    Parameters
+    ----------
+    X : numpy.ndarray
+        Signals, shape (k, n); sample ``j`` is held over ``[t[j], t[j+1])``, the last never acts.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``sum_{j<n-2} |X[j+1] - X[j]|`` per row, shape (k,); 0 when n = 2 (one held sample).
+    """
+    k, n = X.shape
+    H = X[:, :-1]
+    step = np.subtract(H[:, 1:], H[:, :-1], out=scratch("held.step", (k, n - 2)))
+    np.abs(step, out=step)
+    return step.sum(axis=1)
+
+
+def finite_or_none(values) -> list[float | None]:
+    """Plain floats, ``None`` where not finite (JSON has no nan/inf).
+
+    Parameters
+    ----------
+    values : array_like
+        A 1-D array or sequence of numbers.
+
+    Returns
+    -------
+    list of float or None
+    """
+    return [v if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
+
+
+def finite_prefix(t: np.ndarray, arrays: Sequence[np.ndarray]) -> int:
+    """Number of leading samples at which ``t`` and every array are finite.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times, shape (n,).
+    arrays : sequence of numpy.ndarray
+        Each of shape (n,) or (n, m).
+
+    Returns
+    -------
+    int
+        ``n`` when every value is finite, else the index of the first sample with a non-finite
+        value (the samples before it are the run's finite prefix).
+    """
+    ok = np.isfinite(t)
+    for a in arrays:
+        f = np.isfinite(a)
+        ok &= f if f.ndim == 1 else f.all(axis=1)
+    bad = np.flatnonzero(~ok)
+    return int(bad[0]) if bad.size else int(t.size)
+
+
+__all__ = [
+    "as_rows",
+    "finite_or_none",
+    "finite_prefix",
+    "held_figures",
+    "held_total_variation",
+    "scratch",
+    "settling_times",
+    "trapezoid_weights",
+]
