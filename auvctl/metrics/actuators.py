@@ -70,9 +70,11 @@ def actuator_rows(
         # share of the held intervals at the limit (within SATURATION_RTOL) ...
         np.abs(act[idx, :-1], out=held)
         sat[idx] = (np.greater_equal(held, ((1.0 - SATURATION_RTOL) * lim[idx])[:, None], out=mask) @ dt) / T
+        sat[idx[np.isnan(held.max(axis=1))]] = np.nan  # a share of a non-finite run is undefined
         # ... and beyond it: the command the saturation clips
         np.abs(cmd[idx, :-1], out=held)
         clip[idx] = (np.greater(held, lim[idx][:, None], out=mask) @ dt) / T
+        clip[idx[np.isnan(held.max(axis=1))]] = np.nan
     if act_tv is None:
         act_tv = held_total_variation(act)
     chattering = act_tv / T

@@ -132,19 +132,23 @@ def settling_times(t: np.ndarray, X: np.ndarray, band: np.ndarray) -> list[float
         outside, ``None`` if the last one is (not settled).
     """
     k, n = X.shape
-    # outside, in reversed time: the first True of a row is the last sample outside, and argmax
-    # on a contiguous boolean row stops there (a reversed view would be copied first)
-    rev = np.less(X[:, ::-1], band[:, None], out=scratch("rows.outside", (k, n), bool))
-    np.logical_not(rev, out=rev)
-    first = np.argmax(rev, axis=1).tolist()
+    # outside = not (X < band), in a boolean buffer whose rows are padded to whole 8-byte words
+    # (padding False), so that the last True of a row is found among n/8 words: numpy's argmax
+    # on a reversed view would first copy the row byte by byte
+    width = -(-n // 8) * 8
+    mask = scratch("rows.outside", (k, width), bool)
+    mask[:, n:] = False
+    np.less(X, band[:, None], out=mask[:, :n])
+    np.logical_not(mask[:, :n], out=mask[:, :n])
+    words = mask.view(np.uint64)
+    last_word = words.shape[1] - 1 - np.argmax(words[:, ::-1] != 0, axis=1)
     out: list[float | None] = []
-    for i, r in enumerate(first):
-        if not rev[i, r]:  # no sample outside: argmax found none
+    for i, j in enumerate(last_word.tolist()):
+        if not words[i, j]:  # no sample outside
             out.append(float(t[0]))
-        elif r == 0:  # the last sample is outside
-            out.append(None)
-        else:
-            out.append(float(t[n - r]))  # sample j = n - 1 - r is the last outside; t[j + 1]
+            continue
+        last = 8 * j + int(np.flatnonzero(mask[i, 8 * j : 8 * j + 8])[-1])  # the last sample outside
+        out.append(None if last + 1 >= n else float(t[last + 1]))
     return out
 
 

@@ -254,7 +254,8 @@ def position_rows(t, dt, E, ref_extremes, eta, band: float, floors) -> tuple[lis
             A[:, -1],  # final |e|
         ]
     )
-    cols = np.reshape(finite_or_none(values), (-1, k)).T.tolist()  # per row, in the order above
+    flat = finite_or_none(values)
+    cols = [flat[i::k] for i in range(k)]  # per row, the figures in the order above
     steps = _step_figures(t, eta, r0, np.flatnonzero(constant), band)
     figures = []
     for i, (r0_i, e0_i, band_i, os_i, iae, ise, itae, rmse, mx, fin) in enumerate(cols):
