@@ -20,7 +20,14 @@ import numpy as np
 from auvctl.dofs import DOF_INDEX, DOFS
 from auvctl.metrics.defaults import SATURATION_RTOL
 from auvctl.metrics.inputs import check_limits, check_names, read_arrays
-from auvctl.metrics.rows import as_rows, finite_or_none, held_figures, held_total_variation, scratch
+from auvctl.metrics.rows import (
+    as_rows,
+    finite_or_none,
+    held_figures,
+    held_total_variation,
+    scratch,
+    weighted_sums,
+)
 
 ACTUATOR_KEYS: tuple[str, ...] = ("max", "saturated_fraction", "clipped_fraction", "chattering", "energy")
 
@@ -69,18 +76,19 @@ def actuator_rows(
         mask = scratch("act.mask", (idx.size, n - 1), bool)
         # share of the held intervals at the limit (within SATURATION_RTOL) ...
         np.abs(act[idx, :-1], out=held)
-        sat[idx] = (np.greater_equal(held, ((1.0 - SATURATION_RTOL) * lim[idx])[:, None], out=mask) @ dt) / T
+        at_limit = np.greater_equal(held, ((1.0 - SATURATION_RTOL) * lim[idx])[:, None], out=mask)
+        sat[idx] = weighted_sums(at_limit, dt) / T
         sat[idx[np.isnan(held.max(axis=1))]] = np.nan  # a share of a non-finite run is undefined
         # ... and beyond it: the command the saturation clips
         np.abs(cmd[idx, :-1], out=held)
-        clip[idx] = (np.greater(held, lim[idx][:, None], out=mask) @ dt) / T
+        clip[idx] = weighted_sums(np.greater(held, lim[idx][:, None], out=mask), dt) / T
         clip[idx[np.isnan(held.max(axis=1))]] = np.nan
     if act_tv is None:
         act_tv = held_total_variation(act)
     chattering = act_tv / T
     power = np.multiply(applied[:, :-1], vel[:, :-1], out=scratch("act.power", (k, n - 1)))  # tau_i nu_i [W]
     np.abs(power, out=power)
-    energy = power @ dt
+    energy = weighted_sums(power, dt)
     rows = zip(finite_or_none(sat), finite_or_none(clip), finite_or_none(chattering), finite_or_none(energy))
     return [
         {"max": m, "saturated_fraction": s, "clipped_fraction": c, "chattering": ch, "energy": e}

@@ -24,6 +24,7 @@ from auvctl.metrics.rows import (
     held_total_variation,
     scratch,
     trapezoid_weights,
+    weighted_sums,
 )
 from auvctl.vocab import Status
 
@@ -148,9 +149,9 @@ def objective_terms(
     result["horizon"] = T
 
     E2 = np.square(E, out=E)  # E is not needed after this
-    tracking = finite_or_none((E2 @ trapezoid_weights(dt)) / T)
+    tracking = finite_or_none(weighted_sums(E2, trapezoid_weights(dt)) / T)
     Ch = C[:, :-1]
-    effort = finite_or_none((np.square(Ch, out=scratch("obj.sq", Ch.shape)) @ dt) / T)
+    effort = finite_or_none(weighted_sums(np.square(Ch, out=scratch("obj.sq", Ch.shape)), dt) / T)
     chattering = finite_or_none(held_total_variation(X) / T)
     result.update(
         tracking=dict(zip(axes_, tracking)),
@@ -165,7 +166,11 @@ def objective_terms(
         fractions: dict[str, float | None] = {}
         for i, d in enumerate(names):
             lim = maxes[d]
-            fractions[d] = None if lim is None else float((held[i] >= (1.0 - SATURATION_RTOL) * lim) @ dt) / T
+            if lim is None:
+                fractions[d] = None
+                continue
+            at_limit = held[i : i + 1] >= (1.0 - SATURATION_RTOL) * lim
+            fractions[d] = float(weighted_sums(at_limit, dt)[0]) / T
         result["saturated_fraction"] = fractions
     return result
 

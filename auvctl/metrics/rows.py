@@ -11,7 +11,7 @@ every call, which cost more than the arithmetic itself (about 400 page faults, o
 10,001-sample run on the development machine); reusing them costs nothing. Results never
 reference a buffer: every figure leaves as a Python float.
 
-Integrals are weighted sums, evaluated as matrix-vector products: the trapezoidal rule with the
+Integrals are weighted sums, evaluated as weighted sums: the trapezoidal rule with the
 weights of :func:`trapezoid_weights`, the zero-order hold with the steps ``dt`` over the held
 samples ``0 .. n-2``. They equal the per-sample sums of ``docs/metrics.md`` to round-off (the
 summation order differs). Maxima, minima and first/last crossings are exact.
@@ -40,7 +40,7 @@ def scratch(name: str, shape: tuple[int, ...], dtype: type = np.float64) -> np.n
     ----------
     name : str
         The buffer's name; two arrays alive at once must have different names (each function
-        uses its own prefix).
+        uses its own prefix). Every shape asked for under one name is a view of one buffer.
     shape : tuple of int
         The shape wanted.
     dtype : type, optional
@@ -52,17 +52,29 @@ def scratch(name: str, shape: tuple[int, ...], dtype: type = np.float64) -> np.n
         A C-contiguous array of ``shape``, contents undefined; it is overwritten by the next
         call with the same name on this thread, so never return it.
     """
-    store = getattr(_LOCAL, "store", None)
-    if store is None:
-        store = _LOCAL.store = {}
+    try:
+        views = _LOCAL.views
+    except AttributeError:
+        views = _LOCAL.views = {}
+        _LOCAL.flat = {}
+    key = (name, shape, dtype)
+    view = views.get(key)  # the common case: a shape this name has had before
+    if view is not None:
+        return view
+    if len(views) > 512:  # runs of many different lengths: forget the old shapes' views
+        views.clear()
+    flat = _LOCAL.flat
     size = math.prod(shape)
-    key = (name, np.dtype(dtype).char)
-    buf = store.get(key)
+    buf = flat.get((name, dtype))
     if buf is None or buf.size < size:
         buf = np.empty(size, dtype=dtype)
-        if buf.nbytes <= SCRATCH_KEEP_BYTES:
-            store[key] = buf
-    return buf[:size].reshape(shape)
+        if buf.nbytes > SCRATCH_KEEP_BYTES:
+            return buf.reshape(shape)  # too large to keep: an ordinary array
+        flat[(name, dtype)] = buf
+        for old in [k for k in views if k[0] == name and k[2] == dtype]:
+            del views[old]  # views of the replaced buffer
+    view = views[key] = buf[:size].reshape(shape)
+    return view
 
 
 def as_rows(a: np.ndarray, cols: Sequence[int] | None = None, name: str | None = None) -> np.ndarray:
@@ -90,6 +102,28 @@ def as_rows(a: np.ndarray, cols: Sequence[int] | None = None, name: str | None =
     return out
 
 
+def weighted_sums(X: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """``sum_j X[i, j] w[j]`` per row, by numpy's own loops.
+
+    Not a BLAS product (``X @ w``): OpenBLAS runs ``dot`` and, for some shapes, ``gemv`` on its
+    own threads, which wait on each other on a loaded machine (a 1-D dot of 10,001 samples took
+    over 1 ms of wall time on the development machine) and compete with a batch's threads.
+
+    Parameters
+    ----------
+    X : numpy.ndarray
+        Shape (k, m), float or bool.
+    w : numpy.ndarray
+        Weights, shape (m,).
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (k,).
+    """
+    return np.einsum("ij,j->i", X, w)
+
+
 def trapezoid_weights(dt: np.ndarray) -> np.ndarray:
     """Weights ``w`` with ``sum_k w[k] f[k]`` = the trapezoidal integral of samples ``f``.
 
@@ -102,7 +136,7 @@ def trapezoid_weights(dt: np.ndarray) -> np.ndarray:
     -------
     numpy.ndarray
         Shape (n,): ``w[0] = dt[0] / 2``, ``w[k] = (dt[k-1] + dt[k]) / 2``, ``w[n-1] = dt[n-2] / 2``,
-        so that ``w @ f = sum_k dt[k] (f[k] + f[k+1]) / 2``.
+        so that ``sum_k w[k] f[k] = sum_k dt[k] (f[k] + f[k+1]) / 2``.
     """
     w = np.empty(dt.size + 1)
     w[0] = 0.5 * dt[0]
@@ -140,16 +174,52 @@ def settling_times(t: np.ndarray, X: np.ndarray, band: np.ndarray) -> list[float
     mask[:, n:] = False
     np.less(X, band[:, None], out=mask[:, :n])
     np.logical_not(mask[:, :n], out=mask[:, :n])
-    words = mask.view(np.uint64)
-    last_word = words.shape[1] - 1 - np.argmax(words[:, ::-1] != 0, axis=1)
+    words = mask.view("<u8")  # little-endian: sample 8 j + b is byte b, bit 8 b, of word j
+    last_word = words.shape[1] - 1 - (words[:, ::-1] != 0).argmax(axis=1)
     out: list[float | None] = []
     for i, j in enumerate(last_word.tolist()):
-        if not words[i, j]:  # no sample outside
+        word = int(words[i, j])
+        if not word:  # no sample outside
             out.append(float(t[0]))
             continue
-        last = 8 * j + int(np.flatnonzero(mask[i, 8 * j : 8 * j + 8])[-1])  # the last sample outside
+        last = 8 * j + (word.bit_length() - 1) // 8  # the last sample outside
         out.append(None if last + 1 >= n else float(t[last + 1]))
     return out
+
+
+def first_reached(x: np.ndarray, level: float, up: bool, start: int = 0) -> int | None:
+    """The first index ``j >= start`` with ``x[j] >= level`` (``up``) or ``x[j] <= level``.
+
+    The search runs through windows of growing size (256, then 4 times larger each time), so it
+    costs in proportion to the answer, not to ``len(x)``: a rise is found early in a run.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Samples, shape (n,).
+    level : float
+        The level to reach.
+    up : bool
+        True: reached at ``x >= level``; False: at ``x <= level``.
+    start : int, optional
+        First index searched.
+
+    Returns
+    -------
+    int or None
+        The index, or None when ``x`` never reaches the level.
+    """
+    n = x.size
+    reached = np.greater_equal if up else np.less_equal
+    width = 256
+    while start < n:
+        stop = min(n, start + width)
+        m = reached(x[start:stop], level)
+        j = int(m.argmax())
+        if m[j]:
+            return start + j
+        start, width = stop, 4 * width
+    return None
 
 
 def held_figures(dt: np.ndarray, X: np.ndarray) -> dict[str, np.ndarray]:
@@ -174,8 +244,8 @@ def held_figures(dt: np.ndarray, X: np.ndarray) -> dict[str, np.ndarray]:
     absH = np.abs(H, out=scratch("held.abs", (k, n - 1)))
     sq = np.square(H, out=scratch("held.sq", (k, n - 1)))
     return {
-        "int_sq": sq @ dt,
-        "int_abs": absH @ dt,
+        "int_sq": weighted_sums(sq, dt),
+        "int_abs": weighted_sums(absH, dt),
         "max_abs": absH.max(axis=1),
         "total_variation": held_total_variation(X),
     }
@@ -244,9 +314,11 @@ __all__ = [
     "as_rows",
     "finite_or_none",
     "finite_prefix",
+    "first_reached",
     "held_figures",
     "held_total_variation",
     "scratch",
     "settling_times",
     "trapezoid_weights",
+    "weighted_sums",
 ]

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auvctl.metrics.rows import scratch, settling_times
+from auvctl.metrics.rows import first_reached, scratch, settling_times
 
 STEP_INFO_KEYS: tuple[str, ...] = (
     "rise_time",
@@ -222,16 +222,14 @@ def step_info_rows(
     # np.nonzero(sgnInf * (yout - RiseTimeLimits[i] * InfValue) >= 0)[0][0]).
     k, n = Y.shape
     D = np.subtract(Y, y_init[col], out=scratch("step.D", (k, n)))
-    mask = scratch("step.mask", (n,), bool)
     k_lo: list[int | None] = []
     k_hi: list[int | None] = []
     for i in range(k):
-        # s (y - y_init - c d) >= 0 is y - y_init >= c d for a step up, <= c d for a step down
-        reached = np.greater_equal if s[i] > 0 else np.less_equal
-        for level, found in ((lo, k_lo), (hi, k_hi)):
-            m = reached(D[i], level * d[i], out=mask)
-            j = int(np.argmax(m))
-            found.append(j if m[j] else None)
+        # s (y - y_init - c d) >= 0 is y - y_init >= c d for a step up, <= c d for a step down;
+        # the hi level is reached at or after the lo level (hi d is past lo d)
+        j_lo = first_reached(D[i], lo * d[i], bool(s[i] > 0))
+        k_lo.append(j_lo)
+        k_hi.append(None if j_lo is None else first_reached(D[i], hi * d[i], bool(s[i] > 0), j_lo))
 
     # Settling time: first sample after the last one with |y - y_final| >= threshold |d|
     # (python-control: np.abs(yout/InfValue - 1) >= SettlingTimeThreshold, generalised to y_init).

@@ -38,6 +38,7 @@ from auvctl.metrics.rows import (
     scratch,
     settling_times,
     trapezoid_weights,
+    weighted_sums,
 )
 from auvctl.metrics.stepinfo import STEP_INFO_KEYS, last_exit_time, step_info_rows
 
@@ -246,10 +247,10 @@ def position_rows(t, dt, E, ref_extremes, eta, band: float, floors) -> tuple[lis
             e0,
             band_abs,
             overshoot,
-            A @ w,  # IAE, trapezoidal
-            E2 @ w,  # ISE, trapezoidal
-            A @ (w * (t - t[0])),  # ITAE, trapezoidal
-            np.sqrt((E2 @ np.ones(n)) / n),  # RMSE
+            weighted_sums(A, w),  # IAE, trapezoidal
+            weighted_sums(E2, w),  # ISE, trapezoidal
+            weighted_sums(A, w * (t - t[0])),  # ITAE, trapezoidal
+            np.sqrt(E2.sum(axis=1) / n),  # RMSE
             np.maximum(e_max, -e_min),  # max |e|
             A[:, -1],  # final |e|
         ]
@@ -322,7 +323,7 @@ def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, flo
         None where not finite.
     """
     n = x.size
-    ssq = float(np.vecdot(x, x)) if sq is None else float(sq.sum())  # vecdot: x @ x would thread
+    ssq = float(np.square(x).sum() if sq is None else sq.sum())
     mean, rms, mx, fin = finite_or_none([x.sum() / n, np.sqrt(ssq / n), x.max(), x[-1]])
     return {"mean": mean, "rms": rms, "max": mx, "final": fin}
 
