@@ -24,7 +24,6 @@ from auvctl.metrics.rows import (
     as_rows,
     finite_or_none,
     held_figures,
-    held_total_variation,
     scratch,
     weighted_sums,
 )
@@ -38,12 +37,11 @@ ACTUATOR_ARRAYS: tuple[str, ...] = ("tau_cmd", "tau_act", "tau", "nu")
 def actuator_rows(
     t: np.ndarray,
     dt: np.ndarray,
-    cmd: np.ndarray,
-    act: np.ndarray,
+    cmd_held: Mapping[str, np.ndarray],
+    act_held: Mapping[str, np.ndarray],
     applied: np.ndarray,
     vel: np.ndarray,
     maxes: Sequence[float | None],
-    act_tv: np.ndarray | None = None,
 ) -> list[dict[str, float | None]]:
     """The actuator figures of ``k`` inputs given as rows.
 
@@ -51,13 +49,14 @@ def actuator_rows(
     ----------
     t, dt : numpy.ndarray
         Sample times (n,) and steps (n - 1,).
-    cmd, act, applied, vel : numpy.ndarray
-        Rows (k, n) of the command ``tau_cmd``, the actuator output ``tau_act``, the applied
-        force ``tau`` and the body velocity ``nu`` of each input's DOF.
+    cmd_held, act_held : mapping
+        :func:`~auvctl.metrics.rows.held_figures` of the rows (k, n) of the command ``tau_cmd``
+        and of the actuator output ``tau_act`` (their ``abs``, ``max_abs``, ``total_variation``
+        are read).
+    applied, vel : numpy.ndarray
+        Rows (k, n) of the applied force ``tau`` and of the body velocity ``nu`` of each input's DOF.
     maxes : sequence of float or None
         Each input's saturation limit (> 0), or None.
-    act_tv : numpy.ndarray, optional
-        The total variation of the held ``act`` rows if already computed (shape (k,)).
 
     Returns
     -------
@@ -65,27 +64,22 @@ def actuator_rows(
         Per input, the keys of :data:`ACTUATOR_KEYS` (``max`` is the limit as given).
     """
     T = float(t[-1] - t[0])
-    k, n = act.shape
+    k, n = applied.shape
     lim = np.array([np.inf if m is None else m for m in maxes], dtype=float)
     sat = np.full(k, np.nan)
     clip = np.full(k, np.nan)
-    has = np.isfinite(lim)
-    if has.any():
-        idx = np.flatnonzero(has)
-        held = scratch("act.held", (idx.size, n - 1))
+    idx = np.flatnonzero(np.isfinite(lim))
+    if idx.size:
         mask = scratch("act.mask", (idx.size, n - 1), bool)
         # share of the held intervals at the limit (within SATURATION_RTOL) ...
-        np.abs(act[idx, :-1], out=held)
-        at_limit = np.greater_equal(held, ((1.0 - SATURATION_RTOL) * lim[idx])[:, None], out=mask)
+        at_limit = np.greater_equal(act_held["abs"][idx], ((1.0 - SATURATION_RTOL) * lim[idx])[:, None], out=mask)
         sat[idx] = weighted_sums(at_limit, dt) / T
-        sat[idx[np.isnan(held.max(axis=1))]] = np.nan  # a share of a non-finite run is undefined
         # ... and beyond it: the command the saturation clips
-        np.abs(cmd[idx, :-1], out=held)
-        clip[idx] = weighted_sums(np.greater(held, lim[idx][:, None], out=mask), dt) / T
-        clip[idx[np.isnan(held.max(axis=1))]] = np.nan
-    if act_tv is None:
-        act_tv = held_total_variation(act)
-    chattering = act_tv / T
+        clip[idx] = weighted_sums(np.greater(cmd_held["abs"][idx], lim[idx][:, None], out=mask), dt) / T
+        # a share of time over a non-finite run is undefined (the max propagates nan)
+        sat[idx[np.isnan(act_held["max_abs"][idx])]] = np.nan
+        clip[idx[np.isnan(cmd_held["max_abs"][idx])]] = np.nan
+    chattering = act_held["total_variation"] / T
     power = np.multiply(applied[:, :-1], vel[:, :-1], out=scratch("act.power", (k, n - 1)))  # tau_i nu_i [W]
     np.abs(power, out=power)
     energy = weighted_sums(power, dt)
@@ -138,19 +132,15 @@ def actuator_metrics(
     maxes = check_limits(limits or {}, names)
     t, dt, a = read_arrays(traj, ACTUATOR_ARRAYS)
     cols = [DOF_INDEX[d] for d in names]
-    figures = actuator_rows(
-        t,
-        dt,
-        as_rows(a["tau_cmd"], cols, name="act.cmd"),
-        as_rows(a["tau_act"], cols, name="act.act"),
-        as_rows(a["tau"], cols, name="act.tau"),
-        as_rows(a["nu"], cols, name="act.nu"),
-        [maxes[d] for d in names],
-    )
-    return dict(zip(names, figures))
+    cmd_held = held_figures(dt, as_rows(a["tau_cmd"], cols, name="act.cmd"), name="held.cmd")
+    act_held = held_figures(dt, as_rows(a["tau_act"], cols, name="act.act"), name="held.act")
+    applied, vel = as_rows(a["tau"], cols, name="act.tau"), as_rows(a["nu"], cols, name="act.nu")
+    return dict(zip(names, actuator_rows(t, dt, cmd_held, act_held, applied, vel, [maxes[d] for d in names])))
 
 
-def actuator_section(t, dt, a: Mapping[str, np.ndarray], names: Sequence[str], maxes: Mapping[str, float | None]):
+def actuator_section(
+    t, dt, a: Mapping[str, np.ndarray], names: Sequence[str], maxes: Mapping[str, float | None], cmd_held
+) -> dict[str, dict[str, float | None]]:
     """The ``actuator`` entries of :func:`auvctl.metrics.tracking_metrics`' control section.
 
     Parameters
@@ -163,6 +153,8 @@ def actuator_section(t, dt, a: Mapping[str, np.ndarray], names: Sequence[str], m
         The actuated DOFs, checked and ordered.
     maxes : mapping
         DOF -> limit or None, checked.
+    cmd_held : mapping
+        :func:`~auvctl.metrics.rows.held_figures` of the command rows of ``names``.
 
     Returns
     -------
@@ -172,19 +164,10 @@ def actuator_section(t, dt, a: Mapping[str, np.ndarray], names: Sequence[str], m
         :func:`actuator_metrics`.
     """
     cols = [DOF_INDEX[d] for d in names]
-    act = as_rows(a["tau_act"], cols, name="act.act")
-    held = held_figures(dt, act)
-    figures = actuator_rows(
-        t,
-        dt,
-        as_rows(a["tau_cmd"], cols, name="act.cmd"),
-        act,
-        as_rows(a["tau"], cols, name="act.tau"),
-        as_rows(a["nu"], cols, name="act.nu"),
-        [maxes[d] for d in names],
-        act_tv=held["total_variation"],
-    )
-    effort = effort_dicts(held)
+    act_held = held_figures(dt, as_rows(a["tau_act"], cols, name="act.act"), name="held.act")
+    applied, vel = as_rows(a["tau"], cols, name="act.tau"), as_rows(a["nu"], cols, name="act.nu")
+    figures = actuator_rows(t, dt, cmd_held, act_held, applied, vel, [maxes[d] for d in names])
+    effort = effort_dicts(act_held)
     return {d: {**effort[i], **figures[i]} for i, d in enumerate(names)}
 
 

@@ -222,7 +222,7 @@ def first_reached(x: np.ndarray, level: float, up: bool, start: int = 0) -> int 
     return None
 
 
-def held_figures(dt: np.ndarray, X: np.ndarray) -> dict[str, np.ndarray]:
+def held_figures(dt: np.ndarray, X: np.ndarray, name: str = "held") -> dict[str, np.ndarray]:
     """Figures of zero-order-held signals: sample ``k`` acts over ``[t[k], t[k+1])``.
 
     Parameters
@@ -231,23 +231,27 @@ def held_figures(dt: np.ndarray, X: np.ndarray) -> dict[str, np.ndarray]:
         Steps, shape (n - 1,).
     X : numpy.ndarray
         Signals, shape (k, n); the last sample of each is never applied and does not enter.
+    name : str, optional
+        Prefix of the :func:`scratch` buffers (``abs`` below lives in one).
 
     Returns
     -------
     dict of numpy.ndarray
         Each of shape (k,): ``int_sq = sum_{j<n-1} X[j]^2 dt_j``, ``int_abs = sum_{j<n-1}
         |X[j]| dt_j``, ``max_abs = max_{j<n-1} |X[j]|``, ``total_variation = sum_{j<n-2}
-        |X[j+1] - X[j]|`` (the total variation of the held signal over ``[t[0], t[n-1])``).
+        |X[j+1] - X[j]|`` (the total variation of the held signal over ``[t[0], t[n-1])``);
+        and ``abs``: ``|X[:, :-1]|``, shape (k, n - 1), valid until the next call with ``name``.
     """
     k, n = X.shape
     H = X[:, :-1]
-    absH = np.abs(H, out=scratch("held.abs", (k, n - 1)))
+    absH = np.abs(H, out=scratch(name + ".abs", (k, n - 1)))
     sq = np.square(H, out=scratch("held.sq", (k, n - 1)))
     return {
         "int_sq": weighted_sums(sq, dt),
         "int_abs": weighted_sums(absH, dt),
         "max_abs": absH.max(axis=1),
         "total_variation": held_total_variation(X),
+        "abs": absH,
     }
 
 

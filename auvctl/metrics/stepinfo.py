@@ -213,66 +213,64 @@ def step_info_rows(
         One dict per row with the keys of :data:`STEP_INFO_KEYS`, as :func:`step_info` returns.
     """
     lo, hi = rise_limits
-    d = y_final - y_init  # step amplitude (MATLAB: characteristics relative to yinit, yfinal)
-    s = np.sign(d)
-    amp = np.abs(d)
-    col = (slice(None), None)
+    k, n = Y.shape
+    yf_, y0_ = np.asarray(y_final, dtype=float), np.asarray(y_init, dtype=float)
+    yf, y0 = yf_.tolist(), y0_.tolist()
+    d = [a - b for a, b in zip(yf, y0)]  # step amplitude (MATLAB: relative to yinit, yfinal)
+    amp = [abs(v) for v in d]
 
     # Rise time: first samples at or past lo and hi of the step (python-control:
     # np.nonzero(sgnInf * (yout - RiseTimeLimits[i] * InfValue) >= 0)[0][0]).
-    k, n = Y.shape
-    D = np.subtract(Y, y_init[col], out=scratch("step.D", (k, n)))
+    D = np.subtract(Y, y0_[:, None], out=scratch("step.D", (k, n)))
     k_lo: list[int | None] = []
     k_hi: list[int | None] = []
     for i in range(k):
         # s (y - y_init - c d) >= 0 is y - y_init >= c d for a step up, <= c d for a step down;
         # the hi level is reached at or after the lo level (hi d is past lo d)
-        j_lo = first_reached(D[i], lo * d[i], bool(s[i] > 0))
+        j_lo = first_reached(D[i], lo * d[i], d[i] > 0)
         k_lo.append(j_lo)
-        k_hi.append(None if j_lo is None else first_reached(D[i], hi * d[i], bool(s[i] > 0), j_lo))
+        k_hi.append(None if j_lo is None else first_reached(D[i], hi * d[i], d[i] > 0, j_lo))
 
     # Settling time: first sample after the last one with |y - y_final| >= threshold |d|
     # (python-control: np.abs(yout/InfValue - 1) >= SettlingTimeThreshold, generalised to y_init).
-    dev = np.subtract(Y, y_final[col], out=scratch("step.dev", (k, n)))
+    dev = np.subtract(Y, yf_[:, None], out=scratch("step.dev", (k, n)))
     np.abs(dev, out=dev)
-    settling = settling_times(t, dev, settling_threshold * amp)  # y finite: not (dev < b) is dev >= b
+    band = np.array([settling_threshold * a for a in amp])
+    settling = settling_times(t, dev, band)  # y finite: not (dev < b) is dev >= b
 
-    # Overshoot / undershoot in percent of the step (MATLAB stepinfo; python-control for y_init=0),
-    # from the extremes of y: max_k s (y[k] - c) is max(y) - c for s > 0 and c - min(y) for s < 0.
-    y_max = Y.max(axis=1)
-    y_min = Y.min(axis=1)
-    up = s > 0
-    past_final = np.where(up, y_max - y_final, y_final - y_min)
-    before_init = np.where(up, y_init - y_min, y_max - y_init)
+    # Overshoot / undershoot from the extremes of y: max_k s (y[k] - c) is max(y) - c for a step
+    # up and c - min(y) for a step down (rounding is monotone, so this is exact).
+    y_max, y_min = Y.max(axis=1).tolist(), Y.min(axis=1).tolist()
 
     # Peak: largest excursion from y_init (python-control: np.abs(yout).argmax(), first occurrence).
     np.abs(D, out=D)
-    k_peak = np.argmax(D, axis=1)
+    k_peak = D.argmax(axis=1).tolist()
 
     out: list[dict[str, float | None]] = []
-    for i in range(Y.shape[0]):
-        a = float(amp[i])
-        yf = float(y_final[i])
+    for i in range(k):
+        up = d[i] > 0
+        past_final = y_max[i] - yf[i] if up else yf[i] - y_min[i]
+        before_init = y0[i] - y_min[i] if up else y_max[i] - y0[i]
         kl, kh = k_lo[i], k_hi[i]
         rise_time = float(t[kh] - t[kl]) if kl is not None and kh is not None else None
         # Settling min/max after the rise (python-control clamps with the final value).
         if kh is not None:
-            settling_min: float | None = float(min(Y[i, kh:].min(), yf))
-            settling_max: float | None = float(max(Y[i, kh:].max(), yf))
+            settling_min: float | None = min(float(Y[i, kh:].min()), yf[i])
+            settling_max: float | None = max(float(Y[i, kh:].max()), yf[i])
         else:
             settling_min = settling_max = None
-        kp = int(k_peak[i])
+        kp = k_peak[i]
         out.append(
             {
                 "rise_time": rise_time,
                 "settling_time": settling[i],
                 "settling_min": settling_min,
                 "settling_max": settling_max,
-                "overshoot": float(100.0 * max(0.0, float(past_final[i])) / a),
-                "undershoot": float(100.0 * max(0.0, float(before_init[i])) / a),
+                "overshoot": 100.0 * max(0.0, past_final) / amp[i],  # percent of the step
+                "undershoot": 100.0 * max(0.0, before_init) / amp[i],
                 "peak": float(D[i, kp]),
                 "peak_time": float(t[kp]),
-                "steady_state_value": yf,
+                "steady_state_value": yf[i],
             }
         )
     return out

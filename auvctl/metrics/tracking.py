@@ -33,7 +33,6 @@ from auvctl.metrics.defaults import DEFAULT_ABS_FLOOR, DEFAULT_ACTUATED, DEFAULT
 from auvctl.metrics.inputs import check_limits, check_names, read_arrays
 from auvctl.metrics.rows import (
     as_rows,
-    finite_or_none,
     held_figures,
     scratch,
     settling_times,
@@ -219,90 +218,87 @@ def position_rows(t, dt, E, ref_extremes, eta, band: float, floors) -> tuple[lis
         the figures over several axes.
     """
     k, n = E.shape
-    r0, r_max, r_min = ref_extremes
     w = trapezoid_weights(dt)
-    e0 = E[:, 0].copy()
-    abs_e0 = np.abs(e0)
-    floors = np.asarray(floors, dtype=float)
-    band_abs = np.maximum(band * abs_e0, floors)
-
-    # overshoot past zero error, percent: max_k -sign(e0) e[k] is max(e) for e0 < 0, -min(e) for
-    # e0 > 0; undefined when the run starts inside the floor (|e0| <= floor), where the ratio has
-    # no meaning, and over a non-finite run (np.maximum propagates nan)
-    e_max, e_min = E.max(axis=1), E.min(axis=1)
-    past_zero = np.where(e0 > 0, -e_min, e_max)
-    overshoot = np.full(k, np.nan)
-    np.divide(100.0 * np.maximum(0.0, past_zero), abs_e0, out=overshoot, where=abs_e0 > floors)
+    floors = [float(f) for f in floors]
+    e0 = E[:, 0].tolist()
+    band_abs = [max(band * abs(e), f) for e, f in zip(e0, floors)]
+    e_max, e_min = E.max(axis=1).tolist(), E.min(axis=1).tolist()  # nan if any sample is nan
 
     A = np.abs(E, out=scratch("rows.a", (k, n)))
-    settling = settling_times(t, A, band_abs)  # nan counts as outside
+    settling = settling_times(t, A, np.array(band_abs))  # nan counts as outside
+    iae = weighted_sums(A, w).tolist()  # trapezoidal, as every integral of the error
+    itae = weighted_sums(A, w * (t - t[0])).tolist()
+    final = A[:, -1].tolist()
     E2 = np.square(E, out=E)
+    ise = weighted_sums(E2, w).tolist()
+    ssq = E2.sum(axis=1).tolist()
 
-    # constant reference: ptp(r) <= 1e-12 max(1, max |r|), with max |r| = max(|max r|, |min r|)
-    constant = (r_max - r_min) <= 1e-12 * np.maximum(1.0, np.maximum(np.abs(r_max), np.abs(r_min)))
+    r0, r_max, r_min = (np.asarray(v, dtype=float).tolist() for v in ref_extremes)
+    constant = []
+    for hi, lo in zip(r_max, r_min):
+        # ptp(r) <= 1e-12 max(1, max |r|), with max |r| = max(|max r|, |min r|); nan: not constant
+        constant.append(hi - lo <= 1e-12 * max(1.0, abs(hi), abs(lo)))
+    steps = _step_figures(t, eta, r0, [i for i in range(k) if constant[i]], band)
 
-    values = np.concatenate(
-        [
-            r0,
-            e0,
-            band_abs,
-            overshoot,
-            weighted_sums(A, w),  # IAE, trapezoidal
-            weighted_sums(E2, w),  # ISE, trapezoidal
-            weighted_sums(A, w * (t - t[0])),  # ITAE, trapezoidal
-            np.sqrt(E2.sum(axis=1) / n),  # RMSE
-            np.maximum(e_max, -e_min),  # max |e|
-            A[:, -1],  # final |e|
-        ]
-    )
-    flat = finite_or_none(values)
-    cols = [flat[i::k] for i in range(k)]  # per row, the figures in the order above
-    steps = _step_figures(t, eta, r0, np.flatnonzero(constant), band)
     figures = []
-    for i, (r0_i, e0_i, band_i, os_i, iae, ise, itae, rmse, mx, fin) in enumerate(cols):
+    for i in range(k):
+        # overshoot past zero error, percent: max_k -sign(e0) e[k] is max(e) for e0 < 0, -min(e)
+        # for e0 > 0; undefined when the run starts inside the floor (|e0| <= floor), where the
+        # ratio has no meaning, and over a non-finite run
+        past_zero = -e_min[i] if e0[i] > 0 else e_max[i]
+        if abs(e0[i]) > floors[i] and not math.isnan(past_zero):
+            overshoot: float | None = 100.0 * max(0.0, past_zero) / abs(e0[i])
+        else:
+            overshoot = None
         figures.append(
             {
-                "constant_reference": bool(constant[i]),
-                "reference_initial": r0_i,
-                "initial_error": e0_i,
-                "band_abs": band_i,
+                "constant_reference": constant[i],
+                "reference_initial": _finite(r0[i]),
+                "initial_error": _finite(e0[i]),
+                "band_abs": _finite(band_abs[i]),
                 "settling_time": settling[i],
-                "overshoot": os_i,
-                "iae": iae,
-                "ise": ise,
-                "itae": itae,
-                "rmse": rmse,
-                "max_abs_error": mx,
-                "final_abs_error": fin,
+                "overshoot": _finite(overshoot),
+                "iae": _finite(iae[i]),
+                "ise": _finite(ise[i]),
+                "itae": _finite(itae[i]),
+                "rmse": _finite(math.sqrt(ssq[i] / n)),
+                "max_abs_error": _finite(max(e_max[i], -e_min[i])),  # nan stays nan: first argument
+                "final_abs_error": _finite(final[i]),
                 "step": steps.get(i),
             }
         )
     return figures, A, E2
 
 
-def _step_figures(t, eta, r0, rows: np.ndarray, band: float) -> dict[int, dict]:
-    """Step figures of the rows with a constant reference: ``y_init = eta(t0)``, ``y_final = ref``."""
+def _finite(x: float | None) -> float | None:
+    """``x``, or None when it is None or not finite."""
+    return x if x is not None and math.isfinite(x) else None
+
+
+def _step_figures(t, eta, r0: list[float], rows: list[int], band: float) -> dict[int, dict]:
+    """Step figures of the rows with a constant reference: ``y_init = eta(t0)``, ``y_final = ref``.
+
+    A zero step amplitude (the run starts on target) and a non-finite run have none: every value
+    but ``steady_state_value`` (the target) is None.
+    """
     out: dict[int, dict] = {}
-    if rows.size == 0:
-        return out
-    target = r0[rows]
-    y0 = eta[0, rows]
-    ok = y0 != target  # a zero step amplitude (starts on target) has no step figures
-    if ok.any():
-        moving = np.flatnonzero(ok)
-        Y = as_rows(eta, rows[moving].tolist(), name="trk.Y")
-        finite = np.isfinite(Y.max(axis=1)) & np.isfinite(Y.min(axis=1))  # nan or inf anywhere: not
-        ok[moving[~finite]] = False  # a diverged run has none either
-        if finite.any():
-            sel = np.flatnonzero(finite)
-            Ys = Y if finite.all() else Y[sel]
-            figures = step_info_rows(t, Ys, target[moving[sel]], Ys[:, 0].copy(), settling_threshold=band)
-            for j, S in zip(moving[sel].tolist(), figures):
-                out[int(rows[j])] = {key: (v if v is None or math.isfinite(v) else None) for key, v in S.items()}
-    for j in np.flatnonzero(~ok).tolist():
+    for i in rows:
         S = dict.fromkeys(STEP_INFO_KEYS)
-        S["steady_state_value"] = finite_or_none([target[j]])[0]
-        out[int(rows[j])] = S
+        S["steady_state_value"] = _finite(r0[i])
+        out[i] = S
+    moving = [i for i in rows if float(eta[0, i]) != r0[i]]
+    if not moving:
+        return out
+    Y = as_rows(eta, moving, name="trk.Y")
+    ends = zip(Y.max(axis=1).tolist(), Y.min(axis=1).tolist())
+    keep = [j for j, (hi, lo) in enumerate(ends) if math.isfinite(hi) and math.isfinite(lo)]  # nan or inf: none
+    if not keep:
+        return out
+    Ys = Y if len(keep) == len(moving) else Y[keep]
+    rows_kept = [moving[j] for j in keep]
+    target = np.array([r0[i] for i in rows_kept])
+    for i, S in zip(rows_kept, step_info_rows(t, Ys, target, Ys[:, 0].copy(), settling_threshold=band)):
+        out[i] = {key: _finite(v) for key, v in S.items()}
     return out
 
 
@@ -324,8 +320,12 @@ def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, flo
     """
     n = x.size
     ssq = float(np.square(x).sum() if sq is None else sq.sum())
-    mean, rms, mx, fin = finite_or_none([x.sum() / n, np.sqrt(ssq / n), x.max(), x[-1]])
-    return {"mean": mean, "rms": rms, "max": mx, "final": fin}
+    return {
+        "mean": _finite(float(x.sum()) / n),
+        "rms": _finite(math.sqrt(ssq / n)),
+        "max": _finite(float(x.max())),
+        "final": _finite(float(x[-1])),
+    }
 
 
 def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
@@ -461,10 +461,10 @@ def tracking_metrics(
     series = {"position_error_3d": series_summary(e3, s3), "average_abs_error": series_summary(e_avg)}
 
     cols = [DOF_INDEX[d] for d in names]
-    effort = effort_dicts(held_figures(dt, as_rows(a["tau_cmd"], cols, name="rows.a")))  # A is done with
-    control = dict(zip(names, effort))
+    cmd_held = held_figures(dt, as_rows(a["tau_cmd"], cols, name="rows.a"), name="held.cmd")  # A is done with
+    control = dict(zip(names, effort_dicts(cmd_held)))
     if maxes is not None:
-        for d, fig in actuator_section(t, dt, a, names, maxes).items():
+        for d, fig in actuator_section(t, dt, a, names, maxes, cmd_held).items():
             control[d]["actuator"] = fig
 
     return {
