@@ -94,11 +94,13 @@ def as_rows(a: np.ndarray, cols: Sequence[int] | None = None, name: str | None =
     numpy.ndarray
         A C-contiguous array of shape (len(cols), n): row ``i`` is column ``cols[i]``.
     """
-    cols = range(a.shape[1]) if cols is None else cols
-    shape = (len(cols), a.shape[0])
+    shape = (a.shape[1] if cols is None else len(cols), a.shape[0])
     out = np.empty(shape) if name is None else scratch(name, shape)
-    for i, c in enumerate(cols):
-        out[i] = a[:, c]
+    if cols is None:
+        np.copyto(out, a.T)
+    else:
+        for i, c in enumerate(cols):
+            out[i] = a[:, c]
     return out
 
 
