@@ -11,9 +11,9 @@ every call, which cost more than the arithmetic itself (about 400 page faults, o
 10,001-sample run on the development machine); reusing them costs nothing. Results never
 reference a buffer: every figure leaves as a Python float.
 
-Integrals are weighted sums, evaluated as weighted sums: the trapezoidal rule with the
-weights of :func:`trapezoid_weights`, the zero-order hold with the steps ``dt`` over the held
-samples ``0 .. n-2``. They equal the per-sample sums of ``docs/metrics.md`` to round-off (the
+Integrals are weighted sums (:func:`weighted_sums`, numpy's own loops, not BLAS): the
+trapezoidal rule with the weights of :func:`trapezoid_weights`, the zero-order hold with the
+steps ``dt`` over the held samples ``0 .. n-2``. They equal the per-sample sums of ``docs/metrics.md`` to round-off (the
 summation order differs). Maxima, minima and first/last crossings are exact.
 """
 
@@ -277,6 +277,20 @@ def held_total_variation(X: np.ndarray) -> np.ndarray:
     return step.sum(axis=1)
 
 
+def finite(x: float | None) -> float | None:
+    """``x``, or None when it is None or not finite (JSON has no nan/inf).
+
+    Parameters
+    ----------
+    x : float or None
+
+    Returns
+    -------
+    float or None
+    """
+    return x if x is not None and math.isfinite(x) else None
+
+
 def finite_or_none(values) -> list[float | None]:
     """Plain floats, ``None`` where not finite (JSON has no nan/inf).
 
@@ -318,6 +332,7 @@ def finite_prefix(t: np.ndarray, arrays: Sequence[np.ndarray]) -> int:
 
 __all__ = [
     "as_rows",
+    "finite",
     "finite_or_none",
     "finite_prefix",
     "first_reached",

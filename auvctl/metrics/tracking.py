@@ -31,31 +31,10 @@ from auvctl.dofs import DOF_INDEX, DOFS, POSITIONS
 from auvctl.metrics.actuators import ACTUATOR_ARRAYS, actuator_section, effort_dicts
 from auvctl.metrics.defaults import DEFAULT_ABS_FLOOR, DEFAULT_ACTUATED, DEFAULT_BAND
 from auvctl.metrics.inputs import check_limits, check_names, read_arrays
-from auvctl.metrics.rows import (
-    as_rows,
-    held_figures,
-    scratch,
-    settling_times,
-    trapezoid_weights,
-    weighted_sums,
-)
-from auvctl.metrics.stepinfo import STEP_INFO_KEYS, last_exit_time, step_info_rows
+from auvctl.metrics.positions import DOF_METRIC_KEYS, dof_metrics, position_rows, reference_extremes
+from auvctl.metrics.rows import as_rows, finite, held_figures, scratch
+from auvctl.metrics.stepinfo import last_exit_time
 
-DOF_METRIC_KEYS: tuple[str, ...] = (
-    "constant_reference",
-    "reference_initial",
-    "initial_error",
-    "band_abs",
-    "settling_time",
-    "overshoot",
-    "iae",
-    "ise",
-    "itae",
-    "rmse",
-    "max_abs_error",
-    "final_abs_error",
-    "step",
-)
 SERIES_KEYS: tuple[str, ...] = ("mean", "rms", "max", "final")
 CONTROL_KEYS: tuple[str, ...] = ("int_tau_sq", "int_abs_tau", "max_abs_tau", "total_variation")
 
@@ -173,135 +152,6 @@ def _floor_for(abs_floor, name: str) -> float:
     return value
 
 
-def reference_extremes(ref: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """First, largest and smallest value of each reference column.
-
-    Parameters
-    ----------
-    ref : numpy.ndarray
-        References, shape (n, k).
-
-    Returns
-    -------
-    first, r_max, r_min : numpy.ndarray
-        Each of shape (k,).
-    """
-    R = as_rows(ref, name="rows.a")
-    return R[:, 0].copy(), R.max(axis=1), R.min(axis=1)
-
-
-def position_rows(t, dt, E, ref_extremes, eta, band: float, floors) -> tuple[list[dict], np.ndarray, np.ndarray]:
-    """Error-based figures of ``k`` position DOFs given as rows, plus their step figures.
-
-    Parameters
-    ----------
-    t, dt : numpy.ndarray
-        Sample times (n,) and steps (n - 1,).
-    E : numpy.ndarray
-        Rows (k, n) of the error ``eta - ref``; **overwritten** with ``E^2``.
-    ref_extremes : tuple of numpy.ndarray
-        First, largest and smallest value of each row's reference (:func:`reference_extremes`).
-    eta : numpy.ndarray
-        The positions as columns, shape (n, k): column ``i`` belongs to row ``i`` (only the
-        columns of constant references are read).
-    band : float
-        Relative band, in (0, 1).
-    floors : array_like
-        Absolute floor of each row's band, shape (k,), > 0.
-
-    Returns
-    -------
-    figures : list of dict
-        Per row, the keys of :data:`DOF_METRIC_KEYS` (see :func:`dof_metrics`).
-    A, E2 : numpy.ndarray
-        ``|E|`` (a scratch buffer, valid until the next call) and ``E^2`` (``E`` itself), for
-        the figures over several axes.
-    """
-    k, n = E.shape
-    w = trapezoid_weights(dt)
-    floors = [float(f) for f in floors]
-    e0 = E[:, 0].tolist()
-    band_abs = [max(band * abs(e), f) for e, f in zip(e0, floors)]
-    e_max, e_min = E.max(axis=1).tolist(), E.min(axis=1).tolist()  # nan if any sample is nan
-
-    A = np.abs(E, out=scratch("rows.a", (k, n)))
-    settling = settling_times(t, A, np.array(band_abs))  # nan counts as outside
-    iae = weighted_sums(A, w).tolist()  # trapezoidal, as every integral of the error
-    itae = weighted_sums(A, w * (t - t[0])).tolist()
-    final = A[:, -1].tolist()
-    E2 = np.square(E, out=E)
-    ise = weighted_sums(E2, w).tolist()
-    ssq = E2.sum(axis=1).tolist()
-
-    r0, r_max, r_min = (np.asarray(v, dtype=float).tolist() for v in ref_extremes)
-    constant = []
-    for hi, lo in zip(r_max, r_min):
-        # ptp(r) <= 1e-12 max(1, max |r|), with max |r| = max(|max r|, |min r|); nan: not constant
-        constant.append(hi - lo <= 1e-12 * max(1.0, abs(hi), abs(lo)))
-    steps = _step_figures(t, eta, r0, [i for i in range(k) if constant[i]], band)
-
-    figures = []
-    for i in range(k):
-        # overshoot past zero error, percent: max_k -sign(e0) e[k] is max(e) for e0 < 0, -min(e)
-        # for e0 > 0; undefined when the run starts inside the floor (|e0| <= floor), where the
-        # ratio has no meaning, and over a non-finite run
-        past_zero = -e_min[i] if e0[i] > 0 else e_max[i]
-        if abs(e0[i]) > floors[i] and not math.isnan(past_zero):
-            overshoot: float | None = 100.0 * max(0.0, past_zero) / abs(e0[i])
-        else:
-            overshoot = None
-        figures.append(
-            {
-                "constant_reference": constant[i],
-                "reference_initial": _finite(r0[i]),
-                "initial_error": _finite(e0[i]),
-                "band_abs": _finite(band_abs[i]),
-                "settling_time": settling[i],
-                "overshoot": _finite(overshoot),
-                "iae": _finite(iae[i]),
-                "ise": _finite(ise[i]),
-                "itae": _finite(itae[i]),
-                "rmse": _finite(math.sqrt(ssq[i] / n)),
-                "max_abs_error": _finite(max(e_max[i], -e_min[i])),  # nan stays nan: first argument
-                "final_abs_error": _finite(final[i]),
-                "step": steps.get(i),
-            }
-        )
-    return figures, A, E2
-
-
-def _finite(x: float | None) -> float | None:
-    """``x``, or None when it is None or not finite."""
-    return x if x is not None and math.isfinite(x) else None
-
-
-def _step_figures(t, eta, r0: list[float], rows: list[int], band: float) -> dict[int, dict]:
-    """Step figures of the rows with a constant reference: ``y_init = eta(t0)``, ``y_final = ref``.
-
-    A zero step amplitude (the run starts on target) and a non-finite run have none: every value
-    but ``steady_state_value`` (the target) is None.
-    """
-    out: dict[int, dict] = {}
-    for i in rows:
-        S = dict.fromkeys(STEP_INFO_KEYS)
-        S["steady_state_value"] = _finite(r0[i])
-        out[i] = S
-    moving = [i for i in rows if float(eta[0, i]) != r0[i]]
-    if not moving:
-        return out
-    Y = as_rows(eta, moving, name="trk.Y")
-    ends = zip(Y.max(axis=1).tolist(), Y.min(axis=1).tolist())
-    keep = [j for j, (hi, lo) in enumerate(ends) if math.isfinite(hi) and math.isfinite(lo)]  # nan or inf: none
-    if not keep:
-        return out
-    Ys = Y if len(keep) == len(moving) else Y[keep]
-    rows_kept = [moving[j] for j in keep]
-    target = np.array([r0[i] for i in rows_kept])
-    for i, S in zip(rows_kept, step_info_rows(t, Ys, target, Ys[:, 0].copy(), settling_threshold=band)):
-        out[i] = {key: _finite(v) for key, v in S.items()}
-    return out
-
-
 def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, float | None]:
     """Sample mean, RMS, max and final value of a nonnegative series.
 
@@ -321,46 +171,11 @@ def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, flo
     n = x.size
     ssq = float(np.square(x).sum() if sq is None else sq.sum())
     return {
-        "mean": _finite(float(x.sum()) / n),
-        "rms": _finite(math.sqrt(ssq / n)),
-        "max": _finite(float(x.max())),
-        "final": _finite(float(x[-1])),
+        "mean": finite(float(x.sum()) / n),
+        "rms": finite(math.sqrt(ssq / n)),
+        "max": finite(float(x.max())),
+        "final": finite(float(x[-1])),
     }
-
-
-def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
-    """Error-based figures of one position DOF, plus step figures for a constant reference.
-
-    Parameters
-    ----------
-    t : numpy.ndarray
-        Sample times, shape (n,).
-    eta, ref, error : numpy.ndarray
-        Position, reference and error ``eta - ref`` of this DOF, each shape (n,).
-    band : float
-        Relative band, in (0, 1): the settling band is ``max(band |e(t0)|, abs_floor)``, and
-        ``band`` is the ``settling_threshold`` of the step figures.
-    abs_floor : float
-        Absolute floor of the settling band, > 0, in the DOF's unit.
-
-    Returns
-    -------
-    dict
-        Keys ``constant_reference`` (bool), ``reference_initial``, ``initial_error``,
-        ``band_abs``, ``settling_time``, ``overshoot`` (percent), ``iae``, ``ise``, ``itae``,
-        ``rmse``, ``max_abs_error``, ``final_abs_error``, ``step``. ``step`` is ``None`` for a
-        varying reference, else a dict with the keys of :func:`auvctl.metrics.step_info`
-        computed with ``y_init = eta(t0)`` and ``y_final = ref`` (the target, not the last
-        sample); all its values but ``steady_state_value`` are ``None`` if ``eta(t0)`` equals
-        the target or ``eta`` is not finite (a diverged run). Definitions in
-        ``docs/metrics.md``.
-    """
-    t = np.asarray(t, dtype=float)
-    E = np.array(error, dtype=float)[None, :]  # a copy: position_rows overwrites it
-    r = np.asarray(ref, dtype=float)
-    extremes = np.array([r[0]]), np.array([r.max()]), np.array([r.min()])
-    figures, _, _ = position_rows(t, np.diff(t), E, extremes, np.asarray(eta, dtype=float)[:, None], band, [abs_floor])
-    return figures[0]
 
 
 def control_metrics(t, tau) -> dict[str, float | None]:
@@ -462,7 +277,7 @@ def tracking_metrics(
 
     cols = [DOF_INDEX[d] for d in names]
     cmd_held = held_figures(dt, as_rows(a["tau_cmd"], cols, name="rows.a"), name="held.cmd")  # A is done with
-    control = dict(zip(names, effort_dicts(cmd_held)))
+    control: dict[str, dict] = dict(zip(names, effort_dicts(cmd_held)))
     if maxes is not None:
         for d, fig in actuator_section(t, dt, a, names, maxes, cmd_held).items():
             control[d]["actuator"] = fig
@@ -489,8 +304,6 @@ __all__ = [
     "dof_metrics",
     "error_settling_time",
     "position_error_3d",
-    "position_rows",
-    "reference_extremes",
     "series_summary",
     "tracking_metrics",
     "trapezoid",
