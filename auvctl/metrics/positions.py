@@ -143,14 +143,17 @@ def _step_figures(t, eta, r0: list[float], rows: list[int], band: float) -> dict
     if not moving:
         return out
     Y = as_rows(eta, moving, name="trk.Y")
-    ends = zip(Y.max(axis=1).tolist(), Y.min(axis=1).tolist())
+    y_max, y_min = Y.max(axis=1).tolist(), Y.min(axis=1).tolist()
+    ends = zip(y_max, y_min)
     keep = [j for j, (hi, lo) in enumerate(ends) if math.isfinite(hi) and math.isfinite(lo)]  # nan or inf: none
     if not keep:
         return out
     Ys = Y if len(keep) == len(moving) else Y[keep]
     rows_kept = [moving[j] for j in keep]
     target = np.array([r0[i] for i in rows_kept])
-    for i, S in zip(rows_kept, step_info_rows(t, Ys, target, Ys[:, 0].copy(), settling_threshold=band)):
+    extremes = [y_max[j] for j in keep], [y_min[j] for j in keep]
+    figures = step_info_rows(t, Ys, target, Ys[:, 0].copy(), settling_threshold=band, extremes=extremes)
+    for i, S in zip(rows_kept, figures):
         out[i] = {key: finite(v) for key, v in S.items()}
     return out
 

@@ -184,6 +184,7 @@ def step_info_rows(
     y_init: np.ndarray,
     settling_threshold: float = 0.02,
     rise_limits: tuple[float, float] = (0.1, 0.9),
+    extremes: tuple[list[float], list[float]] | None = None,
 ) -> list[dict[str, float | None]]:
     """:func:`step_info` of several responses on one time axis, computed together.
 
@@ -206,6 +207,8 @@ def step_info_rows(
         Settling band as a fraction of the step, in (0, 1).
     rise_limits : tuple of float, optional
         Lower and upper rise levels, ``0 <= lo < hi <= 1``.
+    extremes : tuple of list, optional
+        The largest and smallest sample of each row, if the caller has them.
 
     Returns
     -------
@@ -240,7 +243,7 @@ def step_info_rows(
 
     # Overshoot / undershoot from the extremes of y: max_k s (y[k] - c) is max(y) - c for a step
     # up and c - min(y) for a step down (rounding is monotone, so this is exact).
-    y_max, y_min = Y.max(axis=1).tolist(), Y.min(axis=1).tolist()
+    y_max, y_min = extremes if extremes is not None else (Y.max(axis=1).tolist(), Y.min(axis=1).tolist())
 
     # Peak: largest excursion from y_init (python-control: np.abs(yout).argmax(), first occurrence).
     np.abs(D, out=D)
