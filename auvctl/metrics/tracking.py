@@ -1,7 +1,8 @@
 """Tracking and control-effort metrics of one run.
 
 Pure functions over a trajectory (:class:`auvctl.sim.trajectory.Trajectory`, or any object with
-the arrays ``t`` (n,), ``eta``, ``ref``, ``error``, ``tau_cmd`` (n, 4)). Columns are named by
+the arrays ``t`` (n,), ``eta``, ``ref``, ``error``, ``tau_cmd`` (n, 4); with actuator limits also
+``tau_act``, ``tau``, ``nu``). Columns are named by
 :mod:`auvctl.dofs`: positions ``x, y, z, psi``, forces ``surge, sway, heave, yaw``. Which DOFs
 carry a force is passed in (``actuated``), never guessed from the data.
 
@@ -13,51 +14,29 @@ Every definition, with its formula and source, is in ``docs/metrics.md``. Source
   control textbooks (e.g. Dorf & Bishop, *Modern Control Systems*, "performance indices");
 - the paper (Vu et al. 2024): Fig. 17 "average error compared to the set signal" and Fig. 18
   "error in 3D space", which the paper does not define; the definitions here are ours.
+
+Every figure is computed for all DOFs at once on contiguous rows (:mod:`auvctl.metrics.rows`):
+one pass over the data per figure. ``tests/test_metrics_fast.py`` checks the result against a
+plain per-DOF evaluation of the formulas of ``docs/metrics.md``.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from auvctl.dofs import DOFS, POSITIONS
-from auvctl.metrics.stepinfo import STEP_INFO_KEYS, last_exit_time, step_info
+from auvctl.dofs import DOF_INDEX, DOFS, POSITIONS
+from auvctl.metrics.actuators import ACTUATOR_ARRAYS, actuator_section, effort_dicts
+from auvctl.metrics.defaults import DEFAULT_ABS_FLOOR, DEFAULT_ACTUATED, DEFAULT_BAND
+from auvctl.metrics.inputs import check_limits, check_names, read_arrays
+from auvctl.metrics.positions import DOF_METRIC_KEYS, dof_metrics, position_rows, reference_extremes
+from auvctl.metrics.rows import as_rows, finite, held_figures, scratch
+from auvctl.metrics.stepinfo import last_exit_time
 
-# Absolute floor of the settling band, per position DOF, in the DOF's unit (m, m, m, rad).
-# Used when band * |e(t0)| is smaller, e.g. for a reference that starts on target (e(t0) = 0).
-# 1 cm and 0.01 rad (0.57 deg) are below the paper's plotted resolution and well above
-# integration round-off.
-DEFAULT_ABS_FLOOR: dict[str, float] = {"x": 0.01, "y": 0.01, "z": 0.01, "psi": 0.01}
-
-# The paper's reading A (case1/case2): surge and sway carry the two control inputs.
-DEFAULT_ACTUATED: tuple[str, ...] = ("surge", "sway")
-
-DOF_METRIC_KEYS: tuple[str, ...] = (
-    "constant_reference",
-    "reference_initial",
-    "initial_error",
-    "band_abs",
-    "settling_time",
-    "overshoot",
-    "iae",
-    "ise",
-    "itae",
-    "rmse",
-    "max_abs_error",
-    "final_abs_error",
-    "step",
-)
 SERIES_KEYS: tuple[str, ...] = ("mean", "rms", "max", "final")
 CONTROL_KEYS: tuple[str, ...] = ("int_tau_sq", "int_abs_tau", "max_abs_tau", "total_variation")
-
-
-def _num(x) -> float | None:
-    """A plain float, or None if not finite (JSON has no nan/inf)."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if np.isfinite(x) else None
 
 
 def trapezoid(t: np.ndarray, f: np.ndarray) -> float:
@@ -160,16 +139,6 @@ def average_abs_error(traj) -> np.ndarray:
     return np.mean(np.abs(e), axis=1)
 
 
-def _series_summary(x: np.ndarray) -> dict[str, float | None]:
-    """Sample mean, RMS, max and final value of a nonnegative series."""
-    return {
-        "mean": _num(np.mean(x)),
-        "rms": _num(np.sqrt(np.mean(x * x))),
-        "max": _num(np.max(x)),
-        "final": _num(x[-1]),
-    }
-
-
 def _floor_for(abs_floor, name: str) -> float:
     if isinstance(abs_floor, Mapping):
         try:
@@ -183,74 +152,29 @@ def _floor_for(abs_floor, name: str) -> float:
     return value
 
 
-def _is_constant(r: np.ndarray) -> bool:
-    """True if the reference column does not change over the run (up to round-off)."""
-    return bool(np.ptp(r) <= 1e-12 * max(1.0, float(np.max(np.abs(r)))))
-
-
-def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
-    """Error-based figures of one position DOF, plus step figures for a constant reference.
+def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, float | None]:
+    """Sample mean, RMS, max and final value of a nonnegative series.
 
     Parameters
     ----------
-    t : numpy.ndarray
-        Sample times, shape (n,).
-    eta, ref, error : numpy.ndarray
-        Position, reference and error ``eta - ref`` of this DOF, each shape (n,).
-    band : float
-        Relative band, in (0, 1): the settling band is ``max(band |e(t0)|, abs_floor)``, and
-        ``band`` is the ``settling_threshold`` of the step figures.
-    abs_floor : float
-        Absolute floor of the settling band, > 0, in the DOF's unit.
+    x : numpy.ndarray
+        The series, shape (n,).
+    sq : numpy.ndarray, optional
+        ``x^2`` if known (saves a pass).
 
     Returns
     -------
     dict
-        Keys ``constant_reference`` (bool), ``reference_initial``, ``initial_error``,
-        ``band_abs``, ``settling_time``, ``overshoot`` (percent), ``iae``, ``ise``, ``itae``,
-        ``rmse``, ``max_abs_error``, ``final_abs_error``, ``step``. ``step`` is ``None`` for a
-        varying reference, else a dict with the keys of :func:`auvctl.metrics.step_info`
-        computed with ``y_init = eta(t0)`` and ``y_final = ref`` (the target, not the last
-        sample); all its values but ``steady_state_value`` are ``None`` if ``eta(t0)`` equals
-        the target or ``eta`` is not finite (a diverged run). Definitions in
-        ``docs/metrics.md``.
+        ``mean = (1/n) sum x``, ``rms = sqrt((1/n) sum x^2)``, ``max``, ``final = x[n-1]``;
+        None where not finite.
     """
-    e0 = float(error[0])
-    abs_e = np.abs(error)
-    band_abs = max(band * abs(e0), abs_floor)
-    constant = _is_constant(ref)
-
-    # Overshoot past zero error, relative to the initial error (percent); undefined when the
-    # run starts inside the floor (|e0| <= abs_floor), where the ratio has no meaning.
-    if abs(e0) > abs_floor:
-        overshoot = 100.0 * max(0.0, float(np.max(-np.sign(e0) * error))) / abs(e0)
-    else:
-        overshoot = None
-
-    step = None
-    if constant:
-        target = float(ref[0])
-        if float(eta[0]) != target and np.all(np.isfinite(eta)):
-            step = step_info(t, eta, y_final=target, y_init=float(eta[0]), settling_threshold=band)
-            step = {k: _num(v) for k, v in step.items()}
-        else:  # zero step amplitude (starts on target) or a non-finite (diverged) run
-            step = dict.fromkeys(STEP_INFO_KEYS)
-            step["steady_state_value"] = _num(target)
-
+    n = x.size
+    ssq = float(np.square(x).sum() if sq is None else sq.sum())
     return {
-        "constant_reference": constant,
-        "reference_initial": _num(ref[0]),
-        "initial_error": _num(e0),
-        "band_abs": _num(band_abs),
-        "settling_time": error_settling_time(t, error, band_abs),
-        "overshoot": _num(overshoot),
-        "iae": _num(trapezoid(t, abs_e)),
-        "ise": _num(trapezoid(t, error * error)),
-        "itae": _num(trapezoid(t, (t - t[0]) * abs_e)),
-        "rmse": _num(np.sqrt(np.mean(error * error))),
-        "max_abs_error": _num(np.max(abs_e)),
-        "final_abs_error": _num(abs_e[-1]),
-        "step": step,
+        "mean": finite(float(x.sum()) / n),
+        "rms": finite(math.sqrt(ssq / n)),
+        "max": finite(float(x.max())),
+        "final": finite(float(x[-1])),
     }
 
 
@@ -273,32 +197,29 @@ def control_metrics(t, tau) -> dict[str, float | None]:
         (exact integrals of the held signal), ``max_abs_tau`` = max_{k<n-1} |tau[k]|,
         ``total_variation`` = sum_{k<n-2} |tau[k+1] - tau[k]| (chattering index).
     """
-    applied = tau[:-1]
-    return {
-        "int_tau_sq": _num(zoh_integral(t, tau * tau)),
-        "int_abs_tau": _num(zoh_integral(t, np.abs(tau))),
-        "max_abs_tau": _num(np.max(np.abs(applied))),
-        "total_variation": _num(np.sum(np.abs(np.diff(applied)))),
-    }
+    t = np.asarray(t, dtype=float)
+    return effort_dicts(held_figures(np.diff(t), np.asarray(tau, dtype=float)[None, :]))[0]
 
 
 def tracking_metrics(
     traj,
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     abs_floor: float | Mapping[str, float] | None = None,
     actuated: Sequence[str] = DEFAULT_ACTUATED,
+    limits: Mapping[str, float | None] | None = None,
 ) -> dict:
-    """Tracking and control-effort metrics of one run, JSON-serialisable.
+    """Tracking, control-effort and actuator metrics of one run, JSON-serialisable.
 
     Parameters
     ----------
     traj : Trajectory
         A :class:`auvctl.sim.trajectory.Trajectory`, or any object with arrays ``t`` (n,),
-        ``eta``, ``ref``, ``error`` (= eta - ref) and ``tau_cmd``, each (n, 4), n >= 2.
-        ``error`` is used as given (the heading error is not wrapped here).
+        ``eta``, ``ref``, ``error`` (= eta - ref) and ``tau_cmd``, each (n, 4), n >= 2; with
+        ``limits`` also ``tau_act``, ``tau`` and ``nu``. ``error`` is used as given (the
+        heading error is not wrapped here).
     band : float, optional
-        Relative settling band, in (0, 1). Default 0.02 (2 %, MATLAB's default); the paper's
-        "deviation of less than 5 %" is ``band=0.05``.
+        Relative settling band, in (0, 1). Default :data:`DEFAULT_BAND` (0.02, MATLAB's
+        default); the paper's "deviation of less than 5 %" is ``band=0.05``.
     abs_floor : float or mapping, optional
         Absolute floor of the settling band per position DOF (``x, y, z`` in m, ``psi`` in
         rad); a single float applies to all. Default :data:`DEFAULT_ABS_FLOOR` (0.01 each).
@@ -306,6 +227,10 @@ def tracking_metrics(
         DOFs that carry a control input (names from :data:`auvctl.dofs.DOFS`). Default
         ``("surge", "sway")``, the paper's cases 1 and 2 (reading A); pass the scenario's
         actuation for any other split.
+    limits : mapping, optional
+        The scenario has actuator limits: DOF -> the input's saturation ``max`` (N, N m for
+        yaw) or None (rate limit or lag only). When given, each ``control[dof]`` gains an
+        ``actuator`` entry (see Returns). Default None: no actuator section.
 
     Returns
     -------
@@ -316,44 +241,71 @@ def tracking_metrics(
         ``position_error_3d`` and ``average_abs_error``: each ``{"mean", "rms", "max",
         "final"}`` over the samples of :func:`position_error_3d` / :func:`average_abs_error`;
         ``control``: ``{dof: {"int_tau_sq", "int_abs_tau", "max_abs_tau",
-        "total_variation"}}`` for each actuated DOF, from ``tau_cmd``.
+        "total_variation"}}`` for each actuated DOF, from ``tau_cmd``; with ``limits``, each
+        also holds ``actuator``: the same four figures of ``tau_act`` and those of
+        :func:`auvctl.metrics.actuator_metrics`.
         Undefined or non-finite values are ``None``.
 
     Raises
     ------
     ValueError
-        On malformed arrays, ``band`` outside (0, 1), a non-positive floor or an unknown DOF.
+        On malformed arrays, ``band`` outside (0, 1), a non-positive floor, an unknown DOF or a
+        bad limit.
     """
-    t = np.asarray(traj.t, dtype=float)
-    arrays = {name: np.asarray(getattr(traj, name), dtype=float) for name in ("eta", "ref", "error", "tau_cmd")}
-    n = t.size
-    if t.ndim != 1 or n < 2:
-        raise ValueError(f"t must be 1-D with at least two samples, got shape {t.shape}")
-    if np.any(np.diff(t) <= 0):
-        raise ValueError("t must be strictly increasing")
-    for name, a in arrays.items():
-        if a.shape != (n, 4):
-            raise ValueError(f"{name} must have shape ({n}, 4), got {a.shape}")
     if not 0.0 < band < 1.0:
         raise ValueError(f"band must be in (0, 1), got {band}")
-    unknown = [d for d in actuated if d not in DOFS]
-    if unknown:
-        raise ValueError(f"unknown actuated DOF(s) {unknown}; expected names from {DOFS}")
+    names = check_names(actuated, DOFS, "actuated DOF")
+    maxes = None if limits is None else check_limits(limits, names)
     floors = {p: _floor_for(DEFAULT_ABS_FLOOR if abs_floor is None else abs_floor, p) for p in POSITIONS}
+    needed = ("eta", "ref", "error", "tau_cmd") + (ACTUATOR_ARRAYS if maxes is not None else ())
+    t, dt, a = read_arrays(traj, tuple(dict.fromkeys(needed)))
+    n = t.size
 
-    eta, ref, err, tau_cmd = arrays["eta"], arrays["ref"], arrays["error"], arrays["tau_cmd"]
-    dofs = {p: dof_metrics(t, eta[:, i], ref[:, i], err[:, i], band, floors[p]) for i, p in enumerate(POSITIONS)}
-    control = {d: control_metrics(t, tau_cmd[:, DOFS.index(d)]) for d in DOFS if d in actuated}
+    extremes = reference_extremes(a["ref"])
+    E = as_rows(a["error"], name="trk.E")
+    figures, A, E2 = position_rows(t, dt, E, extremes, a["eta"], band, list(floors.values()))
+
+    # over the three position axes (the heading does not enter): Fig. 18 and our reading of Fig. 17
+    s3 = np.add(E2[0], E2[1], out=scratch("trk.s3", (n,)))
+    s3 += E2[2]
+    e3 = np.sqrt(s3, out=scratch("trk.e3", (n,)))
+    e_avg = np.add(A[0], A[1], out=scratch("trk.avg", (n,)))
+    e_avg += A[2]
+    e_avg /= 3.0
+
+    series = {"position_error_3d": series_summary(e3, s3), "average_abs_error": series_summary(e_avg)}
+
+    cols = [DOF_INDEX[d] for d in names]
+    cmd_held = held_figures(dt, as_rows(a["tau_cmd"], cols, name="rows.a"), name="held.cmd")  # A is done with
+    control: dict[str, dict] = dict(zip(names, effort_dicts(cmd_held)))
+    if maxes is not None:
+        for d, fig in actuator_section(t, dt, a, names, maxes, cmd_held).items():
+            control[d]["actuator"] = fig
 
     return {
         "band": float(band),
         "abs_floor": floors,
-        "actuated": [d for d in DOFS if d in actuated],
+        "actuated": names,
         "t_start": float(t[0]),
         "t_end": float(t[-1]),
         "n_samples": int(n),
-        "dofs": dofs,
-        "position_error_3d": _series_summary(position_error_3d(traj)),
-        "average_abs_error": _series_summary(average_abs_error(traj)),
+        "dofs": dict(zip(POSITIONS, figures)),
+        **series,
         "control": control,
     }
+
+
+__all__ = [
+    "CONTROL_KEYS",
+    "DOF_METRIC_KEYS",
+    "SERIES_KEYS",
+    "average_abs_error",
+    "control_metrics",
+    "dof_metrics",
+    "error_settling_time",
+    "position_error_3d",
+    "series_summary",
+    "tracking_metrics",
+    "trapezoid",
+    "zoh_integral",
+]
