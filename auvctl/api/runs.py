@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from auvctl.api.inputs import Overrides, load_scenario
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.vocab import Engine, Status
 
 if TYPE_CHECKING:
@@ -163,7 +164,7 @@ def run(
     overrides: Overrides = None,
     out: str | Path | None = None,
     *,
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     engine: Engine | str = Engine.AUTO,
     force: bool = False,
     rerun: bool = True,
@@ -237,7 +238,7 @@ def run(
                result.run_dir, tuple(result.notices))  # fmt: skip
 
 
-def load_run(path: str | Path, band: float = 0.02) -> Run:
+def load_run(path: str | Path, band: float = DEFAULT_BAND) -> Run:
     """A run directory written earlier (``auvctl run``, :func:`run` with ``out``), read back.
 
     The samples come from ``run.mcap`` (every logged sample; ``ref_dot`` and ``ref_ddot`` are

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
 from auvctl.api.inputs import Overrides, load_scenario, sweep_specs
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.vocab import ModelChoice, Status
 
 if TYPE_CHECKING:
@@ -27,7 +28,7 @@ def sweep(
     distribution: str = "uniform",
     noise_seed: str | int = "scenario",
     metrics: str = "full",
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     model: ModelChoice | str = ModelChoice.NOMINAL,
     threads: int | None = None,
     workers: int | None = None,

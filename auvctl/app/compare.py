@@ -23,6 +23,7 @@ from auvctl.app.manifest import software, utc_iso, utc_stamp
 from auvctl.app.plan import build
 from auvctl.app.recorded import CompareError
 from auvctl.app.run import Keep, RunOptions, SinkOptions, execute
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.report.comparison import Comparison, add_warnings, make_record
 from auvctl.report.table import table_data
 from auvctl.scenario import ScenarioError
@@ -56,7 +57,7 @@ def run_controllers(
     loaded,
     controllers: Sequence[str] | None = None,
     out: Path | None = None,
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     force: bool = False,
     sinks: SinkOptions | None = None,
     overlay: bool = True,

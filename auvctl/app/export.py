@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from auvctl.app.files import OutputError, create_new
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.sim.trajectory import CHANNELS, Trajectory
 
 TABLE_CHANNELS: tuple[str, ...] = ("eta", "nu", "ref", "error", "tau_cmd", "tau_act", "tau_dist", "tau", "current")
@@ -143,7 +144,7 @@ class RecordedRun:
     notices: list[str] = field(default_factory=list)
 
 
-def read_run(run_dir: Path, band: float = 0.02) -> RecordedRun:
+def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
     """A run directory's samples from its ``run.mcap`` and its status from ``run.json``.
 
     Metrics are recomputed from the file as ``auvctl compare`` does

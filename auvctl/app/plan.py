@@ -127,6 +127,12 @@ def actuators(scenario: Scenario, split: Split) -> Actuators:
     return Actuators(mask=split.mask_a, max=vec4(mx), rate=vec4(rate), lagged=vec4(lagged), inv_T=vec4(inv_T))
 
 
+def actuator_limits(scenario: Scenario) -> dict[str, float | None] | None:
+    """Input -> its saturation ``max`` (None where only a rate or lag is set), for the
+    actuator metrics; None when the scenario limits no actuator (the paper's plant)."""
+    return {dof: a.max for dof, a in scenario.actuators.items()} or None
+
+
 def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> RunSpec:
     """The plain specification of one run of ``scenario`` (see :class:`~auvctl.sim.spec.RunSpec`)."""
     split = controller.split
@@ -207,6 +213,7 @@ def build(scenario: Scenario, controller_name: str, file: Path | None = None, te
 __all__ = [
     "DEFAULT_CONTROLLER",
     "Plan",
+    "actuator_limits",
     "actuators",
     "build",
     "build_controller",

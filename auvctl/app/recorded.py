@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from auvctl.app.manifest import ManifestError, read_manifest
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.report.comparison import Comparison, RunRecord, add_warnings, make_record, unique_labels
 
 
@@ -77,7 +78,7 @@ def trajectory_from_mcap(data: dict[str, Any]):
     )
 
 
-def load_run(run_dir: Path, band: float = 0.02, label: str | None = None) -> RunRecord:
+def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None) -> RunRecord:
     """One recorded run: status from run.json, arrays and metrics from run.mcap."""
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
@@ -141,7 +142,7 @@ def _meta_actuated(data) -> list[str]:
     return list(act or ())
 
 
-def load_recorded(run_dirs: Sequence[Path], band: float = 0.02) -> Comparison:
+def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Comparison:
     """Recorded runs, metrics recomputed from their run.mcap (see module docstring)."""
     if not run_dirs:
         raise CompareError("no run directories given")

@@ -38,8 +38,9 @@ import numpy as np
 from auvctl.app import budget
 from auvctl.app.files import OutputError, disk_full, output_dir, release
 from auvctl.app.manifest import Manifest, software, utc_iso, utc_stamp
-from auvctl.app.plan import Plan, build, resolve_controller
+from auvctl.app.plan import Plan, actuator_limits, build, resolve_controller
 from auvctl.app.signals import Interrupted, Signals
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.scenario import Loaded, ScenarioError
 from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
 from auvctl.sinks.options import SinkOptions, make_sinks, prestart
@@ -64,7 +65,7 @@ class RunOptions:
     out: Path | None = None
     force: bool = False
     sinks: SinkOptions = field(default_factory=SinkOptions)
-    band: float = 0.02
+    band: float = DEFAULT_BAND
     engine: Engine = Engine.AUTO
     root: Path | None = None  # where run directories go without --out (./logs)
     keep: Keep = Keep.METRICS
@@ -372,7 +373,7 @@ def compute_metrics(traj: Trajectory, plan: Plan, band: float) -> dict[str, Any]
 
     if len(traj.t) < 2:
         return None
-    return tracking_metrics(traj, band=band, actuated=plan.split.actuated)
+    return tracking_metrics(traj, band=band, actuated=plan.split.actuated, limits=actuator_limits(plan.scenario))
 
 
 def _finish(

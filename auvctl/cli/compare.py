@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from auvctl.cli.common import fail, user_errors
+from auvctl.metrics.defaults import DEFAULT_BAND
 
 
 def register(app: typer.Typer) -> None:
@@ -25,6 +26,7 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
     from rich.console import Console
     from rich.table import Table
 
+    from auvctl.report.bands import band_label
     from auvctl.report.summary import STATUS_STYLE
     from auvctl.report.table import format_row, table_data
 
@@ -57,7 +59,8 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
             elif not data["eligible"][i] and v is not None:
                 text = f"[dim]{text}[/]"
             cells.append(text)
-        table.add_row(row["label"], row["unit"], *cells)
+        label = f"{row['label']} ({band_label(comp.band)})" if row["key"].endswith(".settling_time") else row["label"]
+        table.add_row(label, row["unit"], *cells)
     console.print(table)
     console.print(
         "  * better value (lower is better; '-' = not settled / undefined, worse than any number;"
@@ -88,7 +91,7 @@ def compare(
             max=1.0,
             help="settling band as a fraction (0.02 = 2 %, as `auvctl run`; the paper's 5 % = 0.05)",
         ),
-    ] = 0.02,
+    ] = DEFAULT_BAND,
     out: Annotated[
         Path | None,
         typer.Option("--out", "-o", help="comparison directory (default logs/compare-<scenario>-<UTC time>/)"),

@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from auvctl.cli.common import user_errors
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.sinks.base import McapProfile
 
 
@@ -59,7 +60,7 @@ def run(
         typer.Option(
             "--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %, the paper's 5 % = 0.05)"
         ),
-    ] = 0.02,
+    ] = DEFAULT_BAND,
     engine: Annotated[
         str,
         typer.Option(

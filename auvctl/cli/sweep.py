@@ -8,6 +8,7 @@ from typing import Annotated
 import typer
 
 from auvctl.cli.common import fail, user_errors
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.vocab import Distribution, ModelChoice
 
 
@@ -87,7 +88,7 @@ def sweep(
     ] = "full",
     band: Annotated[
         float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %)")
-    ] = 0.02,
+    ] = DEFAULT_BAND,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="do not write hist.png")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print summary.json to stdout instead of the table")] = False,
 ) -> None:

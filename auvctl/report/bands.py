@@ -1,7 +1,7 @@
 """The settling band: the one default every report figure uses, and how a band is printed beside it.
 
-``DEFAULT_BAND`` is ``auvctl.metrics.DEFAULT_BAND`` when that exists (the metrics' own default),
-else 0.02: 2 % of the initial error, MATLAB ``stepinfo``'s ``SettlingTimeThreshold`` and what
+``DEFAULT_BAND`` is :data:`auvctl.metrics.DEFAULT_BAND` (the metrics' own default): 2 % of the
+initial error, MATLAB ``stepinfo``'s ``SettlingTimeThreshold`` and what
 ``auvctl run``, ``compare`` and ``sweep`` use, so a settling time means the same in every
 command's output. The paper's "deviation of less than 5 %" (case 2) is
 :data:`auvctl.report.paper.PAPER_BAND`, used only for the claims whose sentence states it.
@@ -9,9 +9,7 @@ command's output. The paper's "deviation of less than 5 %" (case 2) is
 
 from __future__ import annotations
 
-from auvctl import metrics as _metrics
-
-DEFAULT_BAND: float = float(getattr(_metrics, "DEFAULT_BAND", 0.02))
+from auvctl.metrics.defaults import DEFAULT_BAND
 
 
 def band_label(band: float) -> str:

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.vocab import EXIT_CODES, Status
 
 # Statuses that are results (exit 0): the run reached its horizon, or it diverged honestly.
@@ -85,10 +86,10 @@ class Comparison:
         return 130 if 130 in codes else max(codes)
 
 
-def finite_prefix(traj) -> int:
-    """Number of leading samples whose ``eta``, ``error`` and ``tau_cmd`` are all finite."""
+def finite_prefix(traj, names: Sequence[str] = ("eta", "error", "tau_cmd")) -> int:
+    """Number of leading samples whose arrays ``names`` (default ``eta``, ``error``, ``tau_cmd``) are all finite."""
     ok = np.ones(len(traj.t), dtype=bool)
-    for name in ("eta", "error", "tau_cmd"):
+    for name in names:
         a = np.asarray(getattr(traj, name), dtype=float)
         ok &= np.all(np.isfinite(a), axis=1)
     ok &= np.isfinite(np.asarray(traj.t, dtype=float))
@@ -96,33 +97,39 @@ def finite_prefix(traj) -> int:
     return int(bad[0]) if bad.size else len(ok)
 
 
-@dataclass
 class _Arrays:
-    t: np.ndarray
-    eta: np.ndarray
-    ref: np.ndarray
-    error: np.ndarray
-    tau_cmd: np.ndarray
+    """The first samples of a trajectory's arrays, under the same names."""
+
+    def __init__(self, traj, names: Sequence[str], k: int):
+        for n in ("t", *names):
+            setattr(self, n, np.asarray(getattr(traj, n))[:k])
 
 
-def metrics_of(traj, band: float, actuated: Sequence[str]) -> tuple[dict[str, Any] | None, int]:
-    """``tracking_metrics`` over the finite prefix of ``traj``; (None, k) if fewer than 2 samples."""
+def actuator_limits_of(scenario: dict | None) -> dict[str, float | None] | None:
+    """Input -> saturation ``max`` from a scenario document's ``actuators`` (None: no limits)."""
+    acts = (scenario or {}).get("actuators") or {}
+    return {dof: (a or {}).get("max") for dof, a in acts.items()} or None
+
+
+def metrics_of(
+    traj, band: float, actuated: Sequence[str], limits: dict[str, float | None] | None = None
+) -> tuple[dict[str, Any] | None, int]:
+    """``tracking_metrics`` over the finite prefix of ``traj`` (with the actuator figures when
+    ``limits``); (None, k) if fewer than 2 samples."""
     from auvctl.metrics import tracking_metrics
 
-    k = finite_prefix(traj)
+    names = ("eta", "ref", "error", "tau_cmd") + (("tau_act", "tau", "nu") if limits else ())
+    k = finite_prefix(traj, [n for n in names if n != "ref"])
     if k < 2:
         return None, k
-    if k == len(traj.t):
-        view = traj
-    else:
-        view = _Arrays(*(np.asarray(getattr(traj, n))[:k] for n in ("t", "eta", "ref", "error", "tau_cmd")))
-    return tracking_metrics(view, band=band, actuated=actuated), k
+    view = traj if k == len(traj.t) else _Arrays(traj, names, k)
+    return tracking_metrics(view, band=band, actuated=actuated, limits=limits), k
 
 
 def make_record(
     label, controller, scenario_name, status, message, run_dir, traj, band, actuated, duration, source, scenario=None
 ) -> RunRecord:
-    metrics, k = (None, 0) if traj is None else metrics_of(traj, band, actuated)
+    metrics, k = (None, 0) if traj is None else metrics_of(traj, band, actuated, actuator_limits_of(scenario))
     return RunRecord(
         label=label,
         controller=controller,
@@ -171,7 +178,7 @@ def add_warnings(comp: Comparison) -> None:
 
 def comparison_from_trajectories(
     runs: Sequence[tuple[str, Any]],
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     actuated: Sequence[str] = ("surge", "sway"),
     scenario_name: str = "?",
 ) -> Comparison:

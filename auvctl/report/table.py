@@ -19,8 +19,9 @@ class Row:
     lower_is_better: bool = True
 
 
-def rows_for(actuated_sets: Sequence[Sequence[str]]) -> list[Row]:
-    """The compared figures: per position axis, the 3D/mean errors, the effort per actuated input."""
+def rows_for(actuated_sets: Sequence[Sequence[str]], actuators: bool = False) -> list[Row]:
+    """The compared figures: per position axis, the 3D/mean errors, the effort per actuated input
+    (and, with ``actuators``, the actuator figures of docs/metrics.md)."""
     rows: list[Row] = []
     units = {"x": "m", "y": "m", "z": "m", "psi": "rad"}
     for p in POSITIONS:
@@ -47,6 +48,13 @@ def rows_for(actuated_sets: Sequence[Sequence[str]]) -> list[Row]:
             Row(f"control.{d}.max_abs_tau", f"{d} max |tau|", u),
             Row(f"control.{d}.total_variation", f"{d} total variation", u),
         ]
+        if actuators:
+            rows += [
+                Row(f"control.{d}.actuator.saturated_fraction", f"{d} time saturated", "fraction"),
+                Row(f"control.{d}.actuator.clipped_fraction", f"{d} time commanded beyond max", "fraction"),
+                Row(f"control.{d}.actuator.chattering", f"{d} actuator chattering", f"{u}/s"),
+                Row(f"control.{d}.actuator.energy", f"{d} mechanical work |tau nu|", "J"),
+            ]
     return rows
 
 
@@ -112,7 +120,10 @@ def table_data(comp: Comparison) -> dict[str, Any]:
     runs = comp.runs
     eligible = [r.completed for r in runs]
     rows = []
-    for row in rows_for([r.actuated for r in runs]):
+    with_actuators = any(
+        isinstance(c, dict) and "actuator" in c for r in runs for c in ((r.metrics or {}).get("control") or {}).values()
+    )
+    for row in rows_for([r.actuated for r in runs], actuators=with_actuators):
         values = [lookup(r.metrics, row.key) for r in runs]
         if all(v is None for v in values) and not row.key.startswith("dofs."):
             continue

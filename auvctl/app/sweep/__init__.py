@@ -31,6 +31,7 @@ from auvctl.app.signals import Interrupted, Signals
 from auvctl.app.sweep import files, stats
 from auvctl.app.sweep.execute import run_chunk
 from auvctl.app.sweep.plan import Distribution, GridSpec, SweepError, SweepRun, VarySpec, plan_runs, resolve_vary
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.scenario import Loaded
 from auvctl.vocab import EXIT_CODES, ModelChoice, Status
 
@@ -48,7 +49,7 @@ class SweepOptions:
     distribution: Distribution = Distribution.UNIFORM
     noise_seed: str | int = "scenario"
     metrics: str = "full"
-    band: float = 0.02
+    band: float = DEFAULT_BAND
     model: ModelChoice = ModelChoice.NOMINAL
     chunk_size: int | None = None
     threads: int | None = None
@@ -90,7 +91,7 @@ def execute_runs(
     ex: Executor,
     size: int,
     metrics: str = "full",
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     threads: int | None = None,
     check: Callable[[], None] | None = None,
     progress: Callable[[int], None] | None = None,

@@ -14,17 +14,18 @@ from typing import Any
 
 from auvctl.app.sweep.plan import SweepRun
 from auvctl.dofs import POSITIONS
+from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.scenario.errors import ScenarioError
 
 
-def _metric_row(traj, actuated: Sequence[str], band: float) -> dict[str, float | None]:
-    """Flatten tracking_metrics to CSV columns."""
+def _metric_row(traj, actuated: Sequence[str], band: float, limits=None) -> dict[str, float | None]:
+    """Flatten tracking_metrics to CSV columns (with the actuator figures when ``limits``)."""
     from auvctl.metrics import tracking_metrics
 
     row: dict[str, float | None] = {}
     if traj is None or len(traj.t) < 2:
         return row
-    m = tracking_metrics(traj, band=band, actuated=actuated)
+    m = tracking_metrics(traj, band=band, actuated=actuated, limits=limits)
     for p in POSITIONS:
         d = m["dofs"][p]
         row[f"{p}_iae"] = d["iae"]
@@ -35,6 +36,9 @@ def _metric_row(traj, actuated: Sequence[str], band: float) -> dict[str, float |
     for dof, c in m["control"].items():
         row[f"{dof}_int_tau_sq"] = c["int_tau_sq"]
         row[f"{dof}_max_abs_tau"] = c["max_abs_tau"]
+        for key, value in (c.get("actuator") or {}).items():
+            if key != "max":
+                row[f"{dof}_{key}"] = value
     return row
 
 
@@ -52,7 +56,7 @@ def run_chunk(
     controller: str,
     specs: Sequence[dict[str, Any]],
     metrics: str = "full",
-    band: float = 0.02,
+    band: float = DEFAULT_BAND,
     threads: int | None = None,
 ) -> list[dict[str, Any]]:
     """Build, simulate and measure a chunk of runs; one result row per spec (the Dask task).
@@ -61,7 +65,7 @@ def run_chunk(
     identification, status, t_end, message and metrics; never wall times, so they are the same
     wherever they were computed.
     """
-    from auvctl.app.plan import build
+    from auvctl.app.plan import actuator_limits, build
     from auvctl.scenario.loading import from_document
     from auvctl.sim.batch import simulate_batch
 
@@ -94,10 +98,11 @@ def run_chunk(
     if not plans:
         return rows
     actuated = plans[0].split.actuated
+    limits = actuator_limits(plans[0].scenario)
 
     def measure(traj):
         try:
-            return _metric_row(traj, actuated, band) if metrics == "full" else {}
+            return _metric_row(traj, actuated, band, limits) if metrics == "full" else {}
         except Exception as exc:
             return {"metrics_error": f"metrics failed: {exc}"}
 

@@ -175,10 +175,13 @@ class Evaluator:
                 continue
             specs.extend(s)
             owner.extend([i] * len(s))
+        from auvctl.app.plan import actuator_limits
+
         axes, actuated = self.problem.axes, self.problem.actuated
+        limits = actuator_limits(self.nominal.scenario)
 
         def measure(traj) -> dict[str, Any]:
-            return {"terms": objective_terms(traj, axes, actuated)}
+            return {"terms": objective_terms(traj, axes, actuated, limits)}
 
         if specs:
             try:

@@ -7,13 +7,11 @@ Terms of one run (docs/tune.md, section "Objectives"; T = t[n-1] - t[0], the run
     chattering = (1/T) sum_{k<n-2} sum_{j in actuated} |tau_j[k+1] - tau_j[k]|               [N/s, N m/s]
 
 ``e = eta - eta_d`` (the heading error is not wrapped, as in :mod:`auvctl.metrics`), ``tau`` the
-controller's command ``tau_cmd``, which is held over each step and whose last sample is never
-applied (:mod:`auvctl.sim.trajectory`). ``axes`` are the position axes the model can reach
-(:func:`reachable_axes`). effort is ``int_tau_sq`` and chattering ``total_variation`` of
-:func:`auvctl.metrics.tracking.control_metrics`, summed over the inputs and divided by T.
-
-This module computes the terms itself with numpy behind :func:`objective_terms`, a small interface
-the metrics helper's ``objective_terms(traj, axes, actuated, limits)`` can replace at merge.
+controller's command ``tau_cmd`` (the actuator output ``tau_act`` for chattering when the scenario
+limits its actuators), held over each step, its last sample never applied
+(:mod:`auvctl.sim.trajectory`). ``axes`` are the position axes the model can reach
+(:func:`reachable_axes`). The terms are computed by :func:`auvctl.metrics.objective_terms`
+(docs/metrics.md), the one definition the sweep and the tuner share.
 
 An objective is a weighted sum of terms (``tracking=1,effort=1e-4``); one objective gives a
 scalar study, two a Pareto front. Over the K draws of a robust study, a candidate's value of each
@@ -24,14 +22,14 @@ objective is ``aggregate(values of the draws that finished) + penalty * (draws t
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
 import numpy as np
 
-from auvctl.dofs import DOFS, POSITIONS
+from auvctl.dofs import POSITIONS
 from auvctl.scenario.errors import ScenarioError
 
 
@@ -67,39 +65,40 @@ class Terms:
         return float(getattr(self, str(term)))
 
 
-def objective_terms(traj, axes: Sequence[str], actuated: Sequence[str]) -> Terms:
-    """The terms of one run (see the module docstring).
+def objective_terms(
+    traj, axes: Sequence[str], actuated: Sequence[str], limits: Mapping[str, float | None] | None = None
+) -> Terms:
+    """The terms of one run: :func:`auvctl.metrics.objective_terms` (the one definition), summed
+    over the axes and inputs.
 
     Parameters
     ----------
     traj : Trajectory
-        Any object with ``t`` (n,), ``error`` and ``tau_cmd`` (n, 4), ``status`` and ``t_end``.
+        Any object with ``t`` (n,), ``error`` and ``tau_cmd`` (n, 4) (``tau_act`` with
+        ``limits``), ``status`` and ``t_end``.
     axes : sequence of str
         Position axes of the tracking term (names from :data:`auvctl.dofs.POSITIONS`).
     actuated : sequence of str
         The inputs of the effort and chattering terms (names from :data:`auvctl.dofs.DOFS`).
+    limits : mapping, optional
+        The scenario's actuator saturation per input (:func:`auvctl.app.plan.actuator_limits`):
+        chattering is then that of the actuator output.
 
     Returns
     -------
     Terms
-        ``finished`` is False unless the run's status is ``ok``; the terms are then over the
-        samples recorded (the aggregate replaces them by the penalty).
+        ``finished`` is False unless the run's status is ``ok`` and every term is finite; the
+        terms are then over the samples recorded (the aggregate replaces them by the penalty).
     """
-    t = np.asarray(traj.t, dtype=float)
+    from auvctl.metrics import objective_terms as measure
+
     status = str(getattr(traj, "status", "ok"))
-    span = float(t[-1] - t[0]) if len(t) > 1 else 0.0
-    if span <= 0:
-        return Terms(math.nan, math.nan, math.nan, False, status, float(getattr(traj, "t_end", 0.0)))
-    dt = np.diff(t)
-    e = np.asarray(traj.error, dtype=float)[:, [POSITIONS.index(a) for a in axes]]
-    e2 = np.sum(e * e, axis=1)
-    tracking = float(np.sum(dt * (e2[1:] + e2[:-1]) / 2.0)) / span  # trapezoid
-    tau = np.asarray(traj.tau_cmd, dtype=float)[:, [DOFS.index(j) for j in actuated]]
-    applied = tau[:-1]  # tau[k] acts over [t[k], t[k+1]); the last sample is never applied
-    effort = float(np.sum(dt[:, None] * applied * applied)) / span  # zero-order hold, exact
-    chattering = float(np.sum(np.abs(np.diff(applied, axis=0)))) / span
-    finished = status == "ok" and all(math.isfinite(x) for x in (tracking, effort, chattering))
-    return Terms(tracking, effort, chattering, finished, status, float(getattr(traj, "t_end", t[-1])))
+    t_end = float(getattr(traj, "t_end", traj.t[-1] if len(traj.t) else 0.0))
+    o = measure(traj, axes, actuated, limits)
+    values = [o["tracking_cost"], o["effort_cost"], o["chattering_cost"]]
+    tracking, effort, chattering = (math.nan if v is None else float(v) for v in values)
+    finished = status == "ok" and not o["diverged"] and all(math.isfinite(x) for x in (tracking, effort, chattering))
+    return Terms(tracking, effort, chattering, finished, status, t_end)
 
 
 @dataclass(frozen=True)
