@@ -37,6 +37,11 @@ import tempfile
 import time
 from pathlib import Path
 
+# The baseline's 4x4 solves must not start OpenBLAS's thread pool: its threads spin for a while
+# after each call and, on 2 cores, steal the CPU from the figures measured after it (0.44 instead
+# of 0.25 us/step for the compiled loop). Set before numpy is imported.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -207,6 +212,22 @@ def log_cost(spec, repeat: int, log) -> dict:
     return out
 
 
+def metrics_cost(spec, repeat: int, log) -> dict:
+    """Time the run's metrics and the tuner's objective on case 1's real HSMC trajectory."""
+    from auvctl.metrics import objective_terms, tracking_metrics
+    from auvctl.sim import Simulation
+
+    traj = Simulation(spec).run()
+    act = spec.controller.split.actuated
+    n = 20
+    t_track = best_of(lambda: [tracking_metrics(traj, actuated=act) for _ in range(n)], repeat) / n
+    t_obj = best_of(lambda: [objective_terms(traj, ("x", "y", "psi"), act) for _ in range(n)], repeat) / n
+    out = {"tracking_metrics_ms": t_track * 1e3, "objective_terms_ms": t_obj * 1e3}
+    log(f"metrics of case 1 (10,001 samples): tracking_metrics {out['tracking_metrics_ms']:.2f} ms, "
+        f"objective_terms {out['objective_terms_ms']:.2f} ms")  # fmt: skip
+    return out
+
+
 def cold_start(log) -> dict:
     """Compile the HSMC law and its loop into an empty cache (fresh process), then load them."""
     code = ("import time; t=time.perf_counter(); from auvctl.scenario import load; from auvctl.app.plan import build; "
@@ -289,7 +310,7 @@ def main() -> None:
 
     # the baseline, on the same inputs
     U = InputStream(spec).block(0, spec.samples)
-    ref, ref_dot, dist = U[:, 0:4], U[:, 4:8], U[:, 16:20]
+    ref, ref_dot, dist = U[0:4].T, U[4:8].T, U[16:20].T  # U is channels x samples
     g = build(sc, "hsmc").controller.params
     gains = {"k1": g.k1, "k2": g.k2, "lam": g.lam, "beta": g.beta, "k": g.k, "delta": g.delta}
     nb = args.baseline_steps
@@ -317,6 +338,7 @@ def main() -> None:
                                         if name == "hsmc" else ""))  # fmt: skip
 
     res["logging"] = log_cost(spec, R, log)
+    res["metrics"] = metrics_cost(spec, R, log)
 
     # batch: N runs with drawn masses, on every CPU
     N = args.batch_runs

@@ -152,3 +152,21 @@ def test_a_batch_of_different_vehicles_and_seeds_matches_its_single_runs():
     np.testing.assert_array_equal(one.final_state, res.final_state)
     np.testing.assert_array_equal(one.rms_error, res.rms_error)
     assert one.trajectories is None
+
+
+def test_reused_record_buffers_give_the_same_blocks():
+    """blocks(reuse=True) writes every block into one buffer: copied as they come (as the sinks
+    and the run's kept arrays do), they are the blocks of a run without reuse, bit for bit."""
+    from auvctl.app.plan import build
+    from auvctl.scenario import load
+    from auvctl.sim.engine import Simulation
+
+    spec = build(load("case1", ["duration=25.05"]).scenario, "hsmc").spec  # 2506 samples: 3 blocks
+    fresh = list(Simulation(spec, block_size=1000).blocks())
+    reused = [{n: np.array(getattr(b, n)) for n in ("t", "eta", "nu", "tau_cmd")} | {"S": np.array(b.info["S"])}
+              for b in Simulation(spec, block_size=1000).blocks(reuse=True)]  # fmt: skip
+    assert [len(b) for b in fresh] == [len(b["t"]) for b in reused] == [1000, 1000, 506]
+    for f, r in zip(fresh, reused):
+        for name in ("t", "eta", "nu", "tau_cmd"):
+            np.testing.assert_array_equal(getattr(f, name), r[name])
+        np.testing.assert_array_equal(f.info["S"], r["S"])

@@ -166,8 +166,8 @@ def test_memory_error_mid_run_is_a_truthful_error(tmp_path, monkeypatch):
 
     real_blocks = engine.Simulation.blocks
 
-    def blocks(self):
-        it = real_blocks(self)
+    def blocks(self, *args, **kw):
+        it = real_blocks(self, *args, **kw)
         yield next(it)
         raise MemoryError("simulated")
 

@@ -134,21 +134,56 @@ def model_facts(plan: Plan) -> dict[str, Any]:
     return facts
 
 
-def _kept(blk: Block, keep: Keep) -> Block:
-    """The part of a block the run holds on to once the sinks have it (compact copies)."""
-    if keep is Keep.ALL:
-        return blk
-    arrays = {name: np.array(getattr(blk, name)) for name in ("t", *COLUMNS) if name in budget.KEPT or name == "t"}
-    empty = np.zeros((len(blk), 0))
-    rest = {name: empty for name in COLUMNS if name not in arrays}
-    return Block(start=blk.start, info={}, **arrays, **rest)
+class _Kept:
+    """What a run holds on to once the sinks have a block: every block (``Keep.ALL``), or the
+    arrays of :data:`~auvctl.app.budget.KEPT`, allocated for the whole run at the first block
+    (untouched pages cost nothing until written) and filled block by block: one copy per sample,
+    no join at the end."""
+
+    def __init__(self, samples: int, keep: Keep):
+        self.samples, self.keep = samples, keep
+        self.blocks: list[Block] = []
+        self.arrays: dict[str, np.ndarray] = {}
+        self.n = 0
+
+    def add(self, blk: Block) -> None:
+        m = len(blk)
+        if self.keep is Keep.ALL:
+            self.blocks.append(blk)
+        else:
+            if not self.arrays:
+                self.arrays["t"] = np.empty(self.samples)
+                for name in budget.KEPT:  # (samples, width), each channel contiguous, as the loop records
+                    self.arrays[name] = np.empty((getattr(blk, name).shape[1], self.samples)).T
+            for name, a in self.arrays.items():
+                a[self.n : self.n + m] = getattr(blk, name)
+        self.n += m
+
+    def __len__(self) -> int:
+        return self.n
+
+    @property
+    def t_last(self) -> float:
+        """The time of the last sample kept (0 when none is)."""
+        if not self.n:
+            return 0.0
+        return float(self.blocks[-1].t[-1]) if self.keep is Keep.ALL else float(self.arrays["t"][self.n - 1])
+
+    def trajectory(self, **kw: Any) -> Trajectory:
+        """The samples kept as one trajectory (``kw``: its status, t_end, message, info_labels)."""
+        if self.keep is Keep.ALL:
+            return Trajectory.concat(self.blocks, **kw)
+        arrays = {name: a[: self.n] for name, a in self.arrays.items()}
+        empty = np.zeros((self.n, 0))
+        rest = {name: empty for name in COLUMNS if name not in arrays}
+        return Trajectory(start=0, info={}, **arrays, **rest, **kw)
 
 
 @dataclass
 class _Outcome:
     status: Status = Status.ERROR
     message: str = ""
-    blocks: list[Block] = field(default_factory=list)
+    kept: _Kept = field(default_factory=lambda: _Kept(0, Keep.ALL))
     sink_errors: list[str] = field(default_factory=list)
     sink_warnings: list[str] = field(default_factory=list)
     traceback: str = ""
@@ -188,7 +223,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
             worker.close("invalid", "the run did not start")
         raise
     manifest = Manifest(run_dir / "run.json", _initial_manifest(loaded, plan, sim, run_dir.name))
-    out = _Outcome()
+    out = _Outcome(kept=_Kept(plan.spec.samples, options.keep))
     notices = [sim.notice] if sim.notice else []
     try:
         with Signals() as signals:
@@ -201,10 +236,10 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
                 for s in sinks:
                     s.open(meta)
                 signals.check()
-                for blk in sim.blocks():
+                for blk in sim.blocks(reuse=options.keep is not Keep.ALL):  # sinks and kept arrays copy
                     for s in sinks:
                         s.write(blk)
-                    out.blocks.append(_kept(blk, options.keep))
+                    out.kept.add(blk)
                     signals.check()
                 out.status, out.message = sim.status, sim.message
             except Interrupted as exc:
@@ -217,7 +252,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
                 out.message = f"{type(exc).__name__}: {exc} (at t = {sim.t_now:.6g} s)"
                 out.traceback = traceback.format_exc()
             finally:
-                _close_sinks(sinks, sim, out, options.keep)
+                _close_sinks(sinks, sim, out)
                 traj = _finish(manifest, run_dir, out, plan, sim, options, time.perf_counter() - t0)
     finally:
         release(run_dir)
@@ -259,11 +294,11 @@ def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOpt
     controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
     plan, sim = prepare(loaded, controller_name, options)
     manifest = _initial_manifest(loaded, plan, sim, f"{plan.scenario.name}-{controller_name}-{utc_stamp()}")
-    out = _Outcome()
+    out = _Outcome(kept=_Kept(plan.spec.samples, options.keep))
     with Signals() as signals:
         try:
             for blk in sim.blocks():
-                out.blocks.append(_kept(blk, options.keep))
+                out.kept.add(blk)
                 signals.check()
             out.status, out.message = sim.status, sim.message
         except KeyboardInterrupt as exc:  # Interrupted (SIGINT, SIGTERM) is one
@@ -272,13 +307,11 @@ def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOpt
         except Exception as exc:
             out.status, out.message = Status.ERROR, f"{type(exc).__name__}: {exc} (at t = {sim.t_now:.6g} s)"
             out.traceback = traceback.format_exc()
-    _close_sinks([], sim, out, options.keep)  # the samples of an unfinished block
+    _close_sinks([], sim, out)  # the samples of an unfinished block
     traj = None
     metrics: dict[str, Any] | None = None
-    if out.blocks:
-        traj = Trajectory.concat(
-            out.blocks, status=out.status, t_end=sim.t_end, message=out.message, info_labels=sim.info_labels
-        )
+    if len(out.kept):
+        traj = out.kept.trajectory(status=out.status, t_end=sim.t_end, message=out.message, info_labels=sim.info_labels)
         try:
             metrics = compute_metrics(traj, plan, options.band)
         except Exception as exc:  # as execute: the run's samples stand, its status says the metrics failed
@@ -346,13 +379,13 @@ def _meta(manifest: dict[str, Any], plan: Plan, sim: Any) -> Any:
     )
 
 
-def _close_sinks(sinks: list[Any], sim: Any, out: _Outcome, keep: Keep) -> None:
+def _close_sinks(sinks: list[Any], sim: Any, out: _Outcome) -> None:
     """Hand the sinks the samples of an unfinished block, then close each (always, each once)."""
     if sim.partial is not None and len(sim.partial) and out.status is not Status.OK:
         try:
             for s in sinks:
                 s.write(sim.partial)
-            out.blocks.append(_kept(sim.partial, keep))
+            out.kept.add(sim.partial)
         except Exception as exc:
             out.sink_errors.append(f"while writing the last samples: {exc!r}")
     for s in sinks:
@@ -380,15 +413,12 @@ def _finish(
     manifest: Manifest, run_dir: Path, out: _Outcome, plan: Plan, sim: Any, options: RunOptions, wall: float
 ) -> Trajectory | None:
     """Metrics over the recorded samples, the files, the end status: the manifest's last write."""
-    blocks = out.blocks
-    samples = sum(len(b) for b in blocks)  # what the log files hold
-    t_last = float(blocks[-1].t[-1]) if blocks else 0.0
+    samples = len(out.kept)  # what the log files hold
+    t_last = out.kept.t_last
     traj = None
     metrics: dict[str, Any] | None = None
-    if blocks:
-        traj = Trajectory.concat(
-            blocks, status=out.status, t_end=t_last, message=out.message, info_labels=sim.info_labels
-        )
+    if samples:
+        traj = out.kept.trajectory(status=out.status, t_end=t_last, message=out.message, info_labels=sim.info_labels)
         try:
             metrics = compute_metrics(traj, plan, options.band)
         except Exception as exc:

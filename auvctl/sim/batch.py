@@ -20,13 +20,10 @@ from typing import Any
 
 import numpy as np
 
-from auvctl.sim.engine import BLOCK_SIZE, Simulation
+from auvctl.sim.engine import WHOLE_RUN_SAMPLES, Simulation
 from auvctl.sim.spec import RunSpec
 from auvctl.sim.trajectory import Trajectory
 from auvctl.vocab import Engine, Status
-
-# A whole run is one block up to this many samples (about 0.2 kB a sample); longer runs stream.
-WHOLE_RUN_SAMPLES = 20 * BLOCK_SIZE
 
 
 @dataclass
@@ -106,7 +103,7 @@ def simulate_batch(
     trajectories: list[Trajectory | None] = [None] * n
 
     # compile (or load) each law once, here, before the threads start
-    sims = [Simulation(sp, engine, block_size=min(sp.samples, WHOLE_RUN_SAMPLES)) for sp in specs]
+    sims = [Simulation(sp, engine) for sp in specs]
 
     def one(i: int) -> None:
         traj = sims[i].run()

@@ -29,6 +29,9 @@ from auvctl.vocab import Engine, Status
 
 BLOCK_SIZE = 10_000  # samples per block: about 3 MB of records, a few milliseconds of compiled loop
 PYTHON_BLOCK_SIZE = 100  # on the Python path: about 30 ms a block
+# Simulation.run() computes a run of up to this many samples as one block (about 0.3 kB a sample),
+# so the whole trajectory is the block's arrays, never a join of blocks; longer runs stream.
+WHOLE_RUN_SAMPLES = 20 * BLOCK_SIZE
 
 
 def stop_message(stop: int, value: float, t: float, spec: RunSpec) -> str:
@@ -125,18 +128,31 @@ class Simulation:
             info=info,
         )
 
-    def blocks(self) -> Iterator[Block]:
-        """The run's samples, block by block, as they are computed."""
+    def blocks(self, block_size: int | None = None, reuse: bool = False) -> Iterator[Block]:
+        """The run's samples, block by block, as they are computed (``block_size`` samples each,
+        default the simulation's).
+
+        With ``reuse``, every block's records are written into the same buffer, so a block's
+        arrays are valid only until the next block is asked for: for consumers that copy what
+        they keep (the sinks, a run's kept arrays). It saves a fresh 3 MB a block and its page
+        faults, about a tenth of a long run's time.
+        """
         sp, p = self.spec, self.prepared
         n_total, k_last = sp.samples, sp.steps
+        size = max(1, int(block_size)) if block_size else self.block_size
+        buffer = np.empty((loop.RECORD_CHANNELS + self._info_width, min(size, n_total))) if reuse else None
         stream = InputStream(sp)
         carry = self._initial_carry()
         self.status, self.partial = Status.RUNNING, None
-        for k0 in range(0, n_total, self.block_size):
-            n = min(self.block_size, n_total - k0)
+        for k0 in range(0, n_total, size):
+            n = min(size, n_total - k0)
             self.t_now = k0 * sp.dt
             U = stream.block(k0, n)
-            R = np.empty((loop.RECORD_CHANNELS + self._info_width, n))  # the loop writes every row of a column
+            # the loop writes every row of a column; a reused buffer's columns past n are not looked at
+            if buffer is not None and n == buffer.shape[1]:
+                R = buffer
+            else:  # (a shorter last block gets its own: the loop takes C-contiguous arrays only)
+                R = np.empty((loop.RECORD_CHANNELS + self._info_width, n))
             done = np.zeros(1, dtype=np.int64)
             try:
                 stop, rows, carry = p.entry(
@@ -161,11 +177,13 @@ class Simulation:
         self.status = Status.OK
 
     def run(self) -> Trajectory:
-        """The whole run as one trajectory."""
-        blocks = list(self.blocks())
+        """The whole run as one trajectory (one block when it has at most :data:`WHOLE_RUN_SAMPLES`
+        samples on the compiled engine)."""
+        whole = self.engine is Engine.COMPILED and self.spec.samples <= WHOLE_RUN_SAMPLES
+        blocks = list(self.blocks(self.spec.samples if whole else None))
         return Trajectory.concat(
             blocks, status=self.status, t_end=self.t_end, message=self.message, info_labels=self.info_labels
         )
 
 
-__all__ = ["BLOCK_SIZE", "Simulation", "stop_message"]
+__all__ = ["BLOCK_SIZE", "PYTHON_BLOCK_SIZE", "WHOLE_RUN_SAMPLES", "Simulation", "stop_message"]

@@ -93,7 +93,8 @@ class Sink(Protocol):
         ...
 
     def write(self, block: Block) -> None:
-        """Write one block's logged samples."""
+        """Write one block's logged samples. A sink copies what it keeps: the block's arrays may
+        be overwritten by the next block once this returns (``Simulation.blocks(reuse=True)``)."""
         ...
 
     def close(self, status: str, message: str = "") -> None:
