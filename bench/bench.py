@@ -195,19 +195,33 @@ def log_cost(spec, repeat: int, log) -> dict:
         sink.close("ok")
         return time.perf_counter() - t0
 
+    from auvctl.sinks.rerun.worker import RerunWorker
+
+    def worker_sink(path, log_every):  # as a run does: the worker started (and rerun imported) beforehand
+        worker = RerunWorker()
+        worker.sync()
+        return RerunSink(path, log_every=log_every, worker=worker)
+
+    makers = (
+        ("rerun_in_process", lambda p, e: RerunSink(p, log_every=e, worker=False), "r.rrd"),
+        ("rerun_worker", worker_sink, "w.rrd"),
+        ("mcap", lambda p, e: McapSink(p, log_every=e), "r.mcap"),
+    )
     out: dict = {}
     with tempfile.TemporaryDirectory() as d:
         for every in (1, 10):
             row = {}
-            for name, make, fname in (("rerun", RerunSink, "r.rrd"), ("mcap", McapSink, "r.mcap")):
+            for name, make, fname in makers:
                 best = float("inf")
                 for k in range(max(2, repeat // 2)):
                     path = Path(d) / f"{every}-{k}-{fname}"
-                    best = min(best, once(make(path, log_every=every)))
+                    best = min(best, once(make(path, every)))
                 row[name] = {"ms": best * 1e3, "MB": path.stat().st_size / 1e6}
-            row["total_ms"] = row["rerun"]["ms"] + row["mcap"]["ms"]
+            row["total_ms"] = row["rerun_worker"]["ms"] + row["mcap"]["ms"]
             out[f"log_every_{every}"] = row
-            log(f"logging case 1 (log_every {every}): rerun {row['rerun']['ms']:.0f} ms, {row['rerun']['MB']:.2f} MB; "
+            log(f"logging case 1 (log_every {every}): rerun in-process {row['rerun_in_process']['ms']:.0f} ms, "
+                f"in the run's process with the worker {row['rerun_worker']['ms']:.0f} ms, "
+                f"{row['rerun_worker']['MB']:.2f} MB; "
                 f"mcap {row['mcap']['ms']:.0f} ms, {row['mcap']['MB']:.2f} MB")  # fmt: skip
     return out
 

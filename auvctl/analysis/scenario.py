@@ -17,7 +17,8 @@ from auvctl.analysis.structure import (
     inertia_report,
     split_report,
 )
-from auvctl.model import Split, Vehicle
+from auvctl.model import ModelError, Split, Vehicle
+from auvctl.scenario.errors import ScenarioError
 from auvctl.scenario.models import Scenario
 
 
@@ -54,8 +55,11 @@ class UnreachableAxis:
         return Because.INVARIANT if isinstance(self.reason, Invariant) else Because.HELD_HEADING
 
     def text(self) -> str:
-        """The reason in one sentence (:func:`auvctl.analysis.text.unreachable`)."""
-        return text.unreachable(self)
+        """The reason in one sentence (:func:`auvctl.analysis.text.conserved_forbids` or
+        :func:`auvctl.analysis.text.held_heading`)."""
+        if isinstance(self.reason, Invariant):
+            return text.conserved_forbids(self.reason)
+        return text.held_heading(self.reason)
 
     def to_json(self) -> dict[str, Any]:
         """The JSON form (an entry of ``unreachable_axes``)."""
@@ -189,11 +193,18 @@ def analyze(scenario: Scenario) -> Analysis:
 
     Raises
     ------
-    auvctl.model.ModelError
-        The vehicle's coefficients do not make a usable M (e.g. singular).
+    ScenarioError
+        The vehicle's coefficients do not make a usable M or D (field ``vehicle``), or the split
+        is refused (field ``actuated``).
     """
-    vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
-    split = Split.of(vehicle, scenario.actuated)
+    try:
+        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
+    except ModelError as exc:
+        raise ScenarioError(str(exc), field="vehicle") from None
+    try:
+        split = Split.of(vehicle, scenario.actuated)
+    except ModelError as exc:
+        raise ScenarioError(str(exc), field="actuated") from None
     return Analysis(
         scenario=scenario.name,
         inertia=inertia_report(vehicle),

@@ -13,7 +13,7 @@ from auvctl.dofs import VELOCITIES
 
 if TYPE_CHECKING:
     from auvctl.analysis.invariants import HeldHeading, Invariant
-    from auvctl.analysis.scenario import Analysis, UnreachableAxis
+    from auvctl.analysis.scenario import Analysis
 
 
 def invariant_terms(inv: Invariant) -> str:
@@ -81,14 +81,9 @@ def held_heading(hh: HeldHeading) -> str:
     )
 
 
-def unreachable(u: UnreachableAxis) -> str:
-    """One sentence: the fact that keeps ``u.axis`` off its reference."""
-    from auvctl.analysis.invariants import Invariant
-
-    r = u.reason
-    if isinstance(r, Invariant):
-        return f"{invariant_quantity(r)} is conserved; {constant_reference(r)}"
-    return held_heading(r)
+def conserved_forbids(inv: Invariant) -> str:
+    """One sentence: the conserved quantity that keeps an axis off its constant reference."""
+    return f"{invariant_quantity(inv)} is conserved; {constant_reference(inv)}"
 
 
 def findings(a: Analysis) -> list[str]:
@@ -119,11 +114,11 @@ def findings(a: Analysis) -> list[str]:
 
 __all__ = [
     "conserved",
+    "conserved_forbids",
     "constant_reference",
     "findings",
     "held_heading",
     "invariant_equation",
     "invariant_quantity",
     "invariant_terms",
-    "unreachable",
 ]

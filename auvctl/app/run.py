@@ -364,6 +364,16 @@ def _reserve(path: Path) -> None:
         fh.write(" " * MANIFEST_RESERVE)
 
 
+def frame_points(plan: Plan, samples: int = 200) -> tuple[tuple[float, float, float], ...]:
+    """The reference path (``samples`` points over the horizon) and the initial position: what
+    the log files' 3D views are framed on before the first sample."""
+    sc = plan.scenario
+    t = np.linspace(0.0, sc.duration, samples)
+    ref = np.column_stack([np.broadcast_to(sc.reference_signal(a).evaluate(t), t.shape) for a in ("x", "y", "z")])
+    pts = np.vstack([ref, [[sc.initial.x, sc.initial.y, sc.initial.z]]])
+    return tuple(tuple(float(v) for v in p) for p in pts)
+
+
 def _meta(manifest: dict[str, Any], plan: Plan, sim: Any) -> Any:
     from auvctl.sinks.base import RunMeta
 
@@ -376,6 +386,7 @@ def _meta(manifest: dict[str, Any], plan: Plan, sim: Any) -> Any:
         scenario=manifest["scenario"],
         software=manifest["software"],
         info_labels=sim.info_labels,
+        frame_points=frame_points(plan),
     )
 
 

@@ -29,15 +29,14 @@ def analyze(
 ) -> None:
     """Structural report of SCENARIO: inertia, split, controller preconditions, controllability, invariants."""
     from auvctl.analysis import analyze as run_analysis
-    from auvctl.model import ModelError
     from auvctl.scenario import ScenarioError, load
 
     with user_errors():
         loaded = load(scenario, set_ or [])
         try:
             result = run_analysis(loaded.scenario)
-        except ModelError as exc:
-            raise ScenarioError(str(exc), file=loaded.file) from None
+        except ScenarioError as exc:  # name the file the vehicle came from
+            raise ScenarioError(exc.detail, file=loaded.file, field=exc.field) from None
     if as_json:
         typer.echo(json.dumps(result.to_json(), indent=2))
         return

@@ -73,6 +73,9 @@ class RunMeta:
     software: dict[str, str] = field(default_factory=dict)  # versions
     # controller diagnostics: name -> column labels (Block.info[name] has shape (len, k))
     info_labels: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    # points the whole run should be framed on before any sample (the reference path and the
+    # start, (n, 3) world x, y, z): what a viewer's camera is set up to show; empty: the origin
+    frame_points: tuple[tuple[float, float, float], ...] = ()
 
 
 @runtime_checkable

@@ -120,7 +120,9 @@ def best_text(result, trial, keep_comments: bool = True) -> tuple[str, Any]:
     ``keep_comments``: edit the scenario's own source (see the module docstring); otherwise write
     the validated tuned scenario as a plain TOML document (the fallback of :func:`write_best`).
     """
-    from auvctl import __version__
+    from auvctl.app.manifest import software
+
+    __version__ = software()["auvctl"]
 
     setup = result.setup
     s = setup.settings

@@ -1,7 +1,7 @@
 """Where the 3D view's camera looks from, computed without rerun (in the run's own process).
 
-The camera frames the reference path and the initial position of the resolved scenario, so a
-file opens with the whole scene in view.
+The camera frames the points the app hands the sinks in :attr:`~auvctl.sinks.base.RunMeta.frame_points`
+(the reference path and the initial position), so a file opens with the whole scene in view.
 """
 
 from __future__ import annotations
@@ -21,18 +21,3 @@ def eye_numbers(points: np.ndarray) -> tuple[list[float], list[float]]:
     size = max(float(np.max(hi - lo)), 4.0)
     position = centre + size * np.array([0.9, -1.3, 0.8])
     return position.tolist(), centre.tolist()
-
-
-def scenario_points(scenario: dict, samples: int = 200) -> np.ndarray:
-    """The reference path and the initial position of a resolved scenario (n, 3)."""
-    try:
-        from auvctl.scenario.models import Scenario
-        from auvctl.sim.trajectory import CHANNELS
-
-        sc = Scenario.model_validate(scenario)
-    except Exception:  # a scenario of a test or of an older version: frame the origin
-        return np.zeros((1, 3))
-    t = np.linspace(0.0, sc.duration, samples)
-    ref = np.column_stack([sc.reference_signal(a).evaluate(t) for a in CHANNELS["ref"].labels[:3]])
-    start = np.array([[sc.initial.x, sc.initial.y, sc.initial.z]])
-    return np.vstack([ref, start])

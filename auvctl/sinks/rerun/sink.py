@@ -36,7 +36,7 @@ LIVE_TIMEOUT_S = 2.0  # a viewer on this machine answers in milliseconds; 2 s co
 
 def opening(sink: RerunSink, meta: RunMeta) -> dict[str, Any]:
     """The plain data :class:`~auvctl.sinks.rerun.recorder.RrdRecorder` starts from."""
-    from auvctl.sinks.rerun.framing import eye_numbers, scenario_points
+    from auvctl.sinks.rerun.framing import eye_numbers
 
     return {
         "path": str(sink.path),
@@ -52,7 +52,7 @@ def opening(sink: RerunSink, meta: RunMeta) -> dict[str, Any]:
         },
         "scenario_text": json.dumps(meta.scenario, indent=2, sort_keys=True, default=str),
         "info_labels": {k: tuple(v) for k, v in meta.info_labels.items()},
-        "eye": eye_numbers(scenario_points(meta.scenario)),
+        "eye": eye_numbers(np.array(meta.frame_points or [(0.0, 0.0, 0.0)], dtype=float)),
         "duration": meta.scenario.get("duration") if isinstance(meta.scenario, dict) else None,
         "live": sink.live,
         "live_url": sink.live_url,

@@ -1,0 +1,147 @@
+"""The package's layers, proven from its own imports: no import circle, no way back up.
+
+Every ``import`` and ``from ... import`` of every module of ``auvctl`` is read with ``ast``, the
+ones inside functions included (a lazy import is still a dependency). The modules form a graph
+with no cycle, and each layer imports only the layers below it:
+
+    base (dofs, vocab, jit, safeio) <- scenario <- model <- controllers <- sim <- (sinks, metrics,
+        analysis) <- report <- app <- (api, cli) <- the top-level package
+
+Imports under ``if TYPE_CHECKING:`` are for annotations only and do not count.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import auvctl
+
+ROOT = Path(auvctl.__file__).resolve().parent
+
+# layer -> the layers it may import (besides itself)
+ALLOWED: dict[str, set[str]] = {
+    "base": set(),
+    "scenario": {"base"},
+    "model": {"base", "scenario"},
+    "controllers": {"base", "scenario", "model"},
+    "sim": {"base", "model", "controllers"},
+    "sinks": {"base", "sim"},
+    "metrics": {"base"},
+    "analysis": {"base", "scenario", "model", "controllers"},
+    "report": {"base", "metrics", "sim", "analysis", "scenario"},
+    "app": {"base", "scenario", "model", "controllers", "sim", "sinks", "metrics", "analysis", "report"},
+    "api": {"base", "scenario", "app", "sim", "metrics"},
+    "cli": {"base", "scenario", "app", "report", "controllers", "metrics", "sim", "sinks", "analysis"},
+    "top": {"base", "api", "app", "scenario", "sim", "controllers", "model"},
+}
+# the sinks may use the simulation's trajectory definitions only (no compiled code)
+SIM_FOR_SINKS = {"auvctl.sim", "auvctl.sim.trajectory"}
+
+
+def module_name(path: Path) -> str:
+    rel = path.relative_to(ROOT.parent).with_suffix("")
+    parts = list(rel.parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def layer_of(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "top"
+    head = parts[1]
+    if head in ("dofs", "vocab", "jit", "safeio"):
+        return "base"
+    if head in ALLOWED:
+        return head
+    raise AssertionError(f"{module}: in no layer; add it to tests/test_layers.py")
+
+
+def imports_of(path: Path, module: str) -> set[str]:
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = module if path.name == "__init__.py" else module.rsplit(".", 1)[0]
+    found = set()
+    typing_only = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            typing_only.update(id(n) for stmt in node.body for n in ast.walk(stmt))
+    for node in ast.walk(tree):
+        if id(node) in typing_only:
+            continue
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.startswith("auvctl"))
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                name = ".".join([*base, node.module] if node.module else base)
+            else:
+                name = node.module or ""
+            if name.startswith("auvctl"):
+                for a in node.names:
+                    # `from auvctl.app import sweep` imports the module auvctl.app.sweep; `from auvctl.app.run
+                    # import execute` imports auvctl.app.run (graph() maps an attribute to its module)
+                    found.add(f"{name}.{a.name}")
+    return found
+
+
+def graph() -> dict[str, set[str]]:
+    mods = {module_name(p): p for p in ROOT.rglob("*.py")}
+    edges = {}
+    for name, path in mods.items():
+        deps = set()
+        for dep in imports_of(path, name):
+            while dep not in mods and "." in dep:  # an attribute, not a module: its module
+                dep = dep.rsplit(".", 1)[0]
+            if dep in mods and dep != name:
+                deps.add(dep)
+        edges[name] = deps
+    return edges
+
+
+def test_no_import_circle():
+    edges = graph()
+    state: dict[str, int] = {}
+    path: list[str] = []
+
+    def visit(n: str) -> None:
+        state[n] = 1
+        path.append(n)
+        for m in sorted(edges[n]):
+            if m == n.rsplit(".", 1)[0] or n.startswith(m + "."):
+                continue  # a module importing its own package's __init__ is not a circle of modules
+            if state.get(m) == 1:
+                cycle = path[path.index(m) :] + [m]
+                raise AssertionError("import circle: " + " -> ".join(cycle))
+            if m not in state:
+                visit(m)
+        path.pop()
+        state[n] = 2
+
+    for n in sorted(edges):
+        if n not in state:
+            visit(n)
+
+
+def test_each_layer_imports_only_the_layers_below():
+    bad = []
+    for mod, deps in graph().items():
+        lay = layer_of(mod)
+        for dep in deps:
+            dl = layer_of(dep)
+            if dl == lay:
+                continue
+            if dl not in ALLOWED[lay]:
+                bad.append(f"{mod} ({lay}) imports {dep} ({dl})")
+            elif lay == "sinks" and dl == "sim" and dep not in SIM_FOR_SINKS:
+                bad.append(f"{mod} (sinks) imports {dep}: only the trajectory definitions")
+    assert not bad, "\n".join(sorted(bad))
+
+
+def test_the_simulation_never_sees_the_scenario_models():
+    """The simulation consumes a plain, frozen run specification, not the Pydantic scenario."""
+    for mod, deps in graph().items():
+        if layer_of(mod) == "sim":
+            assert not [d for d in deps if layer_of(d) == "scenario"], mod
