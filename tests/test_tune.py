@@ -224,6 +224,19 @@ def test_best_toml_runs_as_is_and_reproduces_the_best(tmp_path):
     again = _objective_of(str(best_toml))
     assert again == best  # the same engine on the same gains (written by repr): bit for bit
     assert best <= start
+    # trials.parquet holds trials.csv's rows, typed (read back by pyarrow and the csv module)
+    import csv
+
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out / "trials.parquet").to_pylist()
+    with (out / "trials.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(table) == len(rows) == 16
+    for typed, text in zip(table, rows):
+        assert typed["trial"] == int(text["trial"]) and typed["state"] == text["state"]
+        assert typed["value"] == float(text["value"]) and typed["start"] == (text["start"] == "True")
+        assert typed["k1.x"] == float(text["k1.x"])
     text = best_toml.read_text()
     doc = tomllib.loads(text)
     assert doc["duration"] == 10.0  # the --set override is in the file

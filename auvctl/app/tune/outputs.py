@@ -21,11 +21,12 @@ from pathlib import Path
 from typing import Any
 
 from auvctl.app.tune.tuner import TuneResult
+from auvctl.safeio import create_new
 from auvctl.vocab import Status
 
 STATE_NAMES = ("COMPLETE", "PRUNED", "FAIL", "RUNNING", "WAITING")
 # Every name a tune directory may hold (what --force may replace).
-TUNE_FILES = ("tune.json", "trials.csv", "best.toml", "history.png", "pareto.png")
+TUNE_FILES = ("tune.json", "trials.csv", "trials.parquet", "best.toml", "history.png", "pareto.png")
 
 
 def _f(x: Any) -> Any:
@@ -168,8 +169,19 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
     return out
 
 
-def write_trials_csv(path: Path, result: TuneResult) -> None:
-    """trials.csv: one row per trial (see the module docstring)."""
+def trials_table(result: TuneResult) -> tuple[list[str], list[list[Any]]]:
+    """The columns and rows of trials.csv and trials.parquet: one row per trial (see the module
+    docstring); None where a value does not apply.
+
+    Parameters
+    ----------
+    result : TuneResult
+
+    Returns
+    -------
+    columns : list of str
+    rows : list of list
+    """
     setup, study = result.setup, result.study
     dims = [d.name for d in setup.space.dimensions]
     n_obj = len(setup.objectives)
@@ -177,20 +189,56 @@ def write_trials_csv(path: Path, result: TuneResult) -> None:
     front = {t.number for t in study.best_trials} if n_obj == 2 and complete_trials(study) else set()
     cols = ["trial", "state", *value_cols, *(["pareto"] if n_obj == 2 else [])]
     cols += ["start", *dims, "tracking", "effort", "chattering", "draws", "failed_draws", "reason"]
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
+    rows = []
+    for t in study.get_trials(deepcopy=False):
+        terms = _score(t)
+        values = list(t.values) if t.values else [None] * n_obj
+        row: list[Any] = [t.number, t.state.name.lower(), *values]
+        if n_obj == 2:
+            row.append(t.number in front)
+        row.append(bool(t.user_attrs.get("start")))
+        row += [t.params.get(d) for d in dims]
+        row += [terms.get(k) for k in ("tracking", "effort", "chattering")]
+        row += [terms.get("draws"), terms.get("failed_draws"), t.user_attrs.get("reason", "")]
+        rows.append(row)
+    return cols, rows
+
+
+def write_trials_csv(path: Path, result: TuneResult) -> None:
+    """trials.csv: one row per trial (:func:`trials_table`); floats written exactly (``repr``).
+
+    Parameters
+    ----------
+    path : Path
+    result : TuneResult
+    """
+    cols, rows = trials_table(result)
+    with create_new(path, "w") as fh:
+        w = csv.writer(fh, lineterminator="\n")
         w.writerow(cols)
-        for t in study.get_trials(deepcopy=False):
-            terms = _score(t)
-            values = list(t.values) if t.values else [None] * n_obj
-            row: list[Any] = [t.number, t.state.name.lower(), *values]
-            if n_obj == 2:
-                row.append(t.number in front)
-            row.append(bool(t.user_attrs.get("start")))
-            row += [t.params.get(d) for d in dims]
-            row += [terms.get(k) for k in ("tracking", "effort", "chattering")]
-            row += [terms.get("draws"), terms.get("failed_draws"), t.user_attrs.get("reason", "")]
+        for row in rows:
             w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
+
+
+def write_trials_parquet(path: Path, result: TuneResult) -> None:
+    """trials.parquet: the rows of trials.csv with their types (numbers float64, flags bool,
+    missing values null), for pandas and polars.
+
+    Parameters
+    ----------
+    path : Path
+    result : TuneResult
+    """
+    import pandas as pd
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    cols, rows = trials_table(result)
+    df = pd.DataFrame(rows, columns=cols)
+    for c in ("trial", "draws", "failed_draws"):
+        df[c] = df[c].astype("Int64")
+    with create_new(path) as fh:
+        pq.write_table(pa.Table.from_pandas(df, preserve_index=False), fh)
 
 
 def plot_history(path: Path, result: TuneResult) -> None:
@@ -271,8 +319,9 @@ def write_all(out: Path, result: TuneResult, command: list[str], started: str, p
     from auvctl.app.sweep.files import json_safe
     from auvctl.app.tune.best_toml import write_best
 
-    files = ["trials.csv"]
+    files = ["trials.csv", "trials.parquet"]
     write_trials_csv(out / "trials.csv", result)
+    write_trials_parquet(out / "trials.parquet", result)
     best = best_trial(result)
     if best is not None:
         write_best(out / "best.toml", result, best)
@@ -295,6 +344,8 @@ __all__ = [
     "manifest",
     "plot_history",
     "plot_pareto",
+    "trials_table",
     "write_all",
     "write_trials_csv",
+    "write_trials_parquet",
 ]
