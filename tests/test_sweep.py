@@ -157,3 +157,24 @@ def test_drawn_vehicles_meet_the_nominal_controller_unless_asked_otherwise():
             traj = Simulation(p.spec).run()
             assert row["x_final"] == pytest.approx(abs(traj.error[-1, 0]), rel=1e-12, abs=1e-15), (run, model)
         assert nominal_row["x_final"] != drawn_row["x_final"]  # model error shows
+
+
+def _slow(chunk):
+    import time
+
+    time.sleep(chunk[0])
+    return [{"run": chunk[0]}]
+
+
+def test_dask_chunks_slower_than_the_signal_poll_are_waited_for():
+    """The Dask executor wakes every 0.5 s to check for signals; dask's wait raises TimeoutError
+    when nothing finished by then, which once ended every sweep whose chunks took longer."""
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None)
+    ex = Executor("dask", 1, Client(cluster), cluster, {})
+    try:
+        out = list(ex.results(_slow, [[0.8], [0.9]]))
+    finally:
+        ex.close()
+    assert sorted(i for i, _ in out) == [0, 1] and sorted(r[0]["run"] for _, r in out) == [0.8, 0.9]

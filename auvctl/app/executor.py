@@ -78,7 +78,10 @@ class Executor:
         pending = set(futures)
         try:
             while pending:
-                done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+                try:  # wake up every 0.5 s to check for signals (dask's wait raises when nothing finished)
+                    done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = set()
                 for fut in done:
                     yield futures[fut], fut.result()
                 if check:
