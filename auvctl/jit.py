@@ -79,7 +79,8 @@ def cache_directory() -> Path | None:
 
 _CACHE_DIR = cache_directory()
 if _CACHE_DIR is not None:
-    numba.config.CACHE_DIR = str(_CACHE_DIR)
+    # numba.config fills its options from the environment at import (globals()): its types do not list them.
+    numba.config.CACHE_DIR = str(_CACHE_DIR)  # type: ignore[attr-defined]
 
 
 class TolerantIndex(caching.IndexDataCacheFile):

@@ -113,7 +113,7 @@ def test_no_import_circle():
             if m == n.rsplit(".", 1)[0] or n.startswith(m + "."):
                 continue  # a module importing its own package's __init__ is not a circle of modules
             if state.get(m) == 1:
-                cycle = path[path.index(m) :] + [m]
+                cycle = [*path[path.index(m) :], m]
                 raise AssertionError("import circle: " + " -> ".join(cycle))
             if m not in state:
                 visit(m)

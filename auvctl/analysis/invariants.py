@@ -289,7 +289,7 @@ def heave_like_invariants(scenario: Scenario, split: Split) -> tuple[Invariant, 
             out.append(Invariant(DOFS[i], False, tuple(why)))
             continue
         Mi = V.M[i]
-        terms = {VELOCITIES[j]: float(Mi[j]) for j in range(4) if abs(Mi[j]) > ZERO_TOL * scale}
+        terms: dict[str, float] = {VELOCITIES[j]: float(Mi[j]) for j in range(4) if abs(Mi[j]) > ZERO_TOL * scale}
         d_lin = float(V.d_lin[i])
         I0 = float(Mi @ x0[4:] + d_lin * x0[i])
         out.append(

@@ -128,7 +128,7 @@ def sweep(
     return df
 
 
-def _sweep_in_memory(loaded: Loaded, controller: str, options: Any) -> list[dict[str, Any]]:
+def _sweep_in_memory(loaded: Loaded, controller: str | None, options: Any) -> list[dict[str, Any]]:
     """The rows of a sweep without its directory: planned and executed as :func:`run_sweep` does."""
     from auvctl.app.executor import chunk_size, executor
     from auvctl.app.sweep import execute_runs, plan_sweep

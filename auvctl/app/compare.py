@@ -72,7 +72,7 @@ def run_controllers(
     """
     sc = loaded.scenario
     explicit = controllers is not None
-    names = list(controllers) if explicit else default_controllers(sc)
+    names = list(controllers) if controllers is not None else default_controllers(sc)
     if not names:
         raise CompareError(
             f"scenario `{sc.name}` configures no controllers ([controllers.<name>] tables); "

@@ -163,7 +163,7 @@ def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> Ru
         steps=scenario.steps,
         eta0=vec4(init[:4]),
         nu0=vec4(init[4:]),
-        reference=tuple(scenario.reference_signal(p) for p in POSITIONS),  # type: ignore[arg-type]
+        reference=tuple(scenario.reference_signal(p) for p in POSITIONS),
         actuators=actuators(scenario, split),
         disturbance={DOFS.index(dof): signal for dof, signal in scenario.disturbance.items()},
         noise=noise,

@@ -169,14 +169,17 @@ class _Kept:
             return 0.0
         return float(self.blocks[-1].t[-1]) if self.keep is Keep.ALL else float(self.arrays["t"][self.n - 1])
 
-    def trajectory(self, **kw: Any) -> Trajectory:
-        """The samples kept as one trajectory (``kw``: its status, t_end, message, info_labels)."""
+    def trajectory(
+        self, *, status: Status, t_end: float, message: str, info_labels: dict[str, tuple[str, ...]]
+    ) -> Trajectory:
+        """The samples kept as one trajectory, ending as ``status`` says (see :class:`Trajectory`)."""
         if self.keep is Keep.ALL:
-            return Trajectory.concat(self.blocks, **kw)
+            return Trajectory.concat(self.blocks, status=status, t_end=t_end, message=message, info_labels=info_labels)
         arrays = {name: a[: self.n] for name, a in self.arrays.items()}
         empty = np.zeros((self.n, 0))
         rest = {name: empty for name in COLUMNS if name not in arrays}
-        return Trajectory(start=0, info={}, **arrays, **rest, **kw)
+        return Trajectory(start=0, info={}, status=status, t_end=t_end, message=message, info_labels=info_labels,
+                          **arrays, **rest)  # fmt: skip
 
 
 @dataclass
@@ -371,7 +374,7 @@ def frame_points(plan: Plan, samples: int = 200) -> tuple[tuple[float, float, fl
     t = np.linspace(0.0, sc.duration, samples)
     ref = np.column_stack([np.broadcast_to(sc.reference_signal(a).evaluate(t), t.shape) for a in ("x", "y", "z")])
     pts = np.vstack([ref, [[sc.initial.x, sc.initial.y, sc.initial.z]]])
-    return tuple(tuple(float(v) for v in p) for p in pts)
+    return tuple((float(p[0]), float(p[1]), float(p[2])) for p in pts)
 
 
 def _meta(manifest: dict[str, Any], plan: Plan, sim: Any) -> Any:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import contextlib
 import signal
 from types import FrameType
-from typing import Any
+from typing import Any, Literal
 
 
 class Interrupted(KeyboardInterrupt):
@@ -35,7 +35,7 @@ class Signals:
                 self._old[sig] = signal.signal(sig, self._handler)
         return self
 
-    def __exit__(self, *exc: object) -> bool:
+    def __exit__(self, *exc: object) -> Literal[False]:
         for sig, handler in self._old.items():
             signal.signal(sig, handler)
         return False

@@ -11,6 +11,7 @@ import typer
 from auvctl.cli.common import user_errors
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.sinks.base import McapProfile
+from auvctl.vocab import Engine
 
 
 def register(app: typer.Typer) -> None:
@@ -62,7 +63,7 @@ def run(
         ),
     ] = DEFAULT_BAND,
     engine: Annotated[
-        str,
+        Engine,
         typer.Option(
             "--engine",
             help=(
@@ -70,7 +71,7 @@ def run(
                 "or python (the interpreter, for debugging)"
             ),
         ),
-    ] = "auto",
+    ] = Engine.AUTO,
     as_json: Annotated[bool, typer.Option("--json", help="print run.json to stdout instead of the summary")] = False,
 ) -> None:
     """Run SCENARIO with a controller; write run.json, run.rrd and run.mcap into a run directory.
@@ -92,5 +93,6 @@ def run(
     else:
         from auvctl.report.summary import print_run_summary
 
+        assert result.run_dir is not None  # execute always writes a run directory (None: in-memory runs only)
         print_run_summary(result.manifest, result.run_dir)
     raise typer.Exit(result.exit_code)

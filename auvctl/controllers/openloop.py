@@ -51,6 +51,7 @@ class OpenLoop(Controller):
     Params = OpenLoopParams
     Info = NoInfo
     law = staticmethod(law)
+    params: OpenLoopParams  # Controller.__init__ keeps the validated Params
 
     @classmethod
     def check(cls, params, split):

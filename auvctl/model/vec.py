@@ -78,7 +78,7 @@ class Vec4(NamedTuple):
     x2: float
     x3: float
 
-    def __add__(self, other: Any) -> Vec4:  # type: ignore[override]
+    def __add__(self, other: Any) -> Vec4:
         return _elementwise_py(operator.add, self, other)
 
     def __radd__(self, other: Any) -> Vec4:
@@ -90,10 +90,10 @@ class Vec4(NamedTuple):
     def __rsub__(self, other: Any) -> Vec4:
         return _elementwise_py(operator.sub, other, self)
 
-    def __mul__(self, other: Any) -> Vec4:  # type: ignore[override]
+    def __mul__(self, other: Any) -> Vec4:
         return _elementwise_py(operator.mul, self, other)
 
-    def __rmul__(self, other: Any) -> Vec4:  # type: ignore[override]
+    def __rmul__(self, other: Any) -> Vec4:
         return _elementwise_py(operator.mul, other, self)
 
     def __truediv__(self, other: Any) -> Vec4:
@@ -114,7 +114,7 @@ class Mat4(NamedTuple):
     def __matmul__(self, other: Vec4) -> Vec4:
         return _matvec(self, other)
 
-    def __add__(self, other: Any) -> Mat4:  # type: ignore[override]
+    def __add__(self, other: Any) -> Mat4:
         return _matadd(self, other)
 
     @property
@@ -423,7 +423,8 @@ def _zero_float(a):
 
 
 def _is(ty: Any, cls: type) -> bool:
-    return isinstance(ty, types.BaseNamedTuple) and ty.instance_class is cls
+    # numba's two named-tuple types (BaseNamedTuple's only subclasses) are the ones with an instance_class.
+    return isinstance(ty, (types.NamedTuple, types.NamedUniTuple)) and ty.instance_class is cls
 
 
 def _register_elementwise(op: Callable[[Any, Any], Any]) -> None:

@@ -13,17 +13,13 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from auvctl.dofs import DOFS, POSITIONS, STATE
+from auvctl.dofs import DOFS, POSITIONS, STATE, DofName, PositionName, StateName
 from auvctl.scenario import checks
 from auvctl.scenario.coefficients import COEFFICIENTS as PARAMETERS
 from auvctl.scenario.errors import FieldError
 from auvctl.scenario.signals import Signal
 from auvctl.scenario.types import NAME_PATTERN, ControllerName, Integer
 from auvctl.scenario.types import Number as FiniteFloat
-
-DofName = Literal["surge", "sway", "heave", "yaw"]
-PositionName = Literal["x", "y", "z", "psi"]
-StateName = Literal["x", "y", "z", "psi", "u", "v", "w", "r"]
 
 # Default bound on the number of steps (duration / dt); overridable with limits.max_steps.
 DEFAULT_MAX_STEPS = 10_000_000

@@ -172,7 +172,8 @@ def _python_adapter(controller: Controller, argtys: tuple) -> tuple[Any, Any]:
         return out
 
     python_law.compile(argtys)
-    return python_law, python_law.overloads[argtys].signature
+    # numba's CompileResult is a namedtuple made from a list of field names: its type does not show them.
+    return python_law, python_law.overloads[argtys].signature  # type: ignore[attr-defined]
 
 
 def _is_vector(value: Any) -> bool:

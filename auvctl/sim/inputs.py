@@ -105,8 +105,10 @@ class InputStream:
         self.spec = spec
         self.reference = dict(enumerate(spec.reference))
         self.feedforward = spec.controller.feedforward()
-        self.noise_rng = np.random.default_rng(spec.noise.seed) if spec.noise and any(spec.noise.std) else None
-        self.noise_std = np.asarray(spec.noise.std) if self.noise_rng is not None else None
+        # The measurement noise's generator and the 8 standard deviations; None without noise.
+        self.noise: tuple[np.random.Generator, np.ndarray] | None = None
+        if spec.noise is not None and any(spec.noise.std):
+            self.noise = np.random.default_rng(spec.noise.seed), np.asarray(spec.noise.std)
         self.current = CurrentProcess(spec.current, spec.dt) if spec.current is not None else None
 
     def _signal_key(self, k0: int, n: int) -> Any:
@@ -139,16 +141,17 @@ class InputStream:
         :mod:`auvctl.sim.loop` lays them out (call with consecutive blocks). Without noise and current, runs with the
         same signals share one read-only array."""
         key = self._signal_key(k0, n)
-        random = self.noise_rng is not None or self.current is not None
+        random = self.noise is not None or self.current is not None
         if key is None:
             U = self._evaluate(k0, n)
         elif random:
             U = _signals.get(key, lambda: self._evaluate(k0, n)).copy()
         else:
             return _signals.get(key, lambda: self._evaluate(k0, n))
-        if self.noise_rng is not None:
+        if self.noise is not None:
+            rng, std = self.noise
             with np.errstate(over="ignore"):  # an overflow is a non-finite measurement: the loop stops on it
-                U[loop.NOISE : loop.NOISE + 8] = (self.noise_rng.standard_normal((n, 8)) * self.noise_std).T
+                U[loop.NOISE : loop.NOISE + 8] = (rng.standard_normal((n, 8)) * std).T
         if self.current is not None:
             U[loop.CURRENT : loop.CURRENT + 2] = self.current.block(n).T
         return U

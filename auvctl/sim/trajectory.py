@@ -99,17 +99,59 @@ class Trajectory(Block):
     info_labels: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @classmethod
-    def concat(cls, blocks: list[Block], **kw) -> Trajectory:
-        """Join blocks (in order) into one trajectory."""
+    def concat(
+        cls,
+        blocks: list[Block],
+        *,
+        status: Status = Status.OK,
+        t_end: float = 0.0,
+        message: str = "",
+        info_labels: dict[str, tuple[str, ...]] | None = None,
+    ) -> Trajectory:
+        """Join blocks (in order) into one trajectory.
+
+        Parameters
+        ----------
+        blocks : list of Block
+            Consecutive blocks, first sample first; a single block's arrays are used as they are.
+        status : Status
+            How the run ended.
+        t_end : float
+            Time of the last sample computed [s].
+        message : str
+            Why the run stopped, when it did not reach the horizon.
+        info_labels : dict of str to tuple of str, optional
+            Column labels of each diagnostic in ``info`` (default: none).
+
+        Returns
+        -------
+        Trajectory
+            The samples of every block, each channel contiguous in time.
+
+        Raises
+        ------
+        ValueError
+            When ``blocks`` is empty.
+        """
         if not blocks:
             raise ValueError("no blocks to join")
+        labels = info_labels if info_labels is not None else {}
         if len(blocks) == 1:  # nothing to join: the block's arrays are the run's
             b = blocks[0]
-            return cls(start=b.start, info=dict(b.info), **{name: getattr(b, name) for name in ("t", *COLUMNS)}, **kw)
-        arrays = {name: _join([getattr(b, name) for b in blocks]) for name in ("t", *COLUMNS)}
-        keys = blocks[0].info.keys()
-        info = {k: _join([b.info[k] for b in blocks]) for k in keys}
-        return cls(start=blocks[0].start, info=info, **arrays, **kw)
+            arrays: dict[str, np.ndarray] = {name: getattr(b, name) for name in ("t", *COLUMNS)}
+            info = dict(b.info)
+        else:
+            arrays = {name: _join([getattr(b, name) for b in blocks]) for name in ("t", *COLUMNS)}
+            info = {k: _join([b.info[k] for b in blocks]) for k in blocks[0].info}
+        return cls(
+            start=blocks[0].start,
+            info=info,
+            status=status,
+            t_end=t_end,
+            message=message,
+            info_labels=labels,
+            **arrays,
+        )
 
 
 def _join(parts: list[np.ndarray]) -> np.ndarray:

@@ -80,7 +80,9 @@ class VarySpec:
 
 def split_values(raw: str) -> list[str]:
     """Split ``1,2,[3, 4],{a = 1, b = 2}`` at top-level commas."""
-    out, depth, cur = [], 0, []
+    out: list[str] = []
+    cur: list[str] = []
+    depth = 0
     quote = None
     for ch in raw:
         if quote:
@@ -232,8 +234,8 @@ def plan_runs(
     out = []
     for g, values in enumerate(points):
         gd = {spec.path: v for spec, v in zip(grid, values)}
-        for d, (s, drawn, ns) in enumerate(draws):
-            out.append(SweepRun(g * runs + d, g, d, s, ns, gd, dict(drawn)))
+        for d, (run_seed, drawn, ns) in enumerate(draws):
+            out.append(SweepRun(g * runs + d, g, d, run_seed, ns, gd, dict(drawn)))
     return out
 
 
