@@ -15,6 +15,7 @@ import numpy as np
 from auvctl.app.manifest import ManifestError, read_manifest
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.report.comparison import Comparison, RunRecord, add_warnings, make_record, unique_labels
+from auvctl.vocab import Status
 
 
 class CompareError(ValueError):
@@ -72,10 +73,19 @@ def trajectory_from_mcap(data: dict[str, Any]):
         tau=arr("tau"),
         current=current,
         info=info,
-        status=str(status or "unknown"),
+        status=_status(status),
         t_end=float(t[-1]) if n else 0.0,
         message=str(message or ""),
     )
+
+
+def _status(value: Any) -> Status:
+    """A status word read from a file as a :class:`Status`; a word that is none (a file without
+    its status record: a killed run) is ``error``, as for a manifest of another version: never ``ok``."""
+    try:
+        return Status(str(value))
+    except ValueError:
+        return Status.ERROR
 
 
 def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None) -> RunRecord:
