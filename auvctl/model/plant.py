@@ -44,17 +44,36 @@ class Plant(NamedTuple):
 
     Built by :meth:`auvctl.model.vehicle.Vehicle.plant`; M itself (and its checks) live on the
     :class:`~auvctl.model.vehicle.Vehicle`.
+
+    Attributes
+    ----------
+    M_inv : Mat4
+        M^-1, M of Eq. (3).
+    m : float
+        Mass [kg].
+    x_g, y_g : float
+        Centre of gravity, body x and y [m].
+    m11 : float
+        M[0, 0] = m + X_udot [kg]: a1 = m11 u in C(nu), Eq. (4).
+    m22 : float
+        M[1, 1] = m + Y_vdot [kg]: a2 = m22 v in C(nu), Eq. (4).
+    d_lin : Vec4
+        Linear damping |X_u|, |Y_v|, |Z_w|, |N_r| [kg/s, kg/s, kg/s, kg m^2/s].
+    d_quad : Vec4
+        Quadratic damping |X_u|u||, |Y_v|v||, |Z_w|w||, |N_r|r|| [kg/m, kg/m, kg/m, kg m^2].
+    d_sway_yaw : float
+        D[1, 3] = -Y_r [kg m/s].
     """
 
-    M_inv: Mat4  # M^-1, M of Eq. (3)
-    m: float  # [kg] mass
-    x_g: float  # [m] centre of gravity, body x
-    y_g: float  # [m] centre of gravity, body y
-    m11: float  # [kg] M[0, 0] = m + X_udot: a1 = m11 u in C(nu), Eq. (4)
-    m22: float  # [kg] M[1, 1] = m + Y_vdot: a2 = m22 v in C(nu), Eq. (4)
-    d_lin: Vec4  # [kg/s, kg/s, kg/s, kg m^2/s] |X_u|, |Y_v|, |Z_w|, |N_r|
-    d_quad: Vec4  # [kg/m, kg/m, kg/m, kg m^2] |X_u|u||, |Y_v|v||, |Z_w|w||, |N_r|r||
-    d_sway_yaw: float  # [kg m/s] D[1, 3] = -Y_r
+    M_inv: Mat4
+    m: float
+    x_g: float
+    y_g: float
+    m11: float
+    m22: float
+    d_lin: Vec4
+    d_quad: Vec4
+    d_sway_yaw: float
 
 
 class Actuators(NamedTuple):
@@ -62,24 +81,51 @@ class Actuators(NamedTuple):
 
     ``max`` and ``rate`` are infinite, ``lagged`` and ``inv_T`` zero, where a scenario sets no
     limit: the chain then passes the command through unchanged.
+
+    Attributes
+    ----------
+    mask : Vec4
+        1 on the actuated DOFs (the diagonal of B B^T, Eq. 6), 0 elsewhere.
+    max : Vec4
+        Saturation, |tau_act| <= max [N, N m].
+    rate : Vec4
+        Rate limit, |d tau_act / dt| <= rate [N/s, N m/s].
+    lagged : Vec4
+        1 where the input has a first-order lag, else 0.
+    inv_T : Vec4
+        1 / T where lagged, else 0 [1/s].
     """
 
-    mask: Vec4  # 1 on the actuated DOFs (B B^T of Eq. 6), 0 elsewhere
-    max: Vec4  # [N, N m] |tau_act| <= max (saturation)
-    rate: Vec4  # [N/s, N m/s] |d tau_act / dt| <= rate
-    lagged: Vec4  # 1 where the input has a first-order lag, else 0
-    inv_T: Vec4  # [1/s] 1 / T where lagged, else 0
+    mask: Vec4
+    max: Vec4
+    rate: Vec4
+    lagged: Vec4
+    inv_T: Vec4
 
 
 @njit
 def rotation(psi: float) -> Rot4:
-    """J(psi) of Eq. (2): a rotation about z by psi on [x, y], the identity on [z, psi]."""
+    """J(psi) of Eq. (2): a rotation about z by psi on [x, y], the identity on [z, psi].
+
+    Parameters
+    ----------
+    psi : float
+        Heading [rad].
+    """
     return Rot4(math.cos(psi), math.sin(psi))
 
 
 @njit
 def rotation_dot(psi: float, r: float) -> Mat4:
-    """d/dt J(psi) = r dJ/dpsi (from Eq. 2, psi_dot = r); the backstepping's alpha_dot needs it."""
+    """d/dt J(psi) = r dJ/dpsi (from Eq. 2, psi_dot = r); the backstepping's alpha_dot needs it.
+
+    Parameters
+    ----------
+    psi : float
+        Heading [rad].
+    r : float
+        Yaw rate [rad/s].
+    """
     c, s = math.cos(psi), math.sin(psi)
     return Mat4(Vec4(-s * r, -c * r, O, O), Vec4(c * r, -s * r, O, O), Vec4(O, O, O, O), Vec4(O, O, O, O))
 
@@ -89,6 +135,13 @@ def coriolis(p: Plant, nu: Vec4) -> Mat4:
     """C(nu) of Eq. (4), with a1 = M[0, 0] u and a2 = M[1, 1] v (Fossen's m11 u, m22 v).
 
     Skew-symmetric, so nu^T C(nu) nu = 0: the Coriolis and centripetal forces do no work.
+
+    Parameters
+    ----------
+    p : Plant
+        The vehicle's constants.
+    nu : Vec4
+        Body velocity [u, v, w, r] (relative to the water under a current).
     """
     u, v, r = nu[0], nu[1], nu[3]
     a1 = p.m11 * u
@@ -106,7 +159,15 @@ def coriolis(p: Plant, nu: Vec4) -> Mat4:
 def damping(p: Plant, nu: Vec4) -> Mat4:
     """D(nu), Eq. (5) (missing from the paper; docs/reading.md): linear plus quadratic damping on
     the diagonal and the sway-yaw term D[1, 3] = -Y_r (Fossen's sign convention). ``O`` marks
-    the entries that are zero whatever the state."""
+    the entries that are zero whatever the state.
+
+    Parameters
+    ----------
+    p : Plant
+        The vehicle's constants.
+    nu : Vec4
+        Body velocity [u, v, w, r] (relative to the water under a current).
+    """
     d = p.d_lin + p.d_quad * absolute(nu)
     return Mat4(Vec4(d[0], O, O, O), Vec4(O, d[1], O, p.d_sway_yaw), Vec4(O, O, d[2], O), Vec4(O, O, O, d[3]))
 
@@ -117,6 +178,15 @@ def kinetics(p: Plant, nu: Vec4, tau: Vec4) -> Vec4:
 
     At tau = 0 this is f of Eq. (11) on every DOF (f1 = f[a], f2 = f[b]; see
     :func:`auvctl.model.split.f`).
+
+    Parameters
+    ----------
+    p : Plant
+        The vehicle's constants.
+    nu : Vec4
+        Body velocity [u, v, w, r].
+    tau : Vec4
+        Force on each DOF [N, N, N, N m].
     """
     return p.M_inv @ (tau - (coriolis(p, nu) + damping(p, nu)) @ nu)
 
@@ -124,13 +194,29 @@ def kinetics(p: Plant, nu: Vec4, tau: Vec4) -> Vec4:
 @njit
 def body_current(J: Rot4, current: Vec4) -> Vec4:
     """nu_c = R(psi)^T V_c = J(psi)^T V_c: the world-frame current ``current = (V_x, V_y, 0, 0)``
-    in the body frame (Fossen 2021, Section 10.3); no heave or yaw component."""
+    in the body frame (Fossen 2021, Section 10.3); no heave or yaw component.
+
+    Parameters
+    ----------
+    J : Rot4
+        J(psi) of Eq. (2) (:func:`rotation`).
+    current : Vec4
+        V_c = (V_x, V_y, 0, 0), world frame [m/s].
+    """
     return J.T @ current
 
 
 @njit
 def body_current_rate(nu_c: Vec4, r: float) -> Vec4:
-    """d/dt nu_c = r dR(psi)^T/dpsi V_c = r (v_c, -u_c, 0, 0), with V_c constant (held over the step)."""
+    """d/dt nu_c = r dR(psi)^T/dpsi V_c = r (v_c, -u_c, 0, 0), with V_c constant (held over the step).
+
+    Parameters
+    ----------
+    nu_c : Vec4
+        The current in the body frame (:func:`body_current`) [m/s].
+    r : float
+        Yaw rate [rad/s].
+    """
     return Vec4(r * nu_c[1], -r * nu_c[0], 0.0, 0.0)
 
 
@@ -142,6 +228,25 @@ def x_dot(
 
     ``tau_lim`` is the saturated, rate-limited command and ``dist`` the disturbance, both held
     over the step; ``current`` is V_c (world frame, held).
+
+    Parameters
+    ----------
+    p : Plant
+        The vehicle simulated.
+    act : Actuators
+        The actuator chain (its lags).
+    eta : Vec4
+        Position and heading [x, y, z, psi] (world frame).
+    nu : Vec4
+        Body velocity over ground [u, v, w, r].
+    tau_act : Vec4
+        The actuators' output, a state where an input lags [N, N m].
+    tau_lim : Vec4
+        The saturated, rate-limited command [N, N m].
+    dist : Vec4
+        The disturbance Delta on the inputs (Section 4) [N, N m].
+    current : Vec4
+        V_c = (V_x, V_y, 0, 0), world frame [m/s].
     """
     J = rotation(eta[3])  # Eq. (2)
     nu_c = body_current(J, current)

@@ -37,13 +37,35 @@ from auvctl.model.vehicle import ModelError, Vehicle, rotation
 
 @njit
 def f(model: Plant, nu: Vec4) -> Vec4:
-    """f(X) of Eqs. (9)-(11) on every DOF: nu_dot at tau = 0 (Eq. 1); f1 = f[a], f2 = f[b]."""
+    """f(X) of Eqs. (9)-(11) on every DOF: nu_dot at tau = 0 (Eq. 1); f1 = f[a], f2 = f[b].
+
+    Parameters
+    ----------
+    model : Plant
+        The vehicle the law is built on.
+    nu : Vec4
+        Body velocity [u, v, w, r].
+    """
     return kinetics(model, nu, ZERO)
 
 
 @dataclass(frozen=True)
 class Decomposition:
-    """Eqs. (6)-(11) evaluated at one state X = [eta, nu] (numpy arrays, for analyses and tests)."""
+    """Eqs. (6)-(11) evaluated at one state X = [eta, nu] (numpy arrays, for analyses and tests).
+
+    Attributes
+    ----------
+    eta1, eta2 : numpy.ndarray
+        The positions of the actuated and of the unactuated DOFs, shapes (len(a),), (len(b),).
+    nu1, nu2 : numpy.ndarray
+        The body velocities of the actuated and of the unactuated DOFs (Eq. 6).
+    J11, J12, J21, J22 : numpy.ndarray
+        The blocks of J(psi), Eq. (6): eta1_dot = J11 nu1 + J12 nu2, eta2_dot = J21 nu1 + J22 nu2.
+    f1, f2 : numpy.ndarray
+        f1(X), f2(X) of Eq. (11).
+    g1, g2 : numpy.ndarray
+        g1, g2 of Eq. (11) (constant), shapes (len(a), len(a)), (len(b), len(a)).
+    """
 
     eta1: np.ndarray
     eta2: np.ndarray
@@ -53,28 +75,52 @@ class Decomposition:
     J12: np.ndarray
     J21: np.ndarray
     J22: np.ndarray
-    f1: np.ndarray  # Eq. (11)
-    f2: np.ndarray  # Eq. (11)
-    g1: np.ndarray  # Eq. (11), constant
-    g2: np.ndarray  # Eq. (11), constant
+    f1: np.ndarray
+    f2: np.ndarray
+    g1: np.ndarray
+    g2: np.ndarray
 
 
 @dataclass(frozen=True)
 class Split:
-    """A vehicle with a chosen set of actuated DOFs (any subset of surge, sway, heave, yaw)."""
+    """A vehicle with a chosen set of actuated DOFs (any subset of surge, sway, heave, yaw).
+
+    Made by :meth:`of`, which computes the constant matrices once.
+
+    Attributes
+    ----------
+    vehicle : Vehicle
+        The vehicle split.
+    a : tuple of int
+        Actuated DOF indices, in the order the inputs are given.
+    b : tuple of int
+        Unactuated DOF indices, ascending.
+    M11, M12, M21, M22 : numpy.ndarray
+        The blocks of M (Eq. 3) in the order a | b.
+    M22_inv : numpy.ndarray
+        M22^-1 (shape (0, 0) when every DOF is actuated).
+    Mbar : numpy.ndarray
+        Mbar = M11 - M12 M22^-1 M21, Eq. (8).
+    g1 : numpy.ndarray
+        g1 = Mbar^-1, Eq. (11).
+    g2 : numpy.ndarray
+        g2 = -M22^-1 M21 Mbar^-1, Eq. (11).
+    B : numpy.ndarray
+        Shape (4, len(a)): the force on every DOF is tau = B tau1.
+    """
 
     vehicle: Vehicle
-    a: tuple[int, ...]  # actuated DOF indices, in the order the inputs are given
-    b: tuple[int, ...]  # unactuated DOF indices, ascending
-    M11: np.ndarray  # Eq. (3), blocks in the order a | b
+    a: tuple[int, ...]
+    b: tuple[int, ...]
+    M11: np.ndarray
     M12: np.ndarray
     M21: np.ndarray
     M22: np.ndarray
     M22_inv: np.ndarray
-    Mbar: np.ndarray  # Eq. (8)
-    g1: np.ndarray  # Eq. (11): Mbar^-1
-    g2: np.ndarray  # Eq. (11): -M22^-1 M21 Mbar^-1
-    B: np.ndarray  # (4, len(a)): the force on every DOF is tau = B tau1
+    Mbar: np.ndarray
+    g1: np.ndarray
+    g2: np.ndarray
+    B: np.ndarray
 
     @classmethod
     def of(cls, vehicle: Vehicle, actuated: Sequence[str]) -> Split:
@@ -83,6 +129,7 @@ class Split:
         Parameters
         ----------
         vehicle : Vehicle
+            The vehicle (its M, Eq. 3).
         actuated : sequence of str
             Distinct names from :data:`~auvctl.dofs.DOFS`, in input order.
 
@@ -147,7 +194,15 @@ class Split:
         return vec4([1.0 if i in self.b else 0.0 for i in range(4)])
 
     def scatter(self, on_a: Sequence[float] = (), on_b: Sequence[float] = ()) -> Vec4:
-        """A 4-vector with ``on_a`` at the actuated DOFs (input order) and ``on_b`` at the others."""
+        """A 4-vector with ``on_a`` at the actuated DOFs (input order) and ``on_b`` at the others.
+
+        Parameters
+        ----------
+        on_a : sequence of float
+            One value per actuated DOF, in input order (empty: zeros).
+        on_b : sequence of float
+            One value per unactuated DOF, ascending (empty: zeros).
+        """
         v = np.zeros(4)
         v[list(self.a)] = np.asarray(on_a, dtype=float) if len(on_a) else 0.0
         if self.b:
@@ -155,7 +210,14 @@ class Split:
         return vec4(v)
 
     def embed(self, *blocks: tuple[np.ndarray, Sequence[int], Sequence[int]]) -> Mat4:
-        """A 4 x 4 matrix, zero but for each ``(block, rows, cols)`` placed at DOF rows and columns."""
+        """A 4 x 4 matrix, zero but for each ``(block, rows, cols)`` placed at DOF rows and columns.
+
+        Parameters
+        ----------
+        *blocks : tuple of (array_like, sequence of int, sequence of int)
+            Each a block of shape (len(rows), len(cols)) and the DOF indices it goes to (for
+            example ``(split.g2, split.b, split.a)``); overlapping blocks add up.
+        """
         A = np.zeros((4, 4))
         for block, rows, cols in blocks:
             if len(rows) and len(cols):
@@ -164,18 +226,36 @@ class Split:
 
     # -- Eqs. (6)-(11) at a state, numpy in and out --------------------------------------------------
     def J_blocks(self, psi: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """J11, J12, J21, J22 of Eq. (6): eta1_dot = J11 nu1 + J12 nu2, eta2_dot = J21 nu1 + J22 nu2."""
+        """J11, J12, J21, J22 of Eq. (6): eta1_dot = J11 nu1 + J12 nu2, eta2_dot = J21 nu1 + J22 nu2.
+
+        Parameters
+        ----------
+        psi : float
+            Heading [rad].
+        """
         J = rotation(psi)
         ia, ib = np.array(self.a, dtype=int), np.array(self.b, dtype=int)
         return J[np.ix_(ia, ia)], J[np.ix_(ia, ib)], J[np.ix_(ib, ia)], J[np.ix_(ib, ib)]
 
     def f(self, nu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """f1(X), f2(X) of Eq. (11) at the body velocities ``nu`` (the compiled :func:`f`)."""
+        """f1(X), f2(X) of Eq. (11) at the body velocities ``nu`` (the compiled :func:`f`).
+
+        Parameters
+        ----------
+        nu : numpy.ndarray
+            Body velocity [u, v, w, r], shape (4,).
+        """
         full = as_array(f(self.vehicle.plant, vec4(nu)))
         return full[list(self.a)], full[list(self.b)]
 
     def decompose(self, x: np.ndarray) -> Decomposition:
-        """All of Eqs. (6)-(11) at the state x = [eta, nu]."""
+        """All of Eqs. (6)-(11) at the state x = [eta, nu].
+
+        Parameters
+        ----------
+        x : numpy.ndarray
+            The state [x, y, z, psi, u, v, w, r], shape (8,).
+        """
         x = np.asarray(x, dtype=float)
         eta, nu = x[:4], x[4:]
         ia, ib = list(self.a), list(self.b)

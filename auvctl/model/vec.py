@@ -71,7 +71,14 @@ O = Zero()
 
 
 class Vec4(NamedTuple):
-    """One value per DOF, in the order surge, sway, heave, yaw (or x, y, z, psi)."""
+    """One value per DOF, in the order surge, sway, heave, yaw (or x, y, z, psi).
+
+    Attributes
+    ----------
+    x0, x1, x2, x3 : float
+        The entries of DOF 1..4 (Table 1), in the vector's unit (m, m/s, N, ...; rad and N m
+        for yaw). An entry may be the structural zero :data:`O`.
+    """
 
     x0: float
     x1: float
@@ -104,7 +111,14 @@ class Vec4(NamedTuple):
 
 
 class Mat4(NamedTuple):
-    """A 4 x 4 matrix as four :class:`Vec4` rows."""
+    """A 4 x 4 matrix as four :class:`Vec4` rows.
+
+    Attributes
+    ----------
+    r0, r1, r2, r3 : Vec4
+        Rows 1..4 (entry ``[i][j]`` is row i, column j; :data:`O` where the matrix is zero
+        whatever the state).
+    """
 
     r0: Vec4
     r1: Vec4
@@ -126,10 +140,18 @@ class Mat4(NamedTuple):
 class Rot4(NamedTuple):
     """A rotation by an angle about z on the first two entries, the identity on the last two:
     the structure of J(psi) in Eq. (2), kept as (cos, sin) so that ``J @ v`` costs what the
-    rotation costs and not a full 4 x 4 product. ``as_array`` gives the matrix."""
+    rotation costs and not a full 4 x 4 product. ``as_array`` gives the matrix.
 
-    c: float  # cos of the angle
-    s: float  # sin of the angle
+    Attributes
+    ----------
+    c : float
+        cos of the angle.
+    s : float
+        sin of the angle.
+    """
+
+    c: float
+    s: float
 
     def __matmul__(self, other: Vec4) -> Vec4:
         return _rotate(self, other)
@@ -221,19 +243,39 @@ def _sgn(s):
 
 @njit
 def dot(a: Vec4, b: Vec4) -> float:
-    """a^T b, summed as (a0 b0 + a1 b1) + (a2 b2 + a3 b3)."""
+    """a^T b, summed as (a0 b0 + a1 b1) + (a2 b2 + a3 b3).
+
+    Parameters
+    ----------
+    a, b : Vec4
+        The two vectors.
+    """
     return (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3])
 
 
 @njit
 def sign(v: Vec4) -> Vec4:
-    """sgn, element-wise (sgn(0) = 0; NaN stays NaN)."""
+    """sgn, element-wise (sgn(0) = 0; NaN stays NaN).
+
+    Parameters
+    ----------
+    v : Vec4
+        The argument.
+    """
     return Vec4(_sgn(v[0]), _sgn(v[1]), _sgn(v[2]), _sgn(v[3]))
 
 
 @njit
 def clip(v: Vec4, lo: Vec4, hi: Vec4) -> Vec4:
-    """min(max(v, lo), hi), element-wise; infinite bounds leave ``v`` exactly as it is."""
+    """min(max(v, lo), hi), element-wise; infinite bounds leave ``v`` exactly as it is.
+
+    Parameters
+    ----------
+    v : Vec4
+        The value.
+    lo, hi : Vec4
+        Lower and upper bounds per entry (``-inf``/``inf``: none).
+    """
     return Vec4(
         min(max(v[0], lo[0]), hi[0]),
         min(max(v[1], lo[1]), hi[1]),
@@ -244,7 +286,13 @@ def clip(v: Vec4, lo: Vec4, hi: Vec4) -> Vec4:
 
 @njit
 def sat(v: Vec4) -> Vec4:
-    """v clipped to [-1, 1], element-wise (the boundary-layer switching function)."""
+    """v clipped to [-1, 1], element-wise (the boundary-layer switching function).
+
+    Parameters
+    ----------
+    v : Vec4
+        The argument (for the HSMC, S / phi).
+    """
     return Vec4(
         min(max(v[0], -1.0), 1.0), min(max(v[1], -1.0), 1.0), min(max(v[2], -1.0), 1.0), min(max(v[3], -1.0), 1.0)
     )
@@ -252,25 +300,49 @@ def sat(v: Vec4) -> Vec4:
 
 @njit
 def tanh(v: Vec4) -> Vec4:
-    """tanh, element-wise."""
+    """tanh, element-wise.
+
+    Parameters
+    ----------
+    v : Vec4
+        The argument.
+    """
     return Vec4(math.tanh(v[0]), math.tanh(v[1]), math.tanh(v[2]), math.tanh(v[3]))
 
 
 @njit
 def absolute(v: Vec4) -> Vec4:
-    """|v|, element-wise."""
+    """|v|, element-wise.
+
+    Parameters
+    ----------
+    v : Vec4
+        The argument.
+    """
     return Vec4(abs(v[0]), abs(v[1]), abs(v[2]), abs(v[3]))
 
 
 @njit
 def all_finite(v: Vec4) -> bool:
-    """True if no element is NaN or infinite."""
+    """True if no element is NaN or infinite.
+
+    Parameters
+    ----------
+    v : Vec4
+        The vector tested.
+    """
     return math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2]) and math.isfinite(v[3])
 
 
 @njit
 def diag(v: Vec4) -> Mat4:
-    """The diagonal matrix with ``v`` on its diagonal (structural zeros elsewhere)."""
+    """The diagonal matrix with ``v`` on its diagonal (structural zeros elsewhere).
+
+    Parameters
+    ----------
+    v : Vec4
+        The diagonal (a per-axis gain ``k`` gives the paper's diag(k)).
+    """
     return Mat4(Vec4(v[0], O, O, O), Vec4(O, v[1], O, O), Vec4(O, O, v[2], O), Vec4(O, O, O, v[3]))
 
 
@@ -280,6 +352,22 @@ def store(out: np.ndarray, k: int, j: int, value: Any) -> int:
 
     The simulation loop uses it to lay a controller's diagnostics (a named tuple of floats and
     Vec4s) out as one sample's column of numbers (one row per channel).
+
+    Parameters
+    ----------
+    out : numpy.ndarray
+        The record, shape (channels, samples).
+    k : int
+        The sample (column).
+    j : int
+        The first row written.
+    value : float or Vec4
+        One row for a float, four for a Vec4.
+
+    Returns
+    -------
+    int
+        The row after the last one written.
     """
     if isinstance(value, tuple):
         for i in range(4):
@@ -291,7 +379,24 @@ def store(out: np.ndarray, k: int, j: int, value: Any) -> int:
 
 def store_all(out: np.ndarray, k: int, at: int, values: tuple) -> int:
     """Write every float and :class:`Vec4` of ``values`` into column ``k`` of ``out`` from row
-    ``at`` on, in order; return the next free row."""
+    ``at`` on, in order; return the next free row.
+
+    Parameters
+    ----------
+    out : numpy.ndarray
+        The record, shape (channels, samples).
+    k : int
+        The sample (column).
+    at : int
+        The first row written.
+    values : tuple of float and Vec4
+        A law's Info, field by field (see :func:`store`).
+
+    Returns
+    -------
+    int
+        The row after the last one written.
+    """
     j = at
     for value in values:
         j = store(out, k, j, value)
@@ -307,19 +412,47 @@ INF = Vec4(math.inf, math.inf, math.inf, math.inf)
 
 
 def vec4(values: Any) -> Vec4:
-    """A Vec4 of floats from any sequence of four numbers."""
+    """A Vec4 of floats from any sequence of four numbers.
+
+    Parameters
+    ----------
+    values : array_like
+        Four numbers (any shape holding exactly four).
+
+    Raises
+    ------
+    ValueError
+        When ``values`` does not hold four numbers.
+    """
     a = np.asarray(values, dtype=float).reshape(4)
     return Vec4(float(a[0]), float(a[1]), float(a[2]), float(a[3]))
 
 
 def mat4(values: Any) -> Mat4:
-    """A Mat4 of floats from any 4 x 4 array-like."""
+    """A Mat4 of floats from any 4 x 4 array-like.
+
+    Parameters
+    ----------
+    values : array_like
+        Sixteen numbers, row by row (any shape holding exactly sixteen).
+
+    Raises
+    ------
+    ValueError
+        When ``values`` does not hold sixteen numbers.
+    """
     A = np.asarray(values, dtype=float).reshape(4, 4)
     return Mat4(vec4(A[0]), vec4(A[1]), vec4(A[2]), vec4(A[3]))
 
 
 def as_array(value: Vec4 | Mat4 | Rot4) -> np.ndarray:
-    """A numpy array (shape (4,) or (4, 4)) of a Vec4, a Mat4 or a Rot4."""
+    """A numpy array (shape (4,) or (4, 4)) of a Vec4, a Mat4 or a Rot4.
+
+    Parameters
+    ----------
+    value : Vec4, Mat4 or Rot4
+        The value converted (a Rot4 becomes its full 4 x 4 matrix, J(psi) of Eq. 2).
+    """
     if isinstance(value, Rot4):
         c, s = value
         return np.array([[c, -s, 0.0, 0.0], [s, c, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
@@ -327,7 +460,18 @@ def as_array(value: Vec4 | Mat4 | Rot4) -> np.ndarray:
 
 
 def width(annotation: Any) -> int:
-    """Number of floats a field annotated ``float`` (1) or ``Vec4`` (4) takes in a row."""
+    """Number of floats a field annotated ``float`` (1) or ``Vec4`` (4) takes in a row.
+
+    Parameters
+    ----------
+    annotation : type or str
+        A field's annotation in a law's Info (the type or its name).
+
+    Raises
+    ------
+    TypeError
+        For any other annotation.
+    """
     if annotation in (float, "float"):
         return 1
     if annotation in (Vec4, "Vec4"):
