@@ -99,6 +99,18 @@ class TolerantIndex(caching.IndexDataCacheFile):
             return {}
 
     def load(self, key: Any) -> Any:
+        """The cached entry for ``key``, or None (a miss) when it is absent or cannot be read.
+
+        Parameters
+        ----------
+        key : object
+            numba's index key of a compiled overload (its signature and target).
+
+        Returns
+        -------
+        object or None
+            What numba's own reader returns for a readable entry, else None.
+        """
         try:
             return super().load(key)
         except Exception:  # as above: a miss
@@ -168,23 +180,74 @@ def njit(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     ``numba.njit`` with auvctl's options (cache, nogil, IEEE arithmetic) and no wrappers for
     Python: called from Python, the function runs as the plain Python it is written in (the
     same code, executed by the interpreter), which keeps compile times short.
+
+    Parameters
+    ----------
+    fn : callable, optional
+        The function to compile. Omitted, a decorator is returned (``@njit(inline="always")``, say).
+    **options
+        Further ``numba.njit`` options; they override auvctl's defaults.
+
+    Returns
+    -------
+    numba dispatcher
+        Compiled on first use from compiled code; a call from Python runs ``fn`` itself.
     """
     return _jit(fn, {"no_cfunc_wrapper": True, "no_cpython_wrapper": True}, options)
 
 
 def law(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     """Compile a control law: like :func:`njit`, and callable from the compiled loop as a
-    function pointer (the loop's cache entry then does not depend on where the law lives)."""
+    function pointer (the loop's cache entry then does not depend on where the law lives).
+
+    Parameters
+    ----------
+    fn : callable, optional
+        The function to compile. Omitted, a decorator is returned (``@law(**options)``).
+    **options
+        Further ``numba.njit`` options; they override auvctl's defaults.
+
+    Returns
+    -------
+    numba dispatcher
+        With a C function wrapper (its address is what the loop calls); a call from Python runs
+        ``fn`` itself.
+    """
     return _jit(fn, {"no_cpython_wrapper": True}, options)
 
 
 def entry(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
-    """Compile a function Python calls into (the simulation loop): with its Python wrapper."""
+    """Compile a function Python calls into (the simulation loop): with its Python wrapper.
+
+    Parameters
+    ----------
+    fn : callable, optional
+        The function to compile. Omitted, a decorator is returned (``@entry(**options)``).
+    **options
+        Further ``numba.njit`` options; they override auvctl's defaults.
+
+    Returns
+    -------
+    numba dispatcher
+        A call from Python runs the compiled code (compiled for the argument types on first call,
+        or loaded from the cache).
+    """
     return _jit(fn, {"no_cfunc_wrapper": True}, options)
 
 
 def python_function(fn: Any) -> Callable[..., Any]:
-    """The plain Python function behind a compiled one (itself when numba's JIT is disabled)."""
+    """The plain Python function behind a compiled one (itself when numba's JIT is disabled).
+
+    Parameters
+    ----------
+    fn : object
+        A numba dispatcher (its ``py_func`` is returned), or anything else, returned as it is (a
+        plain function under ``NUMBA_DISABLE_JIT=1``).
+
+    Returns
+    -------
+    callable
+    """
     return getattr(fn, "py_func", fn)
 
 

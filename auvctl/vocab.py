@@ -67,4 +67,21 @@ class ModelChoice(StrEnum):
     DRAWN = "drawn"
 
 
-__all__ = ["EXIT_CODES", "Distribution", "Engine", "ModelChoice", "Status", "Switching"]
+class SamplerKind(StrEnum):
+    """The Optuna samplers ``auvctl tune --sampler`` offers: TPE (one objective, the default),
+    CMA-ES (one objective, continuous spaces) and NSGA-II (the default for two objectives)."""
+
+    TPE = "tpe"
+    CMAES = "cmaes"
+    NSGA2 = "nsga2"
+
+
+class SweepMetrics(StrEnum):
+    """What a sweep computes per run: ``full`` (:func:`auvctl.metrics.tracking_metrics`: settling,
+    overshoot, IAE, ... per axis) or ``light`` (final, max and RMS error only: less time and memory)."""
+
+    FULL = "full"
+    LIGHT = "light"
+
+
+__all__ = ["EXIT_CODES", "Distribution", "Engine", "ModelChoice", "SamplerKind", "Status", "SweepMetrics", "Switching"]

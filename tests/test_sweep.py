@@ -59,6 +59,10 @@ def test_bad_specs_are_reported(nominal):
     for path in ("dt", "duration"):  # a drawn time grid is almost never whole steps: --grid it
         with pytest.raises(sw.SweepError, match="--grid"):
             sw.resolve_vary([sw.VarySpec.parse(f"{path}=10%")], nominal)
+    with pytest.raises(sw.SweepError, match="noise seed") as bad_seed:  # as from auvctl.sweep(noise_seed=...)
+        sw.plan_runs(nominal, 2, 0, noise_seed="sometimes")
+    assert bad_seed.value.field == "--noise-seed"
+    assert [r.noise_seed for r in sw.plan_runs(nominal, 2, 0, noise_seed="5")] == [5, 6]
 
 
 def test_local_sweep_equals_dask_sweep(nominal):
@@ -178,3 +182,26 @@ def test_dask_chunks_slower_than_the_signal_poll_are_waited_for():
     finally:
         ex.close()
     assert sorted(i for i, _ in out) == [0, 1] and sorted(r[0]["run"] for _, r in out) == [0.8, 0.9]
+
+
+def test_each_run_is_measured_with_its_own_actuator_limits():
+    """A grid over actuators.surge.max in one chunk: each row's actuator figures equal those of
+    the single run with that limit (they were once all measured with the first run's limits)."""
+    from auvctl.app.plan import actuator_limits, build
+    from auvctl.metrics import tracking_metrics
+    from auvctl.sim.engine import Simulation
+
+    loaded = load("case1-thrusters", SETS)
+    opts = sweep.SweepOptions(runs=1, grid=("actuators.surge.max=20,200",))
+    plan = sweep.plan_sweep(loaded, "hsmc", opts)
+    with executor() as ex:
+        rows = sweep.execute_runs(plan.runs_doc, "hsmc", plan.runs, ex, 2, metrics="full")  # one chunk of two
+    assert [r["actuators.surge.max"] for r in rows] == ["20", "200"]
+    for row, limit in zip(rows, (20, 200)):
+        single = load("case1-thrusters", [*SETS, f"actuators.surge.max={limit}"]).scenario
+        p = build(single, "hsmc")
+        m = tracking_metrics(Simulation(p.spec).run(), actuated=p.split.actuated, limits=actuator_limits(single))
+        assert row["surge_clipped_fraction"] == pytest.approx(
+            m["control"]["surge"]["actuator"]["clipped_fraction"], abs=1e-15
+        )
+    assert rows[0]["surge_clipped_fraction"] > 0.1 and rows[1]["surge_clipped_fraction"] == 0.0

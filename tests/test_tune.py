@@ -525,3 +525,25 @@ def test_help_lists_tune_and_the_doc_gives_every_range():
         for gain, rule in table.items():
             rows = [ln for ln in doc.splitlines() if ln.startswith(f"| `{gain}`")]
             assert any(f"{rule.low:g}:{rule.high:g} log" in ln for ln in rows), gain
+
+
+def test_problem_digest_tells_every_field_apart():
+    """A worker caches its evaluator under the digest: two problems that differ in any field,
+    the tracking axes included, must not share one."""
+    from dataclasses import replace
+
+    from auvctl.app.tune.evaluate import Draw, Problem
+    from auvctl.vocab import ModelChoice
+
+    base = Problem({"name": "s"}, "hsmc", (Draw(0, None),), ("x", "y"), ("surge", "sway"))
+    variants = [
+        replace(base, nominal_doc={"name": "t"}),
+        replace(base, controller="backstepping"),
+        replace(base, draws=(Draw(0, 1, {"vehicle.m": 19.0}),)),
+        replace(base, axes=("x",)),
+        replace(base, actuated=("surge", "heave")),
+        replace(base, model=ModelChoice.DRAWN),
+    ]
+    digests = {p.digest() for p in [base, *variants]}
+    assert len(digests) == 1 + len(variants)
+    assert replace(base).digest() == base.digest()  # and equal problems agree

@@ -17,18 +17,52 @@ if TYPE_CHECKING:
 
 
 def invariant_terms(inv: Invariant) -> str:
-    """The inertia terms of I: ``M31 u + M33 w``."""
+    """The inertia terms of I: ``M31 u + M33 w``.
+
+    Parameters
+    ----------
+    inv : Invariant
+        A conserved quantity (``holds`` True); its nonzero ``inertia_terms`` are written out.
+
+    Returns
+    -------
+    str
+        ``M_ij v_j`` for each coupled velocity, joined by ``+`` (indices 1-based, Table 1 order).
+    """
     i = inv.index + 1
     return " + ".join(f"M{i}{VELOCITIES.index(v) + 1} {v}" for v in inv.inertia_terms)
 
 
 def invariant_quantity(inv: Invariant) -> str:
-    """I written out: ``M31 u + M33 w + d_w z``."""
+    """I written out: ``M31 u + M33 w + d_w z``.
+
+    Parameters
+    ----------
+    inv : Invariant
+        A conserved quantity (``holds`` True).
+
+    Returns
+    -------
+    str
+        The inertia terms (:func:`invariant_terms`) plus the linear-damping term ``d_<velocity> <position>``.
+    """
     return f"{invariant_terms(inv)} + d_{inv.velocity} {inv.position}"
 
 
 def invariant_equation(inv: Invariant) -> str:
-    """The row of Eq. (1) that makes I conserved, with why it reduces so."""
+    """The row of Eq. (1) that makes I conserved, with why it reduces so.
+
+    Parameters
+    ----------
+    inv : Invariant
+        A conserved quantity (``holds`` True).
+
+    Returns
+    -------
+    str
+        ``d/dt(M31 u + M33 w) = -d_w(w) w`` and, in parentheses, the three conditions that reduce
+        row i to it.
+    """
     i, vel = inv.index + 1, inv.velocity
     return (
         f"d/dt({invariant_terms(inv)}) = -d_{vel}({vel}) {vel}   (row {i} of Eq. 1: no input, "
@@ -37,14 +71,38 @@ def invariant_equation(inv: Invariant) -> str:
 
 
 def conserved(inv: Invariant) -> str:
-    """``exactly``, or how the quadratic damping makes I drift."""
+    """``exactly``, or how the quadratic damping makes I drift.
+
+    Parameters
+    ----------
+    inv : Invariant
+        A conserved quantity (``holds`` True); ``d_quad`` decides which sentence.
+
+    Returns
+    -------
+    str
+        ``exactly`` when the quadratic damping is zero, else ``up to the quadratic damping: d/dt I = ...``.
+    """
     if inv.exact:
         return "exactly"
     return f"up to the quadratic damping: d/dt I = -{inv.d_quad:.3g} |{inv.velocity}| {inv.velocity}"
 
 
 def constant_reference(inv: Invariant) -> str:
-    """What I implies for the DOF's constant reference (empty when the reference is not constant)."""
+    """What I implies for the DOF's constant reference (empty when the reference is not constant).
+
+    Parameters
+    ----------
+    inv : Invariant
+        A conserved quantity; its ``constant_reference`` (a :class:`ConstantReference` or None) is read.
+
+    Returns
+    -------
+    str
+        Whether the reference can be held at rest and, if not, the steady velocity [m/s or rad/s] that
+        would make up the difference and the force its damping costs [N]; ``""`` when the
+        DOF's reference is not constant.
+    """
     c = inv.constant_reference
     if c is None:
         return ""
@@ -69,7 +127,19 @@ def constant_reference(inv: Invariant) -> str:
 
 
 def held_heading(hh: HeldHeading) -> str:
-    """Why the translation stays put with the heading held, and how far the reference moves away."""
+    """Why the translation stays put with the heading held, and how far the reference moves away.
+
+    Parameters
+    ----------
+    hh : HeldHeading
+        The unactuated surge or sway with the heading held at psi_d.
+
+    Returns
+    -------
+    str
+        The reduced row of Eq. (1), where the world component stays [m], and the largest and
+        final gap [m] the reference opens over the horizon.
+    """
     j, vel, comp = hh.index + 1, VELOCITIES[hh.index], hh.world_component
     drift = hh.max_drift_from_initial_velocity
     return (
@@ -82,12 +152,36 @@ def held_heading(hh: HeldHeading) -> str:
 
 
 def conserved_forbids(inv: Invariant) -> str:
-    """One sentence: the conserved quantity that keeps an axis off its constant reference."""
+    """One sentence: the conserved quantity that keeps an axis off its constant reference.
+
+    Parameters
+    ----------
+    inv : Invariant
+        A conserved quantity whose constant reference cannot be held at rest (``forbids_reference``).
+
+    Returns
+    -------
+    str
+        :func:`invariant_quantity`, ``is conserved;``, then :func:`constant_reference`'s sentence.
+    """
     return f"{invariant_quantity(inv)} is conserved; {constant_reference(inv)}"
 
 
 def findings(a: Analysis) -> list[str]:
-    """The analysis in a few sentences, most important first."""
+    """The analysis in a few sentences, most important first.
+
+    Parameters
+    ----------
+    a : Analysis
+        The whole analysis of one scenario (:func:`auvctl.analysis.scenario.analyze`).
+
+    Returns
+    -------
+    list of str
+        In this order: the loss of controllability of the linearisation at rest (if any), each
+        conserved quantity with its implication, each held-heading translation, each
+        controller's preconditions (hold or refuse), and an asymmetric M (Eq. 3) if so.
+    """
     out = []
     ctrb = a.linearisation.controllability
     if not ctrb.controllable:

@@ -16,7 +16,25 @@ Overrides = Mapping[str, Any] | Sequence[str] | None
 
 
 def toml_value(value: Any) -> str:
-    """A Python value as the TOML text ``--set`` reads (numbers, booleans, strings, lists, tables)."""
+    """A Python value as the TOML text ``--set`` reads (numbers, booleans, strings, lists, tables).
+
+    Parameters
+    ----------
+    value : Any
+        A bool, int, float (``nan`` and ``inf`` included), str, mapping, list or tuple of these
+        (nested), or a numpy scalar (taken through ``.item()``).
+
+    Returns
+    -------
+    str
+        Its TOML form: ``true``, ``0.005`` (``repr``, so floats round-trip), ``"text"``,
+        ``[1, 2]``, ``{"k" = 1}``.
+
+    Raises
+    ------
+    ScenarioError
+        A value of any other type (None, a set, an object): it has no TOML form.
+    """
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -40,7 +58,24 @@ def toml_value(value: Any) -> str:
 
 
 def assignments(overrides: Overrides) -> list[str]:
-    """``{"dt": 0.005}`` or ``["dt=0.005"]`` as the ``--set`` assignments they stand for."""
+    """``{"dt": 0.005}`` or ``["dt=0.005"]`` as the ``--set`` assignments they stand for.
+
+    Parameters
+    ----------
+    overrides : mapping of str to Any, sequence of str, str or None
+        A mapping of dotted paths to Python values (each value through :func:`toml_value`),
+        ``path=value`` texts taken as given (one string is one assignment), or None for none.
+
+    Returns
+    -------
+    list of str
+        The ``dotted.path=value`` assignments, in the given order.
+
+    Raises
+    ------
+    ScenarioError
+        A mapping value with no TOML form (:func:`toml_value`).
+    """
     if overrides is None:
         return []
     if isinstance(overrides, str):
@@ -51,7 +86,28 @@ def assignments(overrides: Overrides) -> list[str]:
 
 
 def load_scenario(scenario: str | Path | Scenario, overrides: Overrides) -> Loaded:
-    """A scenario name, path or :class:`~auvctl.scenario.Scenario`, validated with the overrides."""
+    """A scenario name, path or :class:`~auvctl.scenario.Scenario`, validated with the overrides.
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        A library name or a file path (read by :func:`~auvctl.scenario.load`), or a scenario
+        already built: without overrides it is used as is; with them, its JSON dump is
+        overridden and validated again.
+    overrides : Overrides
+        The ``--set`` assignments to apply (see :func:`assignments`).
+
+    Returns
+    -------
+    Loaded
+        The validated scenario; ``file`` and ``text`` are None when ``scenario`` was a
+        :class:`~auvctl.scenario.Scenario`.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown name, an unreadable or invalid file, a bad override.
+    """
     from auvctl.scenario import Loaded, Scenario, from_document, load
 
     sets = assignments(overrides)
@@ -62,7 +118,29 @@ def load_scenario(scenario: str | Path | Scenario, overrides: Overrides) -> Load
 
 
 def sweep_specs(items: Mapping[str, Any] | Sequence[str] | str | None, grid: bool) -> tuple[str, ...]:
-    """``{"vehicle.m": "10%"}`` / ``{"controllers.hsmc.k": [1, 2]}`` or their ``PATH=...`` texts."""
+    """``{"vehicle.m": "10%"}`` / ``{"controllers.hsmc.k": [1, 2]}`` or their ``PATH=...`` texts.
+
+    Parameters
+    ----------
+    items : mapping of str to Any, sequence of str, str or None
+        A mapping of dotted paths to specs, ``PATH=...`` texts taken as given (one string is one
+        spec), or None for none.
+    grid : bool
+        True for ``--grid`` specs: a mapping value is a list of grid values (a scalar is a list of
+        one), written comma-separated in TOML form. False for ``--vary`` specs (a spread, absolute or
+        relative): a string value (``"10%"``) is kept verbatim, a number (``0.5``) goes through
+        :func:`toml_value`.
+
+    Returns
+    -------
+    tuple of str
+        The ``PATH=SPEC`` texts, in the given order (parsed later by the sweep planner).
+
+    Raises
+    ------
+    ScenarioError
+        A value with no TOML form (:func:`toml_value`).
+    """
     if items is None:
         return ()
     if isinstance(items, str):

@@ -29,7 +29,21 @@ BYTES_PER_SAMPLE = {"mcap": 700, "rrd": 1300}
 
 @dataclass(frozen=True)
 class Estimate:
-    """What a run will hold in memory and write to disk, in bytes."""
+    """What a run will hold in memory and write to disk, in bytes.
+
+    Attributes
+    ----------
+    samples : int
+        Samples of the run (steps + 1) the estimate is for.
+    memory : int
+        Peak memory [B]: the kept arrays of every sample (:data:`KEPT` and the diagnostics) plus
+        two blocks in flight.
+    disk : int
+        Total size of the log files [B], the sum of ``disk_by_file``.
+    disk_by_file : dict of str to int
+        Size [B] of each log file written (``"mcap"``, ``"rrd"``), from its logged samples and
+        :data:`BYTES_PER_SAMPLE`.
+    """
 
     samples: int
     memory: int
@@ -54,6 +68,7 @@ def estimate(samples: int, info_columns: int, block_size: int, files: dict[str, 
     Returns
     -------
     Estimate
+        Memory [B] and disk [B], in total and per file.
     """
     block = 8 * min(block_size, samples) * (BLOCK_OVERHEAD_COLUMNS + info_columns)
     memory = samples * (BYTES_KEPT + 8 * info_columns) + 2 * block
@@ -66,7 +81,21 @@ def _mb(n: int) -> str:
 
 
 def check(est: Estimate, max_memory_mb: float, max_disk_mb: float) -> list[str]:
-    """The reasons ``est`` is over budget (empty when it fits), each naming the limit to raise."""
+    """The reasons ``est`` is over budget (empty when it fits), each naming the limit to raise.
+
+    Parameters
+    ----------
+    est : Estimate
+        The run's estimate, from :func:`estimate`.
+    max_memory_mb, max_disk_mb : float
+        The scenario's ``limits.max_memory_mb`` and ``limits.max_disk_mb`` [MiB, 2**20 bytes].
+
+    Returns
+    -------
+    list of str
+        One message for memory and one for disk when over their limit, each with the estimate
+        and what to change; empty when the run fits.
+    """
     problems = []
     if est.memory > max_memory_mb * 2**20:
         problems.append(

@@ -34,14 +34,41 @@ COMPARE_FILES = ("compare.json", "compare.rrd")
 
 
 def default_controllers(scenario) -> list[str]:
-    """The controllers a scenario configures, without ``openloop`` unless it is the only one."""
+    """The controllers a scenario configures, without ``openloop`` unless it is the only one.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario: its ``[controllers.<name>]`` tables.
+
+    Returns
+    -------
+    list of str
+        The configured names in the file's order (empty when it configures none).
+    """
     names = list(scenario.controllers)
     closed = [n for n in names if n != "openloop"]
     return closed or names
 
 
 def parse_controllers(text: str | None) -> list[str] | None:
-    """``"a,b"`` -> ``["a", "b"]`` (order kept, duplicates refused); None stays None."""
+    """``"a,b"`` -> ``["a", "b"]`` (order kept, duplicates refused); None stays None.
+
+    Parameters
+    ----------
+    text : str or None
+        The ``--controllers`` option: names separated by commas (blanks around them ignored).
+
+    Returns
+    -------
+    list of str or None
+        The names (not checked against the registry), or None when ``text`` is None.
+
+    Raises
+    ------
+    CompareError
+        No name in ``text``, or a name given more than once.
+    """
     if text is None:
         return None
     names = [n.strip() for n in text.split(",") if n.strip()]
@@ -69,6 +96,40 @@ def run_controllers(
     preconditions fail for this scenario is skipped (recorded in ``skipped``, with the reason);
     one named explicitly that cannot run is bad input (:class:`ScenarioError`, exit 2), found
     before anything is written.
+
+    Parameters
+    ----------
+    loaded : Loaded
+        The validated scenario, with its file and overrides.
+    controllers : sequence of str, optional
+        The controllers to run, in order; None: :func:`default_controllers`.
+    out : Path, optional
+        The comparison directory; None: a new ``compare-<scenario>-<UTC stamp>`` under ``./logs``.
+    band : float
+        Relative settling band of the metrics (0.02: 2 % of the initial error).
+    force : bool
+        Replace the files auvctl writes in an existing ``out`` (``compare.*``, and each run's
+        files in ``out/<controller>/``) instead of refusing it.
+    sinks : SinkOptions, optional
+        The log files of each run; default :class:`SinkOptions` (``run.rrd`` and ``run.mcap``).
+    overlay : bool
+        Also write ``compare.rrd``, the runs overlaid (only when the runs write Rerun files).
+    engine : Engine
+        Where each control law runs (``auto``, ``compiled``, ``python``).
+
+    Returns
+    -------
+    tuple of (Comparison, Path)
+        The comparison (one record per run, the skipped controllers, the warnings) and its directory.
+
+    Raises
+    ------
+    ScenarioError
+        A controller named in ``controllers`` that cannot run the scenario.
+    CompareError
+        No controller to run, or none of the defaults can run the scenario.
+    OutputError
+        An unusable output directory.
     """
     sc = loaded.scenario
     explicit = controllers is not None
@@ -129,6 +190,24 @@ def run_controllers(
 
 
 def comparison_json(comp: Comparison, out_dir: Path | None = None, files: dict | None = None) -> dict[str, Any]:
+    """The content of ``compare.json``: the runs' summaries, the table, warnings and provenance.
+
+    Parameters
+    ----------
+    comp : Comparison
+        The runs compared and their metrics.
+    out_dir : Path, optional
+        The comparison directory, recorded as ``out_dir`` (None when there is none).
+    files : dict, optional
+        File name -> ``{"path": ..., "bytes": ...}`` of the files written beside it.
+
+    Returns
+    -------
+    dict
+        ``kind`` (``auvctl.compare``), ``created_utc``, ``scenario``, ``scenarios``, ``band``,
+        ``out_dir``, ``exit_code``, ``warnings``, ``skipped``, ``runs`` (one summary each),
+        ``table`` (:func:`auvctl.report.table.table_data`), ``files`` and ``software``.
+    """
     return {
         "kind": "auvctl.compare",
         "created_utc": utc_iso(),
@@ -147,7 +226,26 @@ def comparison_json(comp: Comparison, out_dir: Path | None = None, files: dict |
 
 
 def write_outputs(comp: Comparison, out_dir: Path, overlay: bool = True) -> dict[str, Any]:
-    """Write ``compare.rrd`` (when ``overlay``) and ``compare.json`` into ``out_dir``."""
+    """Write ``compare.rrd`` (when ``overlay``) and ``compare.json`` into ``out_dir``.
+
+    An overlay that cannot be written for lack of room (an ``OSError``) becomes a warning of
+    ``comp`` (in ``compare.json``) rather than an error.
+
+    Parameters
+    ----------
+    comp : Comparison
+        The runs compared; those with samples go into the overlay.
+    out_dir : Path
+        The comparison directory.
+    overlay : bool
+        Write ``compare.rrd`` too.
+
+    Returns
+    -------
+    dict
+        The data of ``compare.json``, its ``files`` then also listing ``compare.json`` itself
+        (which the file on disk does not).
+    """
     files: dict[str, Any] = {}
     if overlay:
         trajs = [(r.label, r.trajectory) for r in comp.runs if r.trajectory is not None and len(r.trajectory.t)]

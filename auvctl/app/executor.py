@@ -32,12 +32,31 @@ CONNECT_TIMEOUT_S = 5.0
 
 
 class ExecutorError(ScenarioError):
-    """A cluster that cannot be used (unreachable scheduler, Dask not installed): exit 2."""
+    """A cluster that cannot be used (unreachable scheduler, Dask not installed): exit 2.
+
+    Constructed as :class:`~auvctl.scenario.ScenarioError` (``message``, ``file``, ``field``,
+    ``line``); ``field`` names the option at fault (``--dask`` or ``--workers``).
+    """
 
 
 def chunk_size(runs: int, workers: int, requested: int | None = None) -> int:
     """Runs per chunk: ``requested``, or enough that each worker gets about four chunks (start-up and
-    transfer amortised over many runs) and no chunk holds more than 500 runs."""
+    transfer amortised over many runs) and no chunk holds more than 500 runs.
+
+    Parameters
+    ----------
+    runs : int
+        The runs to execute.
+    workers : int
+        Workers they are shared among (1 for the local executor; below 1 counts as 1).
+    requested : int, optional
+        ``--chunk-size``: used as given (at least 1) when set and non-zero.
+
+    Returns
+    -------
+    int
+        ``ceil(runs / (4 workers))`` clipped to ``[1, 500]``, or ``max(1, requested)``.
+    """
     if requested:
         return max(1, requested)
     return max(1, min(500, math.ceil(runs / (4 * max(1, workers)))))
@@ -45,7 +64,23 @@ def chunk_size(runs: int, workers: int, requested: int | None = None) -> int:
 
 @dataclass
 class Executor:
-    """A place to run chunks (see the module docstring)."""
+    """A place to run chunks (see the module docstring).
+
+    Attributes
+    ----------
+    kind : {"local", "dask"}
+        In this process, or on a Dask cluster.
+    workers : int
+        The workers chunks are shared among: 1 locally; on Dask, the scheduler's workers when
+        connected (else the number asked for).
+    client : dask.distributed.Client, optional
+        The Dask client; None for the local executor.
+    cluster : dask.distributed.LocalCluster, optional
+        The local cluster started for ``--workers`` (closed with the executor); None otherwise.
+    info : dict
+        What the manifest records as ``executor``: ``{"executor": "local"}``, or
+        ``{"executor": "dask", "scheduler": address, "workers": n}``.
+    """
 
     kind: str
     workers: int
@@ -64,6 +99,26 @@ class Executor:
 
         ``check`` (e.g. :meth:`auvctl.app.signals.Signals.check`) is called between chunks; when it
         raises, the chunks not yet done are cancelled and the exception propagates.
+
+        Parameters
+        ----------
+        fn : callable
+            The chunk function, called as ``fn(*shared, chunk)``; it must be picklable for Dask
+            (a module-level function or a ``functools.partial`` of one).
+        chunks : sequence
+            The chunks, each plain data.
+        shared : tuple
+            Arguments common to every chunk, put before it; on Dask, scattered to every worker
+            once.
+        check : callable, optional
+            Called with no argument before each local chunk, and on Dask after each wait (at
+            least every 0.5 s).
+
+        Yields
+        ------
+        tuple of (int, list of dict)
+            The chunk's index in ``chunks`` and ``fn``'s rows for it: in order locally, in the
+            order of completion on Dask.
         """
         if self.client is None:
             for i, chunk in enumerate(chunks):
@@ -105,6 +160,20 @@ def executor(
     workers: int | None = None, address: str | None = None, timeout: float = CONNECT_TIMEOUT_S
 ) -> Iterator[Executor]:
     """The executor of the module docstring, closed on exit.
+
+    Parameters
+    ----------
+    workers : int, optional
+        ``--workers``: start a local Dask cluster of this many worker processes (one thread each).
+    address : str, optional
+        ``--dask``: the address of an existing Dask scheduler (e.g. ``tcp://10.0.0.1:8786``).
+    timeout : float
+        At most this long [s] to connect to ``address``.
+
+    Yields
+    ------
+    Executor
+        The local executor when neither ``workers`` nor ``address`` is given, else a Dask one.
 
     Raises
     ------

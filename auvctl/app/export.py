@@ -51,12 +51,37 @@ class Format(StrEnum):
 
 
 def column_name(channel: str, label: str) -> str:
-    """The table's name for one column of a channel, e.g. ``column_name("eta", "x") == "eta.x"``."""
+    """The table's name for one column of a channel, e.g. ``column_name("eta", "x") == "eta.x"``.
+
+    Parameters
+    ----------
+    channel : str
+        A channel of :data:`~auvctl.sim.trajectory.CHANNELS` (``eta``, ``tau_cmd``...).
+    label : str
+        One of the channel's column labels (``x``, ``surge``...).
+
+    Returns
+    -------
+    str
+        ``"<channel>.<label>"``.
+    """
     return f"{channel}.{label}"
 
 
 def units(channels: Sequence[str] = TABLE_CHANNELS) -> dict[str, str]:
     """Column name -> unit for the table of ``channels`` (``t`` first, in seconds).
+
+    Parameters
+    ----------
+    channels : sequence of str
+        Channels of :data:`~auvctl.sim.trajectory.CHANNELS`, in table order (default
+        :data:`TABLE_CHANNELS`).
+
+    Returns
+    -------
+    dict of str to str
+        ``"t": "s"``, then ``"<channel>.<label>"`` -> its unit (``"m"``, ``"rad/s"``, ``"N"``...),
+        in table order.
 
     Raises
     ------
@@ -121,7 +146,21 @@ def frame(
 
 
 def run_meta(manifest: Mapping[str, Any], source: str) -> dict[str, Any]:
-    """What a table records of its run: id, scenario, controller, status, message, where from."""
+    """What a table records of its run: id, scenario, controller, status, message, where from.
+
+    Parameters
+    ----------
+    manifest : mapping
+        The run's ``run.json`` (a missing field gives None).
+    source : str
+        Where the samples were read from (e.g. the path of ``run.mcap``).
+
+    Returns
+    -------
+    dict
+        ``run_id``, ``scenario`` (its name), ``controller`` (its name), ``status``, ``message``
+        and ``source``: the ``attrs["run"]`` of :func:`frame`.
+    """
     return {
         "run_id": manifest.get("run_id"),
         "scenario": (manifest.get("scenario") or {}).get("name"),
@@ -135,7 +174,22 @@ def run_meta(manifest: Mapping[str, Any], source: str) -> dict[str, Any]:
 @dataclass
 class RecordedRun:
     """A run directory read back: its manifest, its samples from ``run.mcap``, its recomputed
-    metrics, and what the reading has to say (``notices``)."""
+    metrics, and what the reading has to say (``notices``).
+
+    Attributes
+    ----------
+    run_dir : Path
+        The run directory.
+    manifest : dict
+        Its ``run.json``.
+    trajectory : Trajectory
+        The samples of ``run.mcap`` (as logged: every ``log_every``-th sample), with NaN for the
+        arrays the file did not record and the scenario made non-trivial.
+    metrics : dict or None
+        The tracking metrics recomputed from the file (:func:`read_run`).
+    notices : list of str
+        The file's warnings and what was blanked, one line each.
+    """
 
     run_dir: Path
     manifest: dict[str, Any]
@@ -151,6 +205,17 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
     (:func:`auvctl.report.comparison.make_record`: over the samples before any non-finite one).
     Arrays the file did not record and the scenario made non-trivial are NaN, each with a
     notice (see the module docstring).
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run directory (``run.json`` and ``run.mcap``).
+    band : float
+        Relative settling band of the recomputed settling times (0.02: 2 % of the initial error).
+
+    Returns
+    -------
+    RecordedRun
 
     Raises
     ------
@@ -218,7 +283,18 @@ def _blank_unrecorded(
 def to_arrow(df: Any) -> Any:
     """The table as a ``pyarrow.Table``: each field's ``unit`` in its metadata; the schema's
     metadata ``units`` (JSON column -> unit), ``auvctl`` (JSON: the run, auvctl's version) and
-    pandas' ``PANDAS_ATTRS`` (so ``pandas.read_parquet`` gives back ``attrs``)."""
+    pandas' ``PANDAS_ATTRS`` (so ``pandas.read_parquet`` gives back ``attrs``).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`frame` (``attrs["units"]`` and, optionally, ``attrs["run"]``); the
+        index is dropped.
+
+    Returns
+    -------
+    pyarrow.Table
+    """
     import pyarrow as pa
 
     from auvctl.app.manifest import software
@@ -236,10 +312,28 @@ def to_arrow(df: Any) -> Any:
 def write(df: Any, path: Path, fmt: Format | str) -> Path:
     """Write the table to a new file ``path`` as Parquet or CSV (see the module docstring).
 
+    A file left half-written by an error is removed.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A table of :func:`frame`.
+    path : Path
+        The new file; it must not exist.
+    fmt : Format or str
+        ``parquet`` (with the units, :func:`to_arrow`) or ``csv`` (the columns only).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
     Raises
     ------
     OutputError
         ``path`` exists (a file, a directory or a link: never overwritten) or cannot be created.
+    ValueError
+        ``fmt`` is not a :class:`Format` (before any file is made).
     """
     fmt = Format(fmt)
     path = Path(path)
@@ -267,12 +361,34 @@ def write(df: Any, path: Path, fmt: Format | str) -> Path:
 
 def default_path(run_dir: Path, fmt: Format | str) -> Path:
     """Where ``auvctl export RUN_DIR`` writes without ``--out``: ``<run directory's name>.<format>``
-    in the current directory (the run directory is left as the run wrote it)."""
+    in the current directory (the run directory is left as the run wrote it).
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory exported (its resolved name is used: ``.`` works).
+    fmt : Format or str
+        ``parquet`` or ``csv``: the file's extension.
+
+    Returns
+    -------
+    Path
+        ``<cwd>/<run directory's name>.<fmt>``, absolute.
+    """
     return Path.cwd() / f"{Path(run_dir).resolve().name}.{Format(fmt).value}"
 
 
 def export_run(run_dir: Path, fmt: Format | str = Format.PARQUET, out: Path | None = None) -> tuple[Path, list[str]]:
     """``auvctl export``: a run directory's samples (from ``run.mcap``) to a new table file.
+
+    Parameters
+    ----------
+    run_dir : Path
+        The run directory (``run.json`` and ``run.mcap``).
+    fmt : Format or str
+        ``parquet`` (default; units in the file) or ``csv``.
+    out : Path, optional
+        The file to write (never overwritten); None: :func:`default_path`.
 
     Returns
     -------

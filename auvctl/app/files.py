@@ -97,7 +97,13 @@ def _stale(lock: Path) -> bool:
 
 
 def release(path: Path) -> None:
-    """Give the directory's lock back (when the command has written everything)."""
+    """Give the directory's lock back (when the command has written everything).
+
+    Parameters
+    ----------
+    path : Path
+        The directory claimed by :func:`output_dir`; a lock already gone is no error.
+    """
     with contextlib.suppress(FileNotFoundError):
         (path / LOCK).unlink()
 
@@ -180,7 +186,21 @@ def output_dir(
 
 
 def clear(directory: Path, owned: Iterable[str]) -> list[str]:
-    """Remove the entries named ``owned`` from ``directory`` (links as links); return their names."""
+    """Remove the entries named ``owned`` from ``directory`` (links as links); return their names.
+
+    Parameters
+    ----------
+    directory : Path
+        The output directory being cleared (``--force``).
+    owned : iterable of str
+        Names of files or directories, relative to ``directory``; a name not present is skipped.
+        A symbolic link is unlinked (its target untouched), a directory removed with its contents.
+
+    Returns
+    -------
+    list of str
+        The names of ``owned`` that existed and were removed, in the order given.
+    """
     import shutil
 
     removed = []
@@ -197,7 +217,25 @@ def clear(directory: Path, owned: Iterable[str]) -> list[str]:
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
-    """Write JSON to a temporary file in the same directory, fsync, then rename it over ``path``."""
+    """Write JSON to a temporary file in the same directory, fsync, then rename it over ``path``.
+
+    Parameters
+    ----------
+    path : Path
+        The target file; a link there is replaced, never written through.
+    data : Any
+        JSON-serialisable data, indented by 2; numpy scalars and arrays and :class:`~pathlib.Path`
+        are converted. NaN and infinity are refused.
+
+    Raises
+    ------
+    ValueError
+        ``data`` holds NaN or infinity.
+    TypeError
+        ``data`` holds something not JSON-serialisable.
+    OSError
+        The file cannot be written; the temporary file is removed and ``path`` left as it was.
+    """
     text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=_default) + "\n"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -226,7 +264,17 @@ def _default(obj: Any) -> Any:
 
 
 def disk_full(exc: BaseException) -> bool:
-    """True for the errors of a full disk or quota."""
+    """True for the errors of a full disk or quota.
+
+    Parameters
+    ----------
+    exc : BaseException
+        Any exception; True only for an :class:`OSError` with ``errno`` ``ENOSPC`` or ``EDQUOT``.
+
+    Returns
+    -------
+    bool
+    """
     return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
 
 

@@ -37,17 +37,53 @@ def software() -> dict[str, str]:
 
 
 def utc_stamp(now: datetime | None = None) -> str:
-    """The time as used in directory names, e.g. ``20261214T010203Z``."""
+    """The time as used in directory names, e.g. ``20261214T010203Z``.
+
+    Parameters
+    ----------
+    now : datetime, optional
+        The time to format, expected in UTC (it is not converted); default the current UTC time.
+
+    Returns
+    -------
+    str
+        ``YYYYmmddTHHMMSSZ``, to the second.
+    """
     return (now or datetime.now(UTC)).strftime("%Y%m%dT%H%M%SZ")
 
 
 def utc_iso(now: datetime | None = None) -> str:
-    """The time in ISO 8601 with milliseconds, UTC."""
+    """The time in ISO 8601 with milliseconds, UTC.
+
+    Parameters
+    ----------
+    now : datetime, optional
+        The time to format; default the current UTC time. Its own offset is kept (a naive
+        ``datetime`` gets none).
+
+    Returns
+    -------
+    str
+        E.g. ``2026-12-14T01:02:03.456+00:00``.
+    """
     return (now or datetime.now(UTC)).isoformat(timespec="milliseconds")
 
 
 def read_manifest(directory: Path, name: str = "run.json") -> dict[str, Any]:
     """The manifest ``name`` of a directory, as a dict.
+
+    Parameters
+    ----------
+    directory : Path
+        The directory a command wrote (a run, comparison, sweep or tune directory).
+    name : str
+        The manifest's file name: ``run.json`` (default), ``compare.json``, ``sweep.json``,
+        ``tune.json``.
+
+    Returns
+    -------
+    dict of str to Any
+        The manifest's JSON object.
 
     Raises
     ------
@@ -68,7 +104,15 @@ def read_manifest(directory: Path, name: str = "run.json") -> dict[str, Any]:
 
 
 class Manifest:
-    """A manifest file kept current: :meth:`write` at the start, :meth:`update` as the command goes."""
+    """A manifest file kept current: :meth:`write` at the start, :meth:`update` as the command goes.
+
+    Parameters
+    ----------
+    path : Path
+        The manifest file (e.g. ``<run_dir>/run.json``); nothing is written until :meth:`write`.
+    data : dict of str to Any
+        The manifest's content, held (not copied) and written as JSON.
+    """
 
     def __init__(self, path: Path, data: dict[str, Any]):
         self.path = Path(path)
@@ -79,7 +123,13 @@ class Manifest:
         write_json_atomic(self.path, self.data)
 
     def update(self, **fields: Any) -> None:
-        """Set fields and write."""
+        """Set fields and write.
+
+        Parameters
+        ----------
+        **fields
+            Top-level keys of the manifest and their new values (e.g. ``status="ok"``).
+        """
         self.data.update(fields)
         self.write()
 

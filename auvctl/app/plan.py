@@ -34,6 +34,24 @@ class Plan:
 
     ``gains`` holds, for every controller the scenario configures, its parameters with the
     defaults filled in: what the manifest records as the scenario's ``controllers``.
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    vehicle : Vehicle
+        The plant: the vehicle simulated (the scenario's ``vehicle``).
+    split : Split
+        The actuated/unactuated split of the vehicle the controller is built on (the scenario's
+        ``model``, else ``vehicle``).
+    controller : Controller
+        The controller, built with its validated gains on ``split``.
+    controller_name : str
+        Its registered name.
+    spec : RunSpec
+        The plain run specification the simulation executes.
+    gains : dict of str to dict
+        Controller name -> its parameters with defaults, for every ``[controllers.NAME]`` table.
     """
 
     scenario: Scenario
@@ -48,6 +66,22 @@ class Plan:
 def resolve_controller(scenario: Scenario, given: str | None, file: Path | None = None, text: str | None = None) -> str:
     """The controller to run: ``given`` (the command line's), else the scenario's ``controller``,
     else ``openloop`` (the plant under the scenario's open-loop forces, if any).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    given : str, optional
+        The controller named on the command line (returned unchecked: :func:`build` checks it).
+    file : Path, optional
+        The scenario file, named in the error.
+    text : str, optional
+        The file's TOML source, for the line of ``controller``.
+
+    Returns
+    -------
+    str
+        A controller name.
 
     Raises
     ------
@@ -77,6 +111,25 @@ def controller_params(
 ) -> Gains:
     """The gains the scenario gives controller ``name``, validated by the controller's own model.
 
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario; its ``[controllers.<name>]`` table (empty when absent) is validated.
+    name : str
+        A registered controller name.
+    file : Path, optional
+        The scenario file, named in errors.
+    text : str, optional
+        The file's TOML source, for line numbers.
+    cli : bool
+        Whether ``name`` came from the command line (``--controller``): the field an unknown name
+        is blamed on.
+
+    Returns
+    -------
+    Gains
+        The controller's ``Params`` model, defaults filled in.
+
     Raises
     ------
     ScenarioError
@@ -96,7 +149,27 @@ def controller_params(
 
 
 def check_gains(scenario: Scenario, file: Path | None = None, text: str | None = None) -> dict[str, dict[str, Any]]:
-    """Every ``[controllers.NAME]`` table of the scenario, validated; NAME -> gains with defaults."""
+    """Every ``[controllers.NAME]`` table of the scenario, validated; NAME -> gains with defaults.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    file : Path, optional
+        The scenario file, named in errors.
+    text : str, optional
+        The file's TOML source, for line numbers.
+
+    Returns
+    -------
+    dict of str to dict
+        Controller name -> its parameters as JSON values (``model_dump(mode="json")``).
+
+    Raises
+    ------
+    ScenarioError
+        A table naming an unknown controller, or invalid gains (:func:`controller_params`).
+    """
     return {
         name: controller_params(scenario, name, file, text).model_dump(mode="json") for name in scenario.controllers
     }
@@ -105,7 +178,31 @@ def check_gains(scenario: Scenario, file: Path | None = None, text: str | None =
 def build_controller(
     scenario: Scenario, controller_name: str, split: Split, file: Path | None = None, text: str | None = None
 ) -> Controller:
-    """The named controller with the scenario's gains, checked against ``split``."""
+    """The named controller with the scenario's gains, checked against ``split``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario (its ``[controllers.<controller_name>]`` gains).
+    controller_name : str
+        The controller to build (as from the command line).
+    split : Split
+        The split of the vehicle the controller is built on (:func:`vehicle_and_split`).
+    file : Path, optional
+        The scenario file, named in errors.
+    text : str, optional
+        The file's TOML source, for line numbers.
+
+    Returns
+    -------
+    Controller
+
+    Raises
+    ------
+    ScenarioError
+        An unknown controller, invalid gains, or a precondition of the controller that ``split``
+        fails (field ``actuated``).
+    """
     params = controller_params(scenario, controller_name, file, text, cli=True)
     try:
         return controllers.get(controller_name)(params, split)
@@ -116,7 +213,22 @@ def build_controller(
 
 
 def actuators(scenario: Scenario, split: Split) -> Actuators:
-    """The actuator chain per DOF from ``scenario.actuators`` (no limit where none is set)."""
+    """The actuator chain per DOF from ``scenario.actuators`` (no limit where none is set).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario: ``actuators.<dof>`` with ``max`` [N, N m], ``rate`` [N/s, N m/s]
+        and ``time_constant`` [s].
+    split : Split
+        The controller's split: its actuated DOFs make the mask.
+
+    Returns
+    -------
+    Actuators
+        Per DOF (surge, sway, heave, yaw): ``max`` and ``rate`` (inf where unset), ``lagged``
+        (1 where ``time_constant > 0``) and ``inv_T`` (1 / time_constant [1/s], else 0).
+    """
     mx, rate, lagged, inv_T = [math.inf] * 4, [math.inf] * 4, [0.0] * 4, [0.0] * 4
     for dof, a in scenario.actuators.items():
         i = DOFS.index(dof)
@@ -129,12 +241,42 @@ def actuators(scenario: Scenario, split: Split) -> Actuators:
 
 def actuator_limits(scenario: Scenario) -> dict[str, float | None] | None:
     """Input -> its saturation ``max`` (None where only a rate or lag is set), for the
-    actuator metrics; None when the scenario limits no actuator (the paper's plant)."""
+    actuator metrics; None when the scenario limits no actuator (the paper's plant).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+
+    Returns
+    -------
+    dict of str to float or None, or None
+        DOF name -> ``max`` [N, N m for yaw], for the DOFs with an ``[actuators.<dof>]`` table.
+    """
     return {dof: a.max for dof, a in scenario.actuators.items()} or None
 
 
 def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> RunSpec:
-    """The plain specification of one run of ``scenario`` (see :class:`~auvctl.sim.spec.RunSpec`)."""
+    """The plain specification of one run of ``scenario`` (see :class:`~auvctl.sim.spec.RunSpec`).
+
+    The noise seed (0 without a ``[noise]`` table) seeds both the measurement noise and the
+    Gauss-Markov current (each with its own stream); the current's direction goes from degrees
+    to radians.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario: time grid, initial state, reference, actuators, disturbance,
+        noise, current and limits.
+    vehicle : Vehicle
+        The plant simulated.
+    controller : Controller
+        The built controller; its ``split`` carries the model the law is built on.
+
+    Returns
+    -------
+    RunSpec
+    """
     split = controller.split
     noise_seed = scenario.noise.seed if scenario.noise is not None else 0
     noise = None
@@ -176,6 +318,18 @@ def vehicle_and_split(scenario: Scenario, file: Path | None = None) -> tuple[Veh
     """The plant's vehicle, and the split of the vehicle the controller is built on (the
     scenario's ``model``, else the same vehicle).
 
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario: ``vehicle``, ``model`` and ``actuated``.
+    file : Path, optional
+        The scenario file, named in errors.
+
+    Returns
+    -------
+    tuple of (Vehicle, Split)
+        The plant, and the split of the controller's model by ``actuated``.
+
     Raises
     ------
     ScenarioError
@@ -202,6 +356,27 @@ def build(scenario: Scenario, controller_name: str, file: Path | None = None, te
     """Model, controller and run specification for a scenario; raises ScenarioError on bad input.
 
     ``file`` and ``text`` (the scenario file and its source) let errors name the line.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    controller_name : str
+        The controller to run (:func:`resolve_controller`).
+    file : Path, optional
+        The scenario file, named in errors.
+    text : str, optional
+        The file's TOML source, for line numbers.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    ScenarioError
+        Invalid gains in any ``[controllers]`` table, an unusable vehicle or model, a split refused,
+        an unknown controller or one whose preconditions fail.
     """
     gains = check_gains(scenario, file, text)
     vehicle, split = vehicle_and_split(scenario, file)

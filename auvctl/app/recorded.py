@@ -25,6 +25,17 @@ class CompareError(ValueError):
 
 
 def is_run_dir(path: Path) -> bool:
+    """True if ``path`` looks like a run directory: a directory holding a ``run.json`` file.
+
+    Parameters
+    ----------
+    path : Path
+        Any path; nothing is read, and ``run.mcap`` is not looked for.
+
+    Returns
+    -------
+    bool
+    """
     return Path(path).is_dir() and (Path(path) / "run.json").is_file()
 
 
@@ -34,6 +45,20 @@ def trajectory_from_mcap(data: dict[str, Any]):
     Arrays the MCAP does not hold (``ref_dot``, ``ref_ddot``; ``nu`` if absent) are NaN; a file
     without the actuator output (one written before actuators existed) has ``tau_act = tau_cmd``
     and no current.
+
+    Parameters
+    ----------
+    data : dict of str to Any
+        The MCAP's content: ``t`` of shape ``(n,)``, the 4-column arrays (``eta``, ``nu``, ``ref``,
+        ``error``, ``tau_cmd``, ``tau_act``, ``tau_dist``, ``tau``) reshaped to ``(n, 4)``,
+        ``current`` to ``(n, 2)``, ``info`` (diagnostics; an entry of another length is dropped),
+        and ``status`` (a word, or a dict with ``status`` and ``message``).
+
+    Returns
+    -------
+    Trajectory
+        Starting at sample 0, ``t_end`` the last logged time [s]; a status word that is not one
+        of :class:`~auvctl.vocab.Status` (or missing: a killed run) is ``error``.
     """
     from auvctl.sim.trajectory import Trajectory
 
@@ -89,7 +114,30 @@ def _status(value: Any) -> Status:
 
 
 def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None) -> RunRecord:
-    """One recorded run: status from run.json, arrays and metrics from run.mcap."""
+    """One recorded run: status from run.json, arrays and metrics from run.mcap.
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run directory (``run.json`` and ``run.mcap``).
+    band : float
+        Relative settling band for the recomputed metrics (default 0.02, 2 %; the paper's
+        5 % is 0.05).
+    label : str, optional
+        The run's label in tables and figures; default the controller's name.
+
+    Returns
+    -------
+    RunRecord
+        Metrics recomputed from ``run.mcap``; when it was logged every N-th step, the message
+        says so (the metrics are then from the logged samples only).
+
+    Raises
+    ------
+    CompareError
+        Not a directory, ``run.json`` missing or unreadable, ``run.mcap`` missing, unreadable
+        or without samples.
+    """
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
@@ -153,7 +201,26 @@ def _meta_actuated(data) -> list[str]:
 
 
 def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Comparison:
-    """Recorded runs, metrics recomputed from their run.mcap (see module docstring)."""
+    """Recorded runs, metrics recomputed from their run.mcap (see module docstring).
+
+    Parameters
+    ----------
+    run_dirs : sequence of Path
+        The run directories, in the order of the comparison.
+    band : float
+        Relative settling band for the recomputed metrics (default 0.02, 2 %).
+
+    Returns
+    -------
+    Comparison
+        One record per directory, labelled by controller (made unique when two share one), the
+        scenario name taken from the first run, with the comparison's warnings added.
+
+    Raises
+    ------
+    CompareError
+        No directory given, or one that :func:`load_run` refuses.
+    """
     if not run_dirs:
         raise CompareError("no run directories given")
     records = [load_run(Path(d), band) for d in run_dirs]

@@ -42,6 +42,7 @@ from auvctl.report.paper import PAPER_BAND, case_of, claims_for
 from auvctl.report.render_html import render_html
 from auvctl.report.render_md import render_markdown
 from auvctl.report.table import table_data
+from auvctl.safeio import write_new
 
 REPORT_FILES = ("report.md", "report.html", "report.json")
 # every figure a report may draw (what --force removes with the report's files)
@@ -150,6 +151,18 @@ def default_root(runs: Sequence[Path], comparison: Path | None) -> Path:
     """Where a report goes without ``--out``: the comparison directory, else the runs' common parent.
 
     Never a run directory: if the common parent is one (runs nested in a run), its parent is taken.
+
+    Parameters
+    ----------
+    runs : sequence of Path
+        The run directories reported on (non-empty); their resolved parents are compared.
+    comparison : Path or None
+        The comparison directory given as input, if any (see :func:`resolve_inputs`): it wins.
+
+    Returns
+    -------
+    Path
+        The directory under which the new ``report-<scenario>-<UTC>/`` is made.
     """
     if comparison is not None:
         return comparison
@@ -164,6 +177,26 @@ def prepare_out(
     out: Path | None, comp: Comparison, runs: Sequence[Path], comparison: Path | None, force: bool = False
 ) -> Path:
     """The report directory, created and claimed (call :func:`~auvctl.app.files.release` after).
+
+    Parameters
+    ----------
+    out : Path or None
+        ``--out``; None: a new ``report-<scenario>-<UTC>/`` (``mixed`` for runs of several
+        scenarios) under :func:`default_root`.
+    comp : Comparison
+        The runs as read back; only their scenario names are used, for the directory name.
+    runs : sequence of Path
+        The run directories, for :func:`default_root`.
+    comparison : Path or None
+        The comparison directory given as input, for :func:`default_root`.
+    force : bool
+        With an existing non-empty ``out``, remove the report's files (:data:`REPORT_FILES`,
+        :data:`FIGURE_NAMES`) there instead of refusing.
+
+    Returns
+    -------
+    Path
+        The report directory, claimed.
 
     Raises
     ------
@@ -272,10 +305,10 @@ def _write_report(comp: Comparison, out_dir: Path, html_too: bool) -> ReportResu
     generated = f"Generated {utc_iso()} by auvctl {software().get('auvctl', '?')}."
     doc = report_document(comp, checks, analysis, why_not, specs, generated)
 
-    (out_dir / "report.md").write_text(render_markdown(doc), encoding="utf-8")
+    write_new(out_dir / "report.md", render_markdown(doc))  # never over a file, never through a link
     files = ["report.md"]
     if html_too:
-        (out_dir / "report.html").write_text(render_html(doc), encoding="utf-8")
+        write_new(out_dir / "report.html", render_html(doc))
         files.append("report.html")
     data = {
         "kind": "auvctl.report",

@@ -60,7 +60,28 @@ class Keep(StrEnum):
 
 @dataclass(frozen=True)
 class RunOptions:
-    """How :func:`execute` runs: where to, which files, which engine, the settling band."""
+    """How :func:`execute` runs: where to, which files, which engine, the settling band.
+
+    Attributes
+    ----------
+    out : Path, optional
+        The run directory (``--out``); None: a new ``<scenario>-<controller>-<UTC stamp>`` under
+        ``root``.
+    force : bool
+        Clear an existing ``out`` of the files a run writes (:data:`RUN_FILES`) instead of
+        refusing it.
+    sinks : SinkOptions
+        Which log files are written (``run.rrd``, ``run.mcap``) and how.
+    band : float
+        Relative settling band of the metrics' settling times (0.02: 2 % of the initial error).
+    engine : Engine
+        Where the control law runs: ``auto``, ``compiled`` or ``python``.
+    root : Path, optional
+        Where run directories go without ``out`` (default ``./logs``).
+    keep : Keep
+        What the result keeps in memory: the arrays the metrics need, or every array (the
+        controller's diagnostics included).
+    """
 
     out: Path | None = None
     force: bool = False
@@ -73,7 +94,23 @@ class RunOptions:
 
 @dataclass
 class RunResult:
-    """A finished run: its directory, its manifest, its samples and how it ended."""
+    """A finished run: its directory, its manifest, its samples and how it ended.
+
+    Attributes
+    ----------
+    run_dir : Path or None
+        The run directory; None for a run in memory (:func:`simulate`).
+    manifest : dict
+        ``run.json``'s content as last written (for :func:`simulate`, the same fields, never written).
+    trajectory : Trajectory or None
+        The samples computed; with :attr:`Keep.METRICS` only ``t`` and the arrays of
+        :data:`~auvctl.app.budget.KEPT` (the others have no column). None when no sample was kept.
+    status : Status
+        How the run ended (see the module docstring).
+    notices : list of str
+        Lines for the user: the engine's notice (e.g. the law on the Python path), the log
+        files' warnings (prefixed ``warning:``).
+    """
 
     run_dir: Path | None
     manifest: dict[str, Any]
@@ -89,7 +126,26 @@ class RunResult:
 
 def make_simulation(engine: Engine | str, plan: Plan) -> Any:
     """The simulation of ``plan`` with its law where ``engine`` says (compiled, or loaded from
-    numba's cache); a law that cannot run so is bad input (exit 2)."""
+    numba's cache); a law that cannot run so is bad input (exit 2).
+
+    Parameters
+    ----------
+    engine : Engine or str
+        ``auto``, ``compiled`` or ``python``.
+    plan : Plan
+        The run to simulate (its ``spec``).
+
+    Returns
+    -------
+    auvctl.sim.Simulation
+        Ready to run, nothing computed yet.
+
+    Raises
+    ------
+    ScenarioError
+        An unknown ``engine``, or a law that cannot run on it (``compiled`` for a law numba
+        cannot compile), field ``--engine``.
+    """
     from auvctl.sim import Simulation
     from auvctl.sim.compiled import LawError
 
@@ -105,7 +161,28 @@ def make_simulation(engine: Engine | str, plan: Plan) -> Any:
 
 
 def prepare(loaded: Loaded, controller_name: str, options: RunOptions) -> tuple[Plan, Any]:
-    """Everything that can fail before a run writes: plan, compiled law, budget (ScenarioError)."""
+    """Everything that can fail before a run writes: plan, compiled law, budget (ScenarioError).
+
+    Parameters
+    ----------
+    loaded : Loaded
+        The validated scenario, with its file and overrides.
+    controller_name : str
+        The controller to run (resolved: :func:`~auvctl.app.plan.resolve_controller`).
+    options : RunOptions
+        ``engine`` and ``sinks`` (the log files count in the disk budget) are used.
+
+    Returns
+    -------
+    tuple of (Plan, auvctl.sim.Simulation)
+        The plan and its simulation, ready to run.
+
+    Raises
+    ------
+    ScenarioError
+        Bad scenario or gains, a controller that cannot run it, a law that cannot run on
+        ``engine``, or a run over the scenario's ``limits.max_memory_mb``/``max_disk_mb``.
+    """
     plan = build(loaded.scenario, controller_name, loaded.file, loaded.text)
     sim = make_simulation(options.engine, plan)
     lim = loaded.scenario.limits
@@ -117,7 +194,20 @@ def prepare(loaded: Loaded, controller_name: str, options: RunOptions) -> tuple[
 
 
 def model_facts(plan: Plan) -> dict[str, Any]:
-    """What the manifest records of the model: M as used, and whether it is symmetric."""
+    """What the manifest records of the model: M as used, and whether it is symmetric.
+
+    Parameters
+    ----------
+    plan : Plan
+        The run's plan (its plant's ``vehicle``).
+
+    Returns
+    -------
+    dict
+        ``M`` (the 4 x 4 inertia matrix of Eq. (3), rigid body and added mass, as nested lists),
+        ``M_symmetric``, ``M_asymmetry`` (max |M - M^T|), ``M_condition_number`` (2-norm) and,
+        when M is not symmetric, a ``note`` saying it is used as printed.
+    """
     M = plan.vehicle.M
     asym = plan.vehicle.asymmetry
     facts: dict[str, Any] = {
@@ -202,10 +292,12 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
     controller_name : str, optional
         A registered controller; default: the scenario's ``controller``.
     options : RunOptions, optional
+        Where to write, which log files, the engine, the band; default :class:`RunOptions`.
 
     Returns
     -------
     RunResult
+        Whatever the run's status (``ok``, ``diverged``, ``interrupted`` or ``error``).
 
     Raises
     ------
@@ -415,7 +507,22 @@ def _close_sinks(sinks: list[Any], sim: Any, out: _Outcome) -> None:
 
 def compute_metrics(traj: Trajectory, plan: Plan, band: float) -> dict[str, Any] | None:
     """run.json's ``metrics``: the tracking metrics of docs/metrics.md over the samples recorded
-    (None for a run of one sample: no figure is defined on one instant)."""
+    (None for a run of one sample: no figure is defined on one instant).
+
+    Parameters
+    ----------
+    traj : Trajectory
+        The samples recorded.
+    plan : Plan
+        The run's plan: its actuated DOFs and its actuators' saturation limits.
+    band : float
+        Relative settling band of the settling times (0.02: 2 % of the initial error).
+
+    Returns
+    -------
+    dict or None
+        :func:`auvctl.metrics.tracking_metrics` of the run.
+    """
     from auvctl.metrics import tracking_metrics
 
     if len(traj.t) < 2:

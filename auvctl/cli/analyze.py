@@ -16,16 +16,32 @@ if TYPE_CHECKING:
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``auvctl analyze`` to ``app``."""
+    """Add ``auvctl analyze`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("analyze")(analyze)
 
 
 def analyze(
-    scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
+    scenario: Annotated[
+        str,
+        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
+    ],
     set_: Annotated[
-        list[str] | None, typer.Option("--set", "-s", help="override a field: dotted.path=value (repeatable)")
+        list[str] | None,
+        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field: dotted.path=value (repeatable)"),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the report as JSON")] = False,
+    quiet: Annotated[
+        bool,
+        typer.Option(
+            "--quiet", "-q", help="print only the findings: controllers that refuse, axes that cannot be reached"
+        ),
+    ] = False,
 ) -> None:
     """Structural report of SCENARIO: inertia, split, controller preconditions, controllability, invariants."""
     from auvctl.analysis import analyze as run_analysis
@@ -40,7 +56,16 @@ def analyze(
     if as_json:
         typer.echo(json.dumps(result.to_json(), indent=2))
         return
-    print_report(result)
+    if quiet:
+        for c in result.controllers:
+            if not c.ok:
+                typer.echo(f"{c.name} refuses: {c.message}")
+        for u in result.unreachable_axes():
+            typer.echo(f"unreachable: {u.axis} (unactuated {u.reason.dof})")
+        return
+    from auvctl.cli.output import console
+
+    print_report(result, console())
 
 
 def _mat(A) -> str:
@@ -59,14 +84,13 @@ def print_report(result: Analysis, console: Console | None = None) -> None:
     result : Analysis
         What :func:`auvctl.analysis.analyze` returned.
     console : rich.console.Console, optional
-        Where to print (default: a new console on stdout).
+        Where to print (default: :func:`auvctl.cli.output.console` on stdout).
     """
-    from rich.console import Console
-    from rich.table import Table
-
     from auvctl.analysis import Because, text
+    from auvctl.cli.output import console as make_console
+    from auvctl.cli.output import table as make_table
 
-    con = console or Console()
+    con = console or make_console()
     sp, ine, lin = result.split, result.inertia, result.linearisation
     ctrb = lin.controllability
     con.print(
@@ -86,7 +110,7 @@ def print_report(result: Analysis, console: Console | None = None) -> None:
         f"eta2 = ({', '.join(lab['eta2'])}), nu2 = ({', '.join(lab['nu2'])}); "
         f"J12 = J21 = 0 for every psi: {yes(sp.J12_J21_zero_for_every_psi)}"
     )
-    table = Table(box=None, padding=(0, 2), show_header=True)
+    table = make_table(con, box=None, padding=(0, 2), show_header=True, pad_edge=False)
     table.add_column("block")
     table.add_column("rank", justify="right")
     table.add_column("value")

@@ -2,21 +2,42 @@
 
 from __future__ import annotations
 
-import sys
 from contextlib import contextmanager
 
 import typer
 
 
 def fail(message: str, code: int = 2) -> None:
-    """Print ``error: message`` to stderr and exit with ``code`` (2: invalid input)."""
+    """Print ``error: message`` to stderr and exit with ``code``.
+
+    Parameters
+    ----------
+    message : str
+        One paragraph: the file, the field and what is allowed.
+    code : int
+        The exit code: 2 invalid input (the default), 1 a failure, 3 diverged.
+
+    Raises
+    ------
+    typer.Exit
+        Always.
+    """
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code)
 
 
 @contextmanager
 def user_errors():
-    """Map bad-input exceptions to exit 2 with their message, never a traceback."""
+    """Map bad-input exceptions to exit 2 with their message, never a traceback.
+
+    ``ScenarioError``, ``OutputError``, ``ManifestError`` and ``CompareError`` become
+    ``error: <message>`` and exit 2; Ctrl-C becomes ``interrupted`` and exit 130.
+
+    Yields
+    ------
+    None
+        The block whose errors are mapped.
+    """
     from auvctl.app.files import OutputError
     from auvctl.app.manifest import ManifestError
     from auvctl.app.recorded import CompareError
@@ -29,7 +50,3 @@ def user_errors():
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         raise typer.Exit(130) from None
-
-
-def stdout_is_tty() -> bool:
-    return sys.stdout.isatty()

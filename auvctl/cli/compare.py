@@ -12,6 +12,13 @@ from auvctl.metrics.defaults import DEFAULT_BAND
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl compare`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("compare")(compare)
 
 
@@ -22,18 +29,27 @@ def _fmt(v: float | None) -> str:
 
 
 def print_comparison(comp, out_dir: Path | None, console=None) -> None:
-    """The rich table: one column per run, the better value of each row marked ``*`` (bold)."""
-    from rich.console import Console
-    from rich.table import Table
+    """Print the comparison table: one column per run, the better value of each row marked ``*``.
 
+    Parameters
+    ----------
+    comp : auvctl.app.recorded.Comparison
+        The runs and their metrics (from ``run_controllers`` or ``load_recorded``).
+    out_dir : Path or None
+        The comparison directory, listed under the table with each run's directory (None: not printed).
+    console : rich.console.Console, optional
+        Where to print (default: :func:`auvctl.cli.output.console` on stdout).
+    """
+    from auvctl.cli.output import console as make_console
+    from auvctl.cli.output import table as make_table
     from auvctl.report.bands import band_label
     from auvctl.report.summary import STATUS_STYLE
     from auvctl.report.table import format_row, table_data
 
-    console = console or Console()
+    console = console or make_console()
     data = table_data(comp)
     title = f"compare: {comp.scenario_name} (settling band {100 * comp.band:g} %)"
-    table = Table(title=title, title_justify="left", padding=(0, 1))
+    table = make_table(console, title=title, title_justify="left", padding=(0, 1))
     table.add_column("metric")
     table.add_column("unit")
     for lab in data["columns"]:
@@ -77,11 +93,20 @@ def print_comparison(comp, out_dir: Path | None, console=None) -> None:
 
 def compare(
     targets: Annotated[
-        list[str], typer.Argument(help="a scenario (name or .toml), or two or more run directories", show_default=False)
+        list[str],
+        typer.Argument(
+            metavar="SCENARIO | RUN_DIR...",
+            help="a scenario (name or .toml), or two or more run directories",
+            show_default=False,
+        ),
     ],
     controllers: Annotated[
         str | None,
-        typer.Option("--controllers", help="comma-separated controller names (default: those the scenario configures)"),
+        typer.Option(
+            "--controllers",
+            metavar="NAME,NAME,...",
+            help="comma-separated controller names (default: those the scenario configures)",
+        ),
     ] = None,
     band: Annotated[
         float,
@@ -94,11 +119,18 @@ def compare(
     ] = DEFAULT_BAND,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="comparison directory (default logs/compare-<scenario>-<UTC time>/)"),
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="comparison directory (default logs/compare-<scenario>-<UTC time>/)"
+        ),
     ] = None,
     set_: Annotated[
         list[str] | None,
-        typer.Option("--set", "-s", help="scenario override dotted.path=value (repeatable), e.g. --set duration=20"),
+        typer.Option(
+            "--set",
+            "-s",
+            metavar="PATH=VALUE",
+            help="scenario override dotted.path=value (repeatable), e.g. --set duration=20",
+        ),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
@@ -110,6 +142,9 @@ def compare(
         bool, typer.Option("--no-mcap", help="write no run.mcap (the runs then cannot be reported or re-compared)")
     ] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print compare.json to stdout instead of the table")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="print only the comparison directory (warnings still go to stderr)")
+    ] = False,
 ) -> None:
     """Compare controllers on SCENARIO, or compare recorded RUN_DIRs (metrics recomputed from run.mcap).
 
@@ -165,7 +200,11 @@ def compare(
                 )
         except CompareError as exc:
             fail(str(exc), 2)
-    if as_json:
+    if quiet:
+        for w in comp.warnings:
+            typer.echo(f"warning: {w}", err=True)
+        typer.echo(str(out_dir))
+    elif as_json:
         typer.echo((out_dir / "compare.json").read_text(encoding="utf-8").rstrip())
     else:
         print_comparison(comp, out_dir)

@@ -10,22 +10,39 @@ from auvctl.cli.common import fail
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl controllers`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("controllers")(controllers)
 
 
 def controllers(
-    name: Annotated[str | None, typer.Argument(help="a controller: list its gains, defaults and meaning")] = None,
+    name: Annotated[
+        str | None, typer.Argument(metavar="[NAME]", help="a controller: list its gains, defaults and meaning")
+    ] = None,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="print the names only (of the controllers, or of NAME's gains)")
+    ] = False,
 ) -> None:
     """List the controllers (built in, and installed through the `auvctl.controllers` entry points),
     or the gains of one: their defaults and what each means, as a scenario's [controllers.NAME] sets them."""
-    from rich.console import Console
-    from rich.table import Table
+    from rich.markup import escape
 
     from auvctl import controllers as registry
+    from auvctl.cli.output import console as make_console
+    from auvctl.cli.output import table as make_table
 
-    console = Console()
+    console = make_console()
+    if name is None and quiet:
+        for n in registry.names():
+            typer.echo(n)
+        return
     if name is None:
-        table = Table(box=None, padding=(0, 2))
+        table = make_table(console, box=None, padding=(0, 2), pad_edge=False)
         for col in ("name", "summary", "from"):
             table.add_column(col)
         for n in registry.names():
@@ -33,18 +50,24 @@ def controllers(
                 cls = registry.get(n)
                 table.add_row(n, cls.summary, registry.origin(n))
             except Exception as exc:  # a broken plugin is listed, not fatal
-                table.add_row(n, f"[red]cannot be loaded: {type(exc).__name__}: {exc}[/]", registry.origin(n))
+                table.add_row(
+                    n, f"[red]cannot be loaded: {type(exc).__name__}: {escape(str(exc))}[/]", registry.origin(n)
+                )
         console.print(table)
         return
     try:
         cls = registry.get(name)
     except registry.UnknownController as exc:
         fail(str(exc), 2)
-    console.print(f"[bold]{name}[/]: {cls.summary}")
-    table = Table(box=None, padding=(0, 2))
+    if quiet:
+        for field_name in cls.Params.model_fields:
+            typer.echo(field_name)
+        return
+    console.print(f"[bold]{name}[/]: {escape(cls.summary)}")
+    table = make_table(console, box=None, padding=(0, 2), pad_edge=False)
     for col in ("gain", "default", "meaning"):
         table.add_column(col)
     for field_name, info in cls.Params.model_fields.items():
         default = info.get_default(call_default_factory=True)
-        table.add_row(field_name, str(getattr(default, "value", default)), info.description or "")
+        table.add_row(field_name, escape(str(getattr(default, "value", default))), escape(info.description or ""))
     console.print(table)

@@ -13,21 +13,39 @@ _SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl export`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("export")(export)
 
 
 def export(
-    run_dir: Annotated[Path, typer.Argument(help="a run directory (with run.json and run.mcap)")],
+    run_dir: Annotated[Path, typer.Argument(metavar="RUN_DIR", help="a run directory (with run.json and run.mcap)")],
     fmt: Annotated[
         str | None,
-        typer.Option("--format", "-f", help="parquet or csv (default: from the --out suffix, else parquet)"),
+        typer.Option(
+            "--format",
+            "-f",
+            metavar="parquet|csv",
+            help="parquet or csv (default: from the --out suffix, else parquet)",
+        ),
     ] = None,
     out: Annotated[
         Path | None,
         typer.Option(
-            "--out", "-o", help="the file to create (default ./<run directory name>.<format>); never overwritten"
+            "--out",
+            "-o",
+            metavar="FILE",
+            help="the file to create (default ./<run directory name>.<format>); never overwritten",
         ),
     ] = None,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="print only the file written (no notes on stderr)")
+    ] = False,
 ) -> None:
     """Write RUN_DIR's samples (read from run.mcap) as a table: one row per sample.
 
@@ -48,6 +66,6 @@ def export(
     chosen = Format(fmt or suffix or Format.PARQUET.value)
     with user_errors():
         path, notices = export_run(run_dir, chosen, out)
-    for notice in notices:
+    for notice in [] if quiet else notices:
         typer.echo(f"note: {notice}", err=True)
     typer.echo(str(path))

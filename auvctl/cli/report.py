@@ -12,7 +12,13 @@ from auvctl.report.bands import DEFAULT_BAND
 
 
 def register(app: typer.Typer) -> None:
-    """Add ``auvctl report`` to ``app``."""
+    """Add ``auvctl report`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("report")(report)
 
 
@@ -20,13 +26,19 @@ def report(
     inputs: Annotated[
         list[Path],
         typer.Argument(
+            metavar="RUN_DIR... | COMPARE_DIR",
             help="run directories (with run.json and run.mcap), or one comparison directory (auvctl compare's)",
             show_default=False,
         ),
     ],
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="report directory (default: a new report-<scenario>-<UTC>/ beside the runs)"),
+        typer.Option(
+            "--out",
+            "-o",
+            metavar="DIR",
+            help="report directory (default: a new report-<scenario>-<UTC>/ beside the runs)",
+        ),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="replace the report's files in an existing --out directory")
@@ -42,6 +54,9 @@ def report(
         ),
     ] = DEFAULT_BAND,
     no_html: Annotated[bool, typer.Option("--no-html", help="write report.md only")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="print only the report directory (warnings still go to stderr)")
+    ] = False,
 ) -> None:
     """Write report.md, report.html and PNG figures mirroring the paper's Figs. 5-18 for the runs.
 
@@ -54,12 +69,15 @@ def report(
 
     with user_errors():
         res = build_report(inputs, out=out, force=force, band=band, html_too=not no_html)
+    for w in res.comparison.warnings:
+        typer.echo(f"warning: {w}", err=True)
+    if quiet:
+        typer.echo(str(res.out_dir))
+        return
     typer.echo(f"report: {res.out_dir / 'report.md'}")
     for name in res.files:
         if name != "report.md":
             typer.echo(f"  {name}")
-    for w in res.comparison.warnings:
-        typer.echo(f"warning: {w}", err=True)
     if res.checks:
         counts: dict[str, int] = {}
         for c in res.checks:

@@ -15,25 +15,39 @@ from auvctl.vocab import Engine
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl run`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("run")(run)
 
 
 def run(
-    scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
+    scenario: Annotated[
+        str,
+        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
+    ],
     controller: Annotated[
         str | None,
         typer.Option(
             "--controller",
             "-c",
+            metavar="NAME",
             help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
         ),
     ] = None,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="run directory (default logs/<scenario>-<controller>-<UTC time>/)"),
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="run directory (default logs/<scenario>-<controller>-<UTC time>/)"
+        ),
     ] = None,
     set_: Annotated[
-        list[str] | None, typer.Option("--set", "-s", help="override a field: dotted.path=value (repeatable)")
+        list[str] | None,
+        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field: dotted.path=value (repeatable)"),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
@@ -45,7 +59,9 @@ def run(
     live_url: Annotated[
         str | None,
         typer.Option(
-            "--live-url", help="the viewer's address (default: spawn one), e.g. rerun+http://127.0.0.1:9876/proxy"
+            "--live-url",
+            metavar="URL",
+            help="the viewer's address (default: spawn one), e.g. rerun+http://127.0.0.1:9876/proxy",
         ),
     ] = None,
     live_timeout: Annotated[
@@ -73,6 +89,9 @@ def run(
         ),
     ] = Engine.AUTO,
     as_json: Annotated[bool, typer.Option("--json", help="print run.json to stdout instead of the summary")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="print only the run directory (warnings still go to stderr)")
+    ] = False,
 ) -> None:
     """Run SCENARIO with a controller; write run.json, run.rrd and run.mcap into a run directory.
 
@@ -88,11 +107,14 @@ def run(
         result = execute(loaded, controller, RunOptions(out=out, force=force, sinks=sinks, band=band, engine=engine))
     for notice in result.notices:
         typer.echo(notice, err=True)
-    if as_json:
+    if quiet:
+        typer.echo(str(result.run_dir))
+    elif as_json:
         typer.echo(json.dumps(result.manifest, indent=2))
     else:
+        from auvctl.cli.output import console
         from auvctl.report.summary import print_run_summary
 
         assert result.run_dir is not None  # execute always writes a run directory (None: in-memory runs only)
-        print_run_summary(result.manifest, result.run_dir)
+        print_run_summary(result.manifest, result.run_dir, console())
     raise typer.Exit(result.exit_code)

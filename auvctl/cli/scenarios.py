@@ -8,38 +8,59 @@ from typing import Annotated
 
 import typer
 
-from auvctl.cli.common import user_errors
+from auvctl.cli.common import fail, user_errors
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl scenarios``, ``auvctl validate`` and ``auvctl schema`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("scenarios")(scenarios)
     app.command("validate")(validate)
     app.command("schema")(schema)
 
 
-def scenarios() -> None:
+def scenarios(
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="print the names only, one per line")] = False,
+) -> None:
     """List the scenarios found (./scenarios, $AUVCTL_SCENARIOS, the project's own) with their descriptions."""
-    from rich.console import Console
-    from rich.table import Table
+    from rich.markup import escape
 
+    from auvctl.cli.output import console
+    from auvctl.cli.output import table as make_table
     from auvctl.scenario import ScenarioError, available, load
 
-    table = Table(box=None, padding=(0, 2))
+    if quiet:
+        for name in available():
+            typer.echo(name)
+        return
+    con = console()
+    table = make_table(con, box=None, padding=(0, 2), pad_edge=False)
     for col in ("name", "actuated", "description"):
         table.add_column(col)
     for name, path in available().items():
         try:
             sc = load(path).scenario
-            table.add_row(name, ",".join(sc.actuated), sc.description)
+            table.add_row(name, ",".join(sc.actuated), escape(sc.description))
         except ScenarioError as exc:
-            table.add_row(name, "?", f"[red]invalid: {exc}[/]")
-    Console().print(table)
+            table.add_row(name, "?", f"[red]invalid: {escape(str(exc))}[/]")
+    con.print(table)
 
 
 def validate(
-    files: Annotated[list[str], typer.Argument(help="scenario files or names")],
-    set_: Annotated[list[str] | None, typer.Option("--set", "-s", help="override: dotted.path=value")] = None,
+    files: Annotated[list[str], typer.Argument(metavar="SCENARIO...", help="scenario files or names")],
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field: dotted.path=value (repeatable)"),
+    ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the resolved scenario as JSON")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="print nothing for a valid file (the exit code says it)")
+    ] = False,
 ) -> None:
     """Check scenario files; print each one's resolved form (--json) or a one-line verdict."""
     from auvctl.app.plan import build, resolve_controller
@@ -58,21 +79,28 @@ def validate(
                 build(sc, name, loaded.file, loaded.text)
         if as_json:
             typer.echo(json.dumps(sc.model_dump(mode="json"), indent=2))
-        else:
+        elif not quiet:
             typer.echo(f"{loaded.file}: ok ({sc.name}: {sc.steps} steps, actuated {', '.join(sc.actuated)})")
 
 
 def schema(
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="write to this file instead of stdout")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="FILE", help="write to this file instead of stdout (never overwritten)"),
+    ] = None,
 ) -> None:
     """Print the JSON Schema of scenario files (for editors: e.g. Taplo/Even Better TOML)."""
     from auvctl.app.schema import scenario_schema
 
     text = json.dumps(scenario_schema(), indent=2)
     if out:
-        if out.exists():
-            typer.echo(f"error: {out} exists; auvctl does not overwrite files", err=True)
-            raise typer.Exit(2)
-        out.write_text(text + "\n", encoding="utf-8")
+        from auvctl.safeio import write_new
+
+        try:
+            write_new(out, text + "\n")
+        except FileExistsError:
+            fail(f"{out} exists (a file or a link); auvctl does not overwrite files", 2)
+        except OSError as exc:
+            fail(f"{out}: cannot be written ({exc.strerror})", 2)
     else:
         typer.echo(text)

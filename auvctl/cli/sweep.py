@@ -9,20 +9,31 @@ import typer
 
 from auvctl.cli.common import fail, user_errors
 from auvctl.metrics.defaults import DEFAULT_BAND
-from auvctl.vocab import Distribution, ModelChoice
+from auvctl.vocab import Distribution, ModelChoice, SweepMetrics
 
 
 def register(app: typer.Typer) -> None:
+    """Add ``auvctl sweep`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("sweep")(sweep)
 
 
 def sweep(
-    scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
+    scenario: Annotated[
+        str,
+        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
+    ],
     controller: Annotated[
         str | None,
         typer.Option(
             "--controller",
             "-c",
+            metavar="NAME",
             help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
         ),
     ] = None,
@@ -30,17 +41,28 @@ def sweep(
     seed: Annotated[int, typer.Option("--seed", min=0, help="seed of the generator every draw comes from")] = 0,
     vary: Annotated[
         list[str] | None,
-        typer.Option("--vary", help="PATH=10% (relative) or PATH=0.5 (absolute), e.g. vehicle.m=10% (repeatable)"),
+        typer.Option(
+            "--vary",
+            metavar="PATH=SPREAD",
+            help="PATH=10% (relative) or PATH=0.5 (absolute), e.g. vehicle.m=10% (repeatable)",
+        ),
     ] = None,
     grid: Annotated[
         list[str] | None,
         typer.Option(
-            "--grid", help="PATH=v1,v2,... e.g. controllers.hsmc.k=1,2,5; several make a cartesian product (repeatable)"
+            "--grid",
+            metavar="PATH=V1,V2,...",
+            help="PATH=v1,v2,... e.g. controllers.hsmc.k=1,2,5; several make a cartesian product (repeatable)",
         ),
     ] = None,
     set_: Annotated[
         list[str] | None,
-        typer.Option("--set", "-s", help="override a field of the nominal scenario: dotted.path=value (repeatable)"),
+        typer.Option(
+            "--set",
+            "-s",
+            metavar="PATH=VALUE",
+            help="override a field of the nominal scenario: dotted.path=value (repeatable)",
+        ),
     ] = None,
     distribution: Annotated[
         Distribution,
@@ -57,12 +79,19 @@ def sweep(
     noise_seed: Annotated[
         str,
         typer.Option(
-            "--noise-seed", help="scenario (keep noise.seed), random (one per draw) or an integer S (draw d gets S + d)"
+            "--noise-seed",
+            metavar="scenario|random|S",
+            help="scenario (keep noise.seed), random (one per draw) or an integer S (draw d gets S + d)",
         ),
     ] = "scenario",
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="sweep directory (default logs/sweep-<scenario>-<controller>-<UTC time>/)"),
+        typer.Option(
+            "--out",
+            "-o",
+            metavar="DIR",
+            help="sweep directory (default logs/sweep-<scenario>-<controller>-<UTC time>/)",
+        ),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
@@ -74,23 +103,39 @@ def sweep(
         int | None, typer.Option("--threads", min=1, help="threads of a local batch (default: all CPUs)")
     ] = None,
     dask: Annotated[
-        str | None, typer.Option("--dask", help="address of a Dask scheduler, e.g. tcp://host:8786")
+        str | None,
+        typer.Option(
+            "--dask",
+            metavar="ADDRESS",
+            help="address of a Dask scheduler, e.g. tcp://host:8786: pays when its workers have more cores than this "
+            "machine (each chunk's results come back as rows, not trajectories)",
+        ),
     ] = None,
     workers: Annotated[
-        int | None, typer.Option("--workers", min=1, help="start a local Dask cluster with N worker processes")
+        int | None,
+        typer.Option(
+            "--workers",
+            min=1,
+            metavar="N",
+            help="start a local Dask cluster with N worker processes; it costs 2-3 s to start and gains nothing on "
+            "one machine over the default (threads of one batch, no start-up): use it to test a --dask setup",
+        ),
     ] = None,
     metrics: Annotated[
-        str,
+        SweepMetrics,
         typer.Option(
             "--metrics",
             help="full (auvctl.metrics.tracking_metrics per run) or light (final/max/RMS error only, less memory)",
         ),
-    ] = "full",
+    ] = SweepMetrics.FULL,
     band: Annotated[
         float, typer.Option("--band", min=0.0, max=1.0, help="settling band as a fraction (0.02 = 2 %)")
     ] = DEFAULT_BAND,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="do not write hist.png")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="print summary.json to stdout instead of the table")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="no progress bar; print only the sweep directory")
+    ] = False,
 ) -> None:
     """Run SCENARIO many times with drawn parameters and/or a grid of gains.
 
@@ -98,13 +143,12 @@ def sweep(
     divergence rate, per grid point), sweep.json (the manifest) and hist.png into the sweep
     directory. Exit codes: 0 done (whatever the runs' statuses), 2 invalid input.
     """
-    from rich.console import Console
-
-    from auvctl.app.sweep import SweepOptions, run_sweep
+    from auvctl.app.sweep import SweepOptions, plan_sweep, run_sweep
     from auvctl.app.sweep.files import dumps
+    from auvctl.cli.output import console as make_console
     from auvctl.scenario import load
 
-    console = Console(stderr=as_json)
+    console = make_console(stderr=as_json)
     if noise_seed not in ("scenario", "random"):
         try:
             noise_seed_v: str | int = int(noise_seed)
@@ -139,35 +183,79 @@ def sweep(
             TimeRemainingColumn(),
             console=console,
             transient=False,
+            disable=quiet,
         ) as bar:
-            task = bar.add_task(f"{loaded.scenario.name} x {controller}", total=options.runs)
+            total = len(plan_sweep(loaded, controller, options).runs)  # runs x grid points (a few ms to plan)
+            task = bar.add_task(f"{loaded.scenario.name} x {controller}", total=total)
             outcome = run_sweep(loaded, controller, options, progress=lambda k: bar.advance(task, k))
-    if as_json:
+    if quiet:
+        typer.echo(str(outcome.out_dir))
+    elif as_json:
         typer.echo(dumps(outcome.summary))
     else:
-        _print_summary(console, outcome.summary, outcome.out_dir, outcome.wall_time_s, len(outcome.rows))
-        if outcome.status != "ok":
-            console.print(f"sweep {outcome.status}: {outcome.manifest.get('message', '')}")
+        files = outcome.manifest.get("files") or outcome.files
+        _print_summary(console, outcome.summary, outcome.out_dir, outcome.wall_time_s, len(outcome.rows), files)
+    if outcome.status != "ok":
+        typer.echo(f"sweep {outcome.status}: {outcome.manifest.get('message', '')}", err=True)
     raise typer.Exit(outcome.exit_code)
 
 
-def _print_summary(console, summary: dict, run_dir: Path, wall: float, n: int) -> None:
-    from rich.table import Table
+def grid_label(grid: dict[str, object]) -> str:
+    """A grid point as the command line wrote it, e.g. ``controllers.hsmc.k1=0.5 controllers.hsmc.k2=1``.
+
+    Parameters
+    ----------
+    grid : dict
+        Path -> value of one grid point (a summary group's ``grid``).
+
+    Returns
+    -------
+    str
+        ``path=value`` pairs separated by spaces.
+    """
+    return " ".join(f"{path}={value}" for path, value in grid.items())
+
+
+def metric_unit(key: str) -> str:
+    """The unit of a sweep metric column such as ``x_final`` or ``psi_rms`` (its axis's; ``e3d_*``: m).
+
+    Parameters
+    ----------
+    key : str
+        A metric name of summary.json, ``<axis>_<statistic>``.
+
+    Returns
+    -------
+    str
+        ``m``, ``rad``, or ``""`` for a key without a known axis.
+    """
+    from auvctl.report.summary import AXIS_UNITS
+
+    axis = key.rsplit("_", 1)[0]
+    return "m" if axis == "e3d" else AXIS_UNITS.get(axis, "")
+
+
+def _print_summary(console, summary: dict, run_dir: Path, wall: float, n: int, files: list[str]) -> None:
+    from rich.markup import escape
+
+    from auvctl.cli.output import table
 
     for g in summary["groups"]:
         c = g["counts"]
-        head = f"grid point {g['grid_point']} {g['grid']}: " if g["grid"] else ""
+        head = f"grid point {g['grid_point']} ({escape(grid_label(g['grid']))}): " if g["grid"] else ""
         rate = g["divergence_rate"]
         console.print(
             f"[bold]{head}[/]{g['runs']} runs: {c['ok']} ok, {c['diverged']} diverged, {c['invalid']} invalid"
             + (f"; divergence rate {100 * rate:.1f} %" if rate is not None else "")
         )
-        t = Table(show_header=True, header_style="bold", box=None, pad_edge=False)
-        for col in ("metric", "mean", "std", "p5", "p50", "p95"):
-            t.add_column(col, justify="left" if col == "metric" else "right")
+        t = table(console, show_header=True, header_style="bold", box=None, pad_edge=False, padding=(0, 2))
+        for col in ("metric", "unit", "mean", "std", "p5", "p50", "p95"):
+            t.add_column(col, justify="left" if col in ("metric", "unit") else "right")
         for key, s in g["metrics"].items():
             if not any(key.endswith(sfx) for sfx in ("_final", "_max", "_rms")) or s["n"] == 0:
                 continue
-            t.add_row(key, *(f"{s[k]:.4g}" for k in ("mean", "std", "p5", "p50", "p95")))
+            t.add_row(key, metric_unit(key), *(f"{s[k]:.4g}" for k in ("mean", "std", "p5", "p50", "p95")))
         console.print(t)
-    console.print(f"{n} runs in {wall:.2f} s -> {run_dir} (runs.csv, summary.json, sweep.json)")
+    console.print(f"{n} runs in {wall:.2f} s -> {run_dir}")
+    for name in files:
+        console.print(f"    {name}")

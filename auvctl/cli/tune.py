@@ -10,38 +10,56 @@ from typing import Annotated, Any
 import typer
 
 from auvctl.cli.common import fail, user_errors
-from auvctl.vocab import ModelChoice
+from auvctl.vocab import Distribution, ModelChoice, SamplerKind
 
 
 def register(app: typer.Typer) -> None:
-    """Add the ``tune`` command to ``app``."""
+    """Add ``auvctl tune`` to ``app``.
+
+    Parameters
+    ----------
+    app : typer.Typer
+        The ``auvctl`` application.
+    """
     app.command("tune")(tune)
 
 
 def tune(
-    scenario: Annotated[str, typer.Argument(help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")],
-    controller: Annotated[str, typer.Option("--controller", "-c", help="the controller to tune: hsmc, backstepping")],
+    scenario: Annotated[
+        str,
+        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
+    ],
+    controller: Annotated[
+        str, typer.Option("--controller", "-c", metavar="NAME", help="the controller to tune: hsmc, backstepping")
+    ],
     trials: Annotated[int, typer.Option("--trials", "-n", min=1, help="trials to run in this call")] = 100,
     seed: Annotated[int, typer.Option("--seed", min=0, help="seed of the sampler and of the draws")] = 0,
     objective: Annotated[
         list[str] | None,
         typer.Option(
             "--objective",
+            metavar="TERM=WEIGHT,...",
             help="TERM=WEIGHT,... over tracking, effort, chattering (default tracking=1); "
             "give it twice for two objectives (a Pareto front)",
         ),
     ] = None,
     robust: Annotated[
         list[str] | None,
-        typer.Option("--robust", help="score over draws of PATH=10% (relative) or PATH=0.5 (absolute) (repeatable)"),
+        typer.Option(
+            "--robust",
+            metavar="PATH=SPREAD",
+            help="score over draws of PATH=10% (relative) or PATH=0.5 (absolute) (repeatable)",
+        ),
     ] = None,
     draws: Annotated[
         int | None, typer.Option("--draws", min=1, help="draws per candidate (default 8 with --robust, else 1)")
     ] = None,
-    aggregate: Annotated[str, typer.Option("--aggregate", help="over the draws: mean, or pQ (e.g. p90)")] = "mean",
+    aggregate: Annotated[
+        str, typer.Option("--aggregate", metavar="mean|pQ", help="over the draws: mean, or pQ (e.g. p90)")
+    ] = "mean",
     distribution: Annotated[
-        str, typer.Option("--distribution", help="uniform within +-spread, or normal with spread = 1 std")
-    ] = "uniform",
+        Distribution, typer.Option("--distribution", help="uniform within +-spread, or normal with spread = 1 std")
+    ] = Distribution.UNIFORM,
     model: Annotated[
         ModelChoice,
         typer.Option(
@@ -54,36 +72,56 @@ def tune(
         list[str] | None,
         typer.Option(
             "--space",
+            metavar="PATH=RANGE",
             help="controllers.NAME.GAIN[.AXIS]=LOW:HIGH[:log], =VALUE (held) or =A,B,... (choices) (repeatable)",
         ),
     ] = None,
     sampler: Annotated[
-        str | None, typer.Option("--sampler", help="tpe, cmaes or nsga2 (default tpe; nsga2 for two objectives)")
+        SamplerKind | None,
+        typer.Option("--sampler", help="tpe, cmaes or nsga2 (default tpe; nsga2 for two objectives)"),
     ] = None,
     batch: Annotated[int, typer.Option("--batch", min=1, help="trials asked and scored together")] = 8,
     storage: Annotated[
-        str | None, typer.Option("--storage", help="Optuna storage URL, e.g. sqlite:///tune.db (resumable)")
+        str | None,
+        typer.Option("--storage", metavar="URL", help="Optuna storage URL, e.g. sqlite:///tune.db (resumable)"),
     ] = None,
-    study: Annotated[str | None, typer.Option("--study", help="study name (default <scenario>-<controller>)")] = None,
+    study: Annotated[
+        str | None, typer.Option("--study", metavar="NAME", help="study name (default <scenario>-<controller>)")
+    ] = None,
     axes: Annotated[
-        str | None, typer.Option("--axes", help="tracking axes, e.g. x,y (default: those the model can reach)")
+        str | None,
+        typer.Option(
+            "--axes", metavar="AXIS,AXIS,...", help="tracking axes, e.g. x,y (default: those the model can reach)"
+        ),
     ] = None,
     penalty: Annotated[
         float, typer.Option("--penalty", help="added per failed (diverged) draw to every objective")
     ] = 1e6,
     set_: Annotated[
-        list[str] | None, typer.Option("--set", "-s", help="override a field of the scenario: dotted.path=value")
+        list[str] | None,
+        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field of the scenario: dotted.path=value"),
     ] = None,
     threads: Annotated[
         int | None, typer.Option("--threads", min=1, help="threads of a local batch (default: all CPUs)")
     ] = None,
     workers: Annotated[
-        int | None, typer.Option("--workers", min=1, help="score batches on a local Dask cluster of N processes")
+        int | None,
+        typer.Option(
+            "--workers",
+            min=1,
+            metavar="N",
+            help="score batches on a local Dask cluster of N processes (start-up 2-3 s; on one machine the "
+            "default threads are as fast: use it to test a --dask setup)",
+        ),
     ] = None,
-    dask: Annotated[str | None, typer.Option("--dask", help="score batches on the Dask scheduler ADDRESS")] = None,
+    dask: Annotated[
+        str | None, typer.Option("--dask", metavar="ADDRESS", help="score batches on the Dask scheduler ADDRESS")
+    ] = None,
     out: Annotated[
         Path | None,
-        typer.Option("--out", "-o", help="tune directory (default logs/tune-<scenario>-<controller>-<UTC time>/)"),
+        typer.Option(
+            "--out", "-o", metavar="DIR", help="tune directory (default logs/tune-<scenario>-<controller>-<UTC time>/)"
+        ),
     ] = None,
     force: Annotated[
         bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
@@ -98,14 +136,13 @@ def tune(
     the batch under way, keeping every finished trial. Exit codes: 0 done, 1 no trial finished,
     2 invalid input, 130 interrupted.
     """
-    from rich.console import Console
-
     from auvctl.app.files import output_dir, release
     from auvctl.app.manifest import utc_iso, utc_stamp
     from auvctl.app.tune.outputs import TUNE_FILES, best_trial, write_all
     from auvctl.app.tune.tuner import TuneSettings, default_out_name, prepare, run
+    from auvctl.cli.output import console as make_console
 
-    console = Console(stderr=True)
+    console = make_console(stderr=True)
     axes_t = tuple(a.strip() for a in axes.split(",") if a.strip()) if axes is not None else None
     settings = TuneSettings(
         scenario=scenario,
@@ -116,11 +153,11 @@ def tune(
         robust=tuple(robust or ()),
         draws=draws,
         aggregate=aggregate,
-        distribution=distribution,
+        distribution=distribution.value,
         model=model.value,
         storage=storage,
         study=study,
-        sampler=sampler,
+        sampler=sampler.value if sampler is not None else None,
         batch=batch,
         space=tuple(space or ()),
         overrides=tuple(set_ or ()),

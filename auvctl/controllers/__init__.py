@@ -20,6 +20,16 @@ _BUILTIN = {
 
 
 class UnknownController(ValueError):
+    """No controller is registered under this name (built in or by an entry point).
+
+    Its message lists the names that are available.
+
+    Parameters
+    ----------
+    name : str
+        The name asked for; kept as the attribute ``name``.
+    """
+
     def __init__(self, name: str):
         super().__init__(name)
         self.name = name
@@ -47,7 +57,23 @@ def names() -> list[str]:
 
 
 def origin(name: str) -> str:
-    """Where controller ``name`` comes from: ``built in``, or the module an entry point names."""
+    """Where controller ``name`` comes from: ``built in``, or the module an entry point names.
+
+    Parameters
+    ----------
+    name : str
+        A controller name, as listed by :func:`names`.
+
+    Returns
+    -------
+    str
+        ``"built in"``, or the dotted module path of the entry point's target.
+
+    Raises
+    ------
+    UnknownController
+        When no controller has that name.
+    """
     if name in _BUILTIN:
         return "built in"
     target = _targets().get(name)
@@ -57,7 +83,26 @@ def origin(name: str) -> str:
 
 
 def get(name: str) -> type[Controller]:
-    """The controller class registered under ``name``."""
+    """The controller class registered under ``name`` (its module is imported on first use).
+
+    Parameters
+    ----------
+    name : str
+        A controller name, as listed by :func:`names` (``openloop``, ``backstepping``,
+        ``hsmc``, or one an installed package declares).
+
+    Returns
+    -------
+    type of Controller
+        The class itself, not an instance: build it with ``Cls(params, split)``.
+
+    Raises
+    ------
+    UnknownController
+        When no controller has that name.
+    ImportError, AttributeError
+        When an entry point names a module or class that cannot be loaded.
+    """
     target = _targets().get(name)
     if target is None:
         raise UnknownController(name)

@@ -103,7 +103,26 @@ class BacksteppingParams(Gains):
 
 
 class BacksteppingGains(NamedTuple):
-    """The law's constants, one entry per DOF (see the module docstring)."""
+    """The law's constants, one entry per DOF (see the module docstring).
+
+    Attributes
+    ----------
+    c_pos : Vec4
+        c1 on eta1's DOFs, c3 on eta2's [1/s]: alpha = J^T (-c_pos e + eta_d_dot).
+    c_vel : Vec4
+        c2 on nu1's DOFs, c4 on nu2's [1/s]: the gains on e2 and e4 in Eqs. (16), (17).
+    W1 : Mat4
+        g1^-1 = Mbar (Eq. 11) at the [a, a] block, zero elsewhere: tau1 = W1 w (Eq. 16).
+    W2 : Mat4
+        g2^-1 at rows a, columns b, zero elsewhere: tau2 = W2 w maps the unactuated rows of the
+        bracket w to the actuated inputs (Eq. 17); all zero when every DOF is actuated.
+    alpha, beta : float
+        The weights of tau = alpha tau1 + beta tau2 (Eq. 15).
+    mask_a : Vec4
+        1 on the actuated DOFs (subsystem 1), else 0: V1 sums over these.
+    mask_b : Vec4
+        1 on the unactuated DOFs (subsystem 2), else 0: V2 sums over these.
+    """
 
     c_pos: Vec4  # [1/s] c1 on eta1's DOFs, c3 on eta2's
     c_vel: Vec4  # [1/s] c2 on nu1's DOFs, c4 on nu2's
@@ -116,7 +135,29 @@ class BacksteppingGains(NamedTuple):
 
 
 class BacksteppingInfo(NamedTuple):
-    """The law's diagnostics, one entry per DOF."""
+    """The law's diagnostics, one entry per DOF.
+
+    Attributes
+    ----------
+    e : Vec4
+        e1 = eta1 - eta1d on eta1's DOFs, e3 = eta2 - eta2d on eta2's (Eq. 12) [m, rad].
+    e_vel : Vec4
+        e2 = nu1 - alpha1 on nu1's DOFs, e4 = nu2 - alpha2 on nu2's [m/s, rad/s].
+    alpha : Vec4
+        The virtual controls alpha1, alpha2: the body velocities the position errors ask for
+        [m/s, rad/s].
+    alpha_dot : Vec4
+        Their analytic time derivatives [m/s^2, rad/s^2].
+    tau1 : Vec4
+        tau1 = g1^-1 (...) of Eq. (16), on the actuated DOFs (zero elsewhere) [N, N m].
+    tau2 : Vec4
+        tau2 = g2^-1 (...) of Eq. (17), also on the actuated DOFs (zero when fully actuated)
+        [N, N m].
+    V1 : float
+        1/2 (e1^T e1 + e2^T e2), the Lyapunov function of subsystem 1.
+    V2 : float
+        1/2 (e3^T e3 + e4^T e4), that of subsystem 2 (0 when fully actuated).
+    """
 
     e: Vec4  # e1 on eta1's DOFs, e3 on eta2's (Eq. 12)
     e_vel: Vec4  # e2 = nu1 - alpha1, e4 = nu2 - alpha2
@@ -132,7 +173,31 @@ class BacksteppingInfo(NamedTuple):
 def law(
     t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: BacksteppingGains
 ) -> tuple[Vec4, BacksteppingInfo]:
-    """tau = alpha tau1 + beta tau2 of Eqs. (12)-(18); see the module docstring."""
+    """tau = alpha tau1 + beta tau2 of Eqs. (12)-(18); see the module docstring.
+
+    Parameters
+    ----------
+    t : float
+        Time of the sample [s] (unused: the law depends on t only through ``ref``).
+    eta : Vec4
+        Measured position and heading [x, y, z, psi] [m, m, m, rad], world frame.
+    nu : Vec4
+        Measured body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s].
+    ref : Reference
+        eta_d and its first two derivatives at ``t`` (``tau_ff`` is not used).
+    model : Plant
+        The vehicle the controller believes in: f = f(model, nu) of Eq. (11).
+    g : BacksteppingGains
+        The constants of :meth:`Backstepping.make_gains`.
+
+    Returns
+    -------
+    tau : Vec4
+        The force per DOF [N, N, N, N m]; zero on the unactuated DOFs (W1 and W2 have rows on
+        the actuated DOFs only).
+    info : BacksteppingInfo
+        The errors, virtual controls, tau1, tau2 and Lyapunov functions at this sample.
+    """
     J = _plant.rotation(eta[3])  # Eq. (2): J11 on a, J22 on b, J12 = J21 = 0 for the splits admitted
     J_dot = _plant.rotation_dot(eta[3], nu[3])  # d/dt J(psi), psi_dot = r
     e = eta - ref.eta  # e1, e3 (Eq. 12)
@@ -151,7 +216,25 @@ def law(
 
 
 def check_split(params: BacksteppingParams, split: Split) -> None:
-    """Preconditions of Eqs. (15)-(17) for ``split`` (raises PreconditionError, naming the matrix)."""
+    """Preconditions of Eqs. (15)-(17) for ``split`` (raises PreconditionError, naming the matrix).
+
+    Checked: at least one DOF actuated; as many unactuated DOFs as actuated ones, or none; g1
+    and g2 of full rank; J11 and J22 regular at every heading (hence J block diagonal); and
+    each per-axis gain list as long as its subsystem.
+
+    Parameters
+    ----------
+    params : BacksteppingParams
+        The gains c1..c4, alpha, beta.
+    split : Split
+        The decomposition the law would be built on.
+
+    Raises
+    ------
+    PreconditionError
+        When any condition fails; rank and heading problems are reported together, in one
+        message.
+    """
     na, nb = len(split.a), len(split.b)
     labels = split.labels()
     problems: list[str] = []
@@ -210,12 +293,37 @@ class Backstepping(Controller):
 
     @classmethod
     def check(cls, params, split):
-        """Preconditions of Eqs. (15)-(17): see :func:`check_split`."""
+        """Preconditions of Eqs. (15)-(17): see :func:`check_split`.
+
+        Parameters
+        ----------
+        params : BacksteppingParams
+            The gains c1..c4, alpha, beta.
+        split : Split
+            The decomposition the law would be built on.
+
+        Raises
+        ------
+        PreconditionError
+            When the law is undefined for ``split``.
+        """
         check_split(params, split)
 
     def make_gains(self, params, split):
         """c_pos, c_vel, the constant inverses g1^-1 = Mbar and g2^-1, alpha, beta (see
-        :class:`BacksteppingGains`)."""
+        :class:`BacksteppingGains`).
+
+        Parameters
+        ----------
+        params : BacksteppingParams
+            The gains; c3 and c4 are ignored when every DOF is actuated.
+        split : Split
+            The decomposition (its Mbar, g2, DOF indices and masks).
+
+        Returns
+        -------
+        BacksteppingGains
+        """
         lab = split.labels()
         c1 = axis_vector(params.c1, lab["eta1"], "c1", "Eq. (16)")
         c2 = axis_vector(params.c2, lab["nu1"], "c2", "Eq. (16)")
@@ -239,7 +347,19 @@ class Backstepping(Controller):
 
     @classmethod
     def diagnostics(cls, split) -> dict[str, Diagnostic]:
-        """e1, e2, alpha1, alpha1_dot, tau1 (and e3, e4, alpha2, alpha2_dot, tau2) and V."""
+        """e1, e2, alpha1, alpha1_dot, tau1 (and e3, e4, alpha2, alpha2_dot, tau2) and V.
+
+        Parameters
+        ----------
+        split : Split
+            The decomposition: e1, e2, alpha1 are read on the actuated DOFs, e3, e4, alpha2
+            on the unactuated ones (present only when there are any).
+
+        Returns
+        -------
+        dict of str to Diagnostic
+            ``V`` holds V1 and V2, or V1 alone when every DOF is actuated.
+        """
         lab, a, b = split.labels(), split.a, split.b
         out = {
             "e1": per_dof("e", a, lab["eta1"]),

@@ -60,6 +60,23 @@ SINGULAR_TOL = 1e-9
 def axis_vector(value: float | list[float], labels: tuple[str, ...], name: str, eq: str) -> np.ndarray:
     """A gain as one value per axis: a scalar is broadcast, a list must match ``labels``.
 
+    Parameters
+    ----------
+    value : float or list of float
+        The gain as the parameters give it: one scalar for every axis, or one value per axis.
+    labels : tuple of str
+        The axes the gain acts on, in order (e.g. ``split.labels()["eta1"]``, ``("x", "y")``):
+        their count is the length of the result.
+    name : str
+        The gain's name in the parameters (``c1``, ``k``, ...), for the error message.
+    eq : str
+        The equation the gain belongs to (``"Eq. (16)"``), for the error message.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape ``(len(labels),)``, float.
+
     Raises
     ------
     PreconditionError
@@ -76,7 +93,18 @@ def axis_vector(value: float | list[float], labels: tuple[str, ...], name: str, 
 
 
 def matrix_rank(A: np.ndarray) -> int:
-    """Numerical rank: singular values above SINGULAR_TOL times the largest one."""
+    """Numerical rank: singular values above SINGULAR_TOL times the largest one.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        A matrix of any shape (g1, g2, G, a block of J, ...); an empty one has rank 0.
+
+    Returns
+    -------
+    int
+        The number of singular values above ``SINGULAR_TOL * s_max`` (0 for a zero matrix).
+    """
     if A.size == 0:
         return 0
     s = np.linalg.svd(A, compute_uv=False)
@@ -85,7 +113,20 @@ def matrix_rank(A: np.ndarray) -> int:
 
 class Reference(NamedTuple):
     """What a law sees of the world besides the state, at one sample: eta_d, its first two time
-    derivatives (analytic) and the feed-forward force (the open loop's signals, else zero)."""
+    derivatives (analytic) and the feed-forward force (the open loop's signals, else zero).
+
+    Attributes
+    ----------
+    eta : Vec4
+        eta_d, the desired position and heading [m, m, m, rad], world frame.
+    eta_dot : Vec4
+        d/dt eta_d [m/s, m/s, m/s, rad/s].
+    eta_ddot : Vec4
+        d^2/dt^2 eta_d [m/s^2, m/s^2, m/s^2, rad/s^2].
+    tau_ff : Vec4
+        Feed-forward force per DOF [N, N, N, N m]: the open loop's force signals, zero for
+        every other controller.
+    """
 
     eta: Vec4  # eta_d [m, m, m, rad]
     eta_dot: Vec4  # d/dt eta_d
@@ -98,19 +139,52 @@ class NoInfo(NamedTuple):
 
 
 class Diagnostic(NamedTuple):
-    """One logged diagnostic: its column labels and, per column, the Info field and DOF it reads."""
+    """One logged diagnostic: its column labels and, per column, the Info field and DOF it reads.
+
+    Attributes
+    ----------
+    labels : tuple of str
+        One label per logged column (e.g. ``("x", "y")`` for e1 in reading A).
+    columns : tuple of (str, int or None)
+        Per column, the field of the law's Info it reads and, for a Vec4 field, the DOF index
+        (0..3) within it; None for a float field.
+    """
 
     labels: tuple[str, ...]
     columns: tuple[tuple[str, int | None], ...]  # (field of Info, DOF index for a Vec4 field or None)
 
 
 def per_dof(field: str, dofs: tuple[int, ...], labels: tuple[str, ...]) -> Diagnostic:
-    """A diagnostic made of a Vec4 field read at the DOFs ``dofs`` (e.g. S1 = sigma at a)."""
+    """A diagnostic made of a Vec4 field read at the DOFs ``dofs`` (e.g. S1 = sigma at a).
+
+    Parameters
+    ----------
+    field : str
+        Name of a Vec4 field of the law's Info.
+    dofs : tuple of int
+        DOF indices (0..3: surge, sway, heave, yaw) to read, one column each, in this order.
+    labels : tuple of str
+        Column labels, one per entry of ``dofs``.
+
+    Returns
+    -------
+    Diagnostic
+    """
     return Diagnostic(tuple(labels), tuple((field, i) for i in dofs))
 
 
 def scalars(*fields: str) -> Diagnostic:
-    """A diagnostic made of float fields, one column each, labelled by the field names."""
+    """A diagnostic made of float fields, one column each, labelled by the field names.
+
+    Parameters
+    ----------
+    *fields : str
+        Names of float fields of the law's Info (e.g. ``"V1", "V2"``).
+
+    Returns
+    -------
+    Diagnostic
+    """
     return Diagnostic(tuple(fields), tuple((f, None) for f in fields))
 
 
@@ -125,7 +199,28 @@ _INFO_COLUMNS: dict[tuple, dict[str, tuple[tuple[str, ...], np.ndarray]]] = {}
 
 class Controller:
     """Base class; a subclass sets ``name``, ``summary``, ``Params``, ``Info`` and ``law`` and
-    implements :meth:`make_gains` (and :meth:`check`, :meth:`diagnostics` where it has any)."""
+    implements :meth:`make_gains` (and :meth:`check`, :meth:`diagnostics` where it has any).
+
+    Building one runs :meth:`check` (which raises :class:`PreconditionError` when the law is
+    undefined for the split), then :meth:`make_gains`, once.
+
+    Parameters
+    ----------
+    params : Gains
+        The validated parameters, an instance of the subclass's ``Params``.
+    split : Split
+        The vehicle the controller is designed on, split into actuated and unactuated DOFs
+        (Eqs. 6-11).
+
+    Attributes
+    ----------
+    params : Gains
+        As given.
+    split : Split
+        As given; ``split.vehicle.plant`` is the default model of :meth:`compute`.
+    gains : tuple
+        What :meth:`make_gains` returned: the constants handed to ``law`` at every sample.
+    """
 
     name: ClassVar[str] = ""
     summary: ClassVar[str] = ""
@@ -141,16 +236,56 @@ class Controller:
 
     @classmethod
     def check(cls, params: Gains, split: Split) -> None:
-        """Raise :class:`PreconditionError` if the law is undefined for ``split``."""
+        """Raise :class:`PreconditionError` if the law is undefined for ``split``.
+
+        The base class accepts every split; a subclass checks the ranks and shapes its
+        equations need, before any run.
+
+        Parameters
+        ----------
+        params : Gains
+            The controller's parameters (per-axis gains must match the split's axes).
+        split : Split
+            The decomposition the law would be built on.
+
+        Raises
+        ------
+        PreconditionError
+            The message names the matrix and the equation that fail.
+        """
 
     def make_gains(self, params: Gains, split: Split) -> tuple:
-        """The law's constants (a named tuple of floats, ints, Vec4 and Mat4), computed once."""
+        """The law's constants (a named tuple of floats, ints, Vec4 and Mat4), computed once.
+
+        Parameters
+        ----------
+        params : Gains
+            The controller's parameters, already checked by :meth:`check`.
+        split : Split
+            The decomposition: its constant matrices (g1, g2, Mbar, masks) go into the gains.
+
+        Returns
+        -------
+        tuple
+            A named tuple that numba can type; it is the ``gains`` argument of ``law``.
+        """
         raise NotImplementedError
 
     @classmethod
     def diagnostics(cls, split: Split) -> dict[str, Diagnostic]:
         """Name -> :class:`Diagnostic` for every diagnostic logged (default: each Info field,
-        Vec4 fields labelled by the DOFs)."""
+        Vec4 fields labelled by the DOFs).
+
+        Parameters
+        ----------
+        split : Split
+            The decomposition: which DOFs each diagnostic is read at and how it is labelled.
+
+        Returns
+        -------
+        dict of str to Diagnostic
+            In logging order.
+        """
         from auvctl.dofs import DOFS
 
         out = {}
@@ -171,7 +306,20 @@ class Controller:
     @classmethod
     def info_columns(cls, split: Split) -> dict[str, tuple[tuple[str, ...], np.ndarray]]:
         """Name -> (labels, indices into a row of Info) for every diagnostic (computed once per
-        controller class and split; the result is shared: do not modify it)."""
+        controller class and split; the result is shared: do not modify it).
+
+        Parameters
+        ----------
+        split : Split
+            The decomposition, keyed by its actuated and unactuated DOFs.
+
+        Returns
+        -------
+        dict of str to (tuple of str, numpy.ndarray)
+            Per diagnostic of :meth:`diagnostics`, its column labels and the int64 indices of
+            its columns among the :meth:`info_width` numbers of one Info, flattened in field
+            order.
+        """
         key = (cls, split.a, split.b)
         found = _INFO_COLUMNS.get(key)
         if found is None:
@@ -192,7 +340,18 @@ class Controller:
 
     @classmethod
     def info_labels(cls, split: Split) -> dict[str, tuple[str, ...]]:
-        """Names and column labels of the diagnostics logged."""
+        """Names and column labels of the diagnostics logged.
+
+        Parameters
+        ----------
+        split : Split
+            The decomposition the diagnostics are labelled for.
+
+        Returns
+        -------
+        dict of str to tuple of str
+            Diagnostic name -> its column labels (as :meth:`info_columns`, without the indices).
+        """
         return {name: labels for name, (labels, _) in cls.info_columns(split).items()}
 
     def compute(
@@ -204,17 +363,17 @@ class Controller:
         ----------
         t : float
             Time [s].
-        x : array of 8 floats
-            Measured state [eta, nu].
+        x : array_like, shape (8,)
+            Measured state [eta, nu] = [x, y, z, psi, u, v, w, r] [m, rad, m/s, rad/s].
         ref : Reference, optional
             Default: eta_d = 0 with zero derivatives and no feed-forward.
         model : Plant, optional
-            Default: the split's vehicle.
+            The vehicle the law believes in. Default: the split's vehicle.
 
         Returns
         -------
         tau1 : numpy.ndarray
-            The force on the actuated DOFs.
+            The force on the actuated DOFs, shape ``(len(split.a),)``, in input order [N, N m].
         info : dict of str to numpy.ndarray
             Every diagnostic of :meth:`info_labels`.
         """

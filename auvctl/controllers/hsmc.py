@@ -80,7 +80,25 @@ class HSMCParams(Gains):
 
 
 class HSMCGains(NamedTuple):
-    """The law's constants, one entry per DOF (see the module docstring)."""
+    """The law's constants, one entry per DOF (see the module docstring).
+
+    Attributes
+    ----------
+    k : Vec4
+        k1 on eta1's DOFs, k2 on eta2's [1/s]: sigma = k e + nu holds S1 and S2 (Eq. 22).
+    L : Mat4
+        S = L sigma: lambda_j at [a_j, a_j], beta_j at [a_j, b_j], zero elsewhere (Eq. 22).
+    G_inv : Mat4
+        G^-1 = (lambda g1 + beta g2)^-1 on the [a, a] block, zero elsewhere (Eqs. 26, 28).
+    k_s : Vec4
+        The reaching gain k on the actuated DOFs, zero elsewhere [1/s] (Eq. 26).
+    delta : Vec4
+        The switching gain delta on the actuated DOFs, zero elsewhere [m/s^2] (Eq. 26).
+    switching : int
+        Which sw(S): the :data:`SWITCH_CODE` of ``sign`` (0), ``sat`` (1) or ``tanh`` (2).
+    phi : float
+        Boundary-layer width of ``sat`` and ``tanh``, in the units of S; unused by ``sign``.
+    """
 
     k: Vec4  # [1/s] k1 on eta1's DOFs, k2 on eta2's (Eq. 22)
     L: Mat4  # S = L sigma: lambda at [a_j, a_j], beta at [a_j, b_j] (Eq. 22)
@@ -92,7 +110,24 @@ class HSMCGains(NamedTuple):
 
 
 class HSMCInfo(NamedTuple):
-    """The law's diagnostics, one entry per DOF."""
+    """The law's diagnostics, one entry per DOF.
+
+    Attributes
+    ----------
+    S : Vec4
+        S = lambda S1 + beta S2 on the actuated DOFs, zero elsewhere (Eq. 22); a velocity-like
+        quantity, mixing [m/s] and [rad/s] where a pair joins a translation and the yaw.
+    sigma : Vec4
+        S1 = k1 e1 + e2 on the actuated DOFs, S2 = k2 e3 + e4 on the unactuated ones (Eq. 22).
+    tau_eq : Vec4
+        The equivalent control -G^-1 (lambda h1 + beta h2) on the actuated DOFs (Eqs. 26, 28)
+        [N, N m].
+    tau_sw : Vec4
+        The switching control -G^-1 (k S + delta sw(S)) on the actuated DOFs (Eqs. 26, 28)
+        [N, N m].
+    V : float
+        1/2 S^T S, the Lyapunov function of Eq. (24).
+    """
 
     S: Vec4  # S on the actuated DOFs (Eq. 22)
     sigma: Vec4  # S1 on the actuated DOFs, S2 on the unactuated (Eq. 22)
@@ -103,7 +138,22 @@ class HSMCInfo(NamedTuple):
 
 @njit
 def switch(S: Vec4, kind: int, phi: float) -> Vec4:
-    """sw(S) of Eq. (26): sgn(S), sat(S/phi) or tanh(S/phi), element-wise (``kind``: SWITCH_CODE)."""
+    """sw(S) of Eq. (26): sgn(S), sat(S/phi) or tanh(S/phi), element-wise (``kind``: SWITCH_CODE).
+
+    Parameters
+    ----------
+    S : Vec4
+        The sliding surface, one entry per DOF.
+    kind : int
+        0: ``sign``, 1: ``sat`` (S / phi clipped to [-1, 1]), any other value: ``tanh``.
+    phi : float
+        Boundary-layer width, in the units of S (> 0; ignored by ``sign``).
+
+    Returns
+    -------
+    Vec4
+        sw(S), each entry in [-1, 1].
+    """
     if kind == 0:
         return sign(S)
     if kind == 1:
@@ -113,7 +163,30 @@ def switch(S: Vec4, kind: int, phi: float) -> Vec4:
 
 @jit_law
 def law(t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: HSMCGains) -> tuple[Vec4, HSMCInfo]:
-    """tau = tau_eq + tau_sw of Eqs. (21)-(28); see the module docstring."""
+    """tau = tau_eq + tau_sw of Eqs. (21)-(28); see the module docstring.
+
+    Parameters
+    ----------
+    t : float
+        Time of the sample [s] (unused: the law depends on t only through ``ref``).
+    eta : Vec4
+        Measured position and heading [x, y, z, psi] [m, m, m, rad], world frame.
+    nu : Vec4
+        Measured body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s]; e2 and e4 of Eq. (21).
+    ref : Reference
+        eta_d and eta_d_dot at ``t`` (``eta_ddot`` and ``tau_ff`` are not used).
+    model : Plant
+        The vehicle the controller believes in: f = f(model, nu) in h1, h2 of Eq. (25).
+    g : HSMCGains
+        The constants of :meth:`HSMC.make_gains`.
+
+    Returns
+    -------
+    tau : Vec4
+        tau_eq + tau_sw (Eq. 23) per DOF [N, N, N, N m]; zero on the unactuated DOFs.
+    info : HSMCInfo
+        S, S1/S2, both parts of the control and V at this sample.
+    """
     e = eta - ref.eta  # e1 on eta1's DOFs, e3 on eta2's (Eq. 21)
     sigma = g.k * e + nu  # S1 = k1 e1 + e2, S2 = k2 e3 + e4 (Eqs. 21-22)
     S = g.L @ sigma  # S = lambda S1 + beta S2 (Eq. 22)
@@ -124,7 +197,27 @@ def law(t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: HSMCGain
 
 
 def G_matrix(params: HSMCParams, split: Split) -> np.ndarray:
-    """G = lambda g1 + beta g2 of Eq. (26)/(28) (lambda g1 alone when nothing is unactuated)."""
+    """G = lambda g1 + beta g2 of Eq. (26)/(28) (lambda g1 alone when nothing is unactuated).
+
+    ``lambda`` and ``beta`` enter as diagonal matrices, one entry per component of S.
+
+    Parameters
+    ----------
+    params : HSMCParams
+        Its ``lam`` and ``beta`` are used.
+    split : Split
+        The decomposition (its constant g1 and g2, Eq. 11).
+
+    Returns
+    -------
+    numpy.ndarray
+        G, shape ``(len(split.a), len(split.a))``.
+
+    Raises
+    ------
+    PreconditionError
+        When ``lam`` or ``beta`` is a list of the wrong length.
+    """
     lam = np.diag(axis_vector(params.lam, split.actuated, "lam", "S = lambda S1 + beta S2 (Eq. 22)"))
     if not split.b:
         return lam @ split.g1
@@ -133,7 +226,23 @@ def G_matrix(params: HSMCParams, split: Split) -> np.ndarray:
 
 
 def check_split(params: HSMCParams, split: Split) -> None:
-    """Preconditions of Eqs. (22)-(28) (raises PreconditionError, naming the matrix)."""
+    """Preconditions of Eqs. (22)-(28) (raises PreconditionError, naming the matrix).
+
+    Checked: at least one DOF actuated; as many unactuated DOFs as actuated ones, or none;
+    each per-axis gain list as long as its axes; G = lambda g1 + beta g2 of full rank.
+
+    Parameters
+    ----------
+    params : HSMCParams
+        The gains k1, k2, lam, beta, k, delta.
+    split : Split
+        The decomposition the law would be built on.
+
+    Raises
+    ------
+    PreconditionError
+        At the first condition that fails.
+    """
     na, nb = len(split.a), len(split.b)
     lab = split.labels()
     if na == 0:
@@ -168,11 +277,36 @@ class HSMC(Controller):
 
     @classmethod
     def check(cls, params, split):
-        """Preconditions of Eqs. (22)-(28): see :func:`check_split`."""
+        """Preconditions of Eqs. (22)-(28): see :func:`check_split`.
+
+        Parameters
+        ----------
+        params : HSMCParams
+            The gains k1, k2, lam, beta, k, delta.
+        split : Split
+            The decomposition the law would be built on.
+
+        Raises
+        ------
+        PreconditionError
+            When the law is undefined for ``split``.
+        """
         check_split(params, split)
 
     def make_gains(self, params, split):
-        """k, L, G^-1, reaching and switching gains on the DOFs (see :class:`HSMCGains`)."""
+        """k, L, G^-1, reaching and switching gains on the DOFs (see :class:`HSMCGains`).
+
+        Parameters
+        ----------
+        params : HSMCParams
+            The gains; k2 and beta are ignored when every DOF is actuated.
+        split : Split
+            The decomposition (its g1, g2 and DOF indices).
+
+        Returns
+        -------
+        HSMCGains
+        """
         lab = split.labels()
         k1 = axis_vector(params.k1, lab["eta1"], "k1", "Eq. (22)")
         lam = axis_vector(params.lam, split.actuated, "lam", "Eq. (22)")
@@ -194,7 +328,18 @@ class HSMC(Controller):
 
     @classmethod
     def diagnostics(cls, split) -> dict[str, Diagnostic]:
-        """S, S1, S2 (when there is a subsystem 2), tau_eq, tau_sw and V, labelled as in the paper."""
+        """S, S1, S2 (when there is a subsystem 2), tau_eq, tau_sw and V, labelled as in the paper.
+
+        Parameters
+        ----------
+        split : Split
+            The decomposition: S, S1 and the controls are read on the actuated DOFs, S2 on
+            the unactuated ones.
+
+        Returns
+        -------
+        dict of str to Diagnostic
+        """
         lab = split.labels()
         out = {"S": per_dof("S", split.a, split.actuated), "S1": per_dof("sigma", split.a, lab["eta1"])}
         if split.b:

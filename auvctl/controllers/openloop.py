@@ -39,7 +39,28 @@ class OpenLoopGains(NamedTuple):
 
 @jit_law
 def law(t: float, eta: Vec4, nu: Vec4, ref: Reference, model: Plant, g: OpenLoopGains) -> tuple[Vec4, NoInfo]:
-    """tau = the scenario's force signals at t (no feedback)."""
+    """tau = the scenario's force signals at t (no feedback).
+
+    Parameters
+    ----------
+    t : float
+        Time of the sample [s] (unused: the signals arrive already evaluated, in ``ref``).
+    eta, nu : Vec4
+        Measured state (unused).
+    ref : Reference
+        Its ``tau_ff`` holds the force signals at ``t`` [N, N, N, N m], zero on DOFs without one.
+    model : Plant
+        Unused.
+    g : OpenLoopGains
+        Empty.
+
+    Returns
+    -------
+    tau : Vec4
+        ``ref.tau_ff``.
+    info : NoInfo
+        Empty.
+    """
     return ref.tau_ff, NoInfo()
 
 
@@ -55,7 +76,20 @@ class OpenLoop(Controller):
 
     @classmethod
     def check(cls, params, split):
-        """A force may be given for actuated DOFs only."""
+        """A force may be given for actuated DOFs only.
+
+        Parameters
+        ----------
+        params : OpenLoopParams
+            The force signals by DOF name.
+        split : Split
+            The decomposition: its actuated DOFs.
+
+        Raises
+        ------
+        PreconditionError
+            When a force is given for an unactuated DOF.
+        """
         stray = [dof for dof in params.force if dof not in split.actuated]
         if stray:
             raise PreconditionError(
@@ -63,7 +97,19 @@ class OpenLoop(Controller):
             )
 
     def make_gains(self, params, split):
-        """None."""
+        """No constants: an empty :class:`OpenLoopGains`.
+
+        Parameters
+        ----------
+        params : OpenLoopParams
+            Unused (the signals reach the law through :meth:`feedforward`).
+        split : Split
+            Unused.
+
+        Returns
+        -------
+        OpenLoopGains
+        """
         return OpenLoopGains()
 
     def feedforward(self) -> dict[int, Any]:

@@ -42,7 +42,7 @@ from auvctl.model.vec import Mat4, O, Rot4, Vec4, absolute
 class Plant(NamedTuple):
     """The constants of Eqs. (1)-(5) for one vehicle, in the form compiled code reads them.
 
-    Built by :meth:`auvctl.model.vehicle.Vehicle.plant`; M itself (and its checks) live on the
+    Built by :meth:`auvctl.model.vehicle.Vehicle.from_params` (its ``plant``); M itself (and its checks) live on the
     :class:`~auvctl.model.vehicle.Vehicle`.
 
     Attributes

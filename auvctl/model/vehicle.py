@@ -38,7 +38,21 @@ class ModelError(ValueError):
 
 
 def inertia_matrix(p: Mapping[str, float]) -> np.ndarray:
-    """M of Eq. (3), the added-mass coefficients added to the rigid body as printed (docs/reading.md)."""
+    """M of Eq. (3), the added-mass coefficients added to the rigid body as printed (docs/reading.md).
+
+    Parameters
+    ----------
+    p : mapping of str to float
+        Table 2 coefficients; needs at least ``m`` [kg], ``x_g``, ``y_g`` [m], ``I_z`` [kg m^2]
+        and the added masses ``X_udot``, ``X_wdot``, ``Y_vdot``, ``Y_rdot``, ``Z_udot``,
+        ``Z_wdot``, ``N_vdot``, ``N_rdot`` (a missing one is a KeyError).
+
+    Returns
+    -------
+    numpy.ndarray
+        M, shape (4, 4), rows and columns in DOF order (surge, sway, heave, yaw); not symmetric
+        in general (X_wdot and Z_udot, Y_rdot and N_vdot enter separately).
+    """
     m, xg, yg = p["m"], p["x_g"], p["y_g"]
     return np.array(
         [
@@ -55,6 +69,18 @@ class Vehicle:
     """M, C(nu), D(nu), J(psi) of Eqs. (1)-(5) for one set of Table 2 coefficients.
 
     Build it with :meth:`from_params`; ``plant`` is what compiled code uses.
+
+    Attributes
+    ----------
+    params : mapping of str to float
+        Every coefficient of :data:`~auvctl.scenario.coefficients.COEFFICIENTS`, as floats
+        (those not given are 0).
+    M : numpy.ndarray
+        The inertia matrix of Eq. (3), shape (4, 4), as printed (not symmetric for Table 2).
+    M_inv : numpy.ndarray
+        M^-1, shape (4, 4).
+    plant : Plant
+        The same vehicle's constants (M^-1, mass, centre of gravity, damping) for compiled code.
     """
 
     params: Mapping[str, float]
@@ -116,26 +142,90 @@ class Vehicle:
 
     # -- Eqs. (1)-(5), numpy in and out (the compiled functions of auvctl.model.plant) ---------------
     def C(self, nu: np.ndarray) -> np.ndarray:
-        """Coriolis and centripetal matrix C(nu), Eq. (4) (:func:`~auvctl.model.plant.coriolis`)."""
+        """Coriolis and centripetal matrix C(nu), Eq. (4) (:func:`~auvctl.model.plant.coriolis`).
+
+        Parameters
+        ----------
+        nu : numpy.ndarray
+            Body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s], shape (4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            C(nu), shape (4, 4), skew-symmetric.
+        """
         return as_array(_plant.coriolis(self.plant, vec4(nu)))
 
     def D(self, nu: np.ndarray) -> np.ndarray:
-        """Hydrodynamic damping D(nu), Eq. (5) (:func:`~auvctl.model.plant.damping`)."""
+        """Hydrodynamic damping D(nu), Eq. (5) (:func:`~auvctl.model.plant.damping`).
+
+        Parameters
+        ----------
+        nu : numpy.ndarray
+            Body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s], shape (4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            D(nu), shape (4, 4): linear plus quadratic damping on the diagonal, -Y_r at [1, 3].
+        """
         return as_array(_plant.damping(self.plant, vec4(nu)))
 
     def nu_dot(self, nu: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """M^-1 (tau - C(nu) nu - D(nu) nu), Eq. (1) (:func:`~auvctl.model.plant.kinetics`)."""
+        """M^-1 (tau - C(nu) nu - D(nu) nu), Eq. (1) (:func:`~auvctl.model.plant.kinetics`).
+
+        Parameters
+        ----------
+        nu : numpy.ndarray
+            Body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s], shape (4,).
+        tau : numpy.ndarray
+            Force on each DOF [N, N, N, N m], shape (4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            nu_dot [m/s^2, m/s^2, m/s^2, rad/s^2], shape (4,).
+        """
         return as_array(_plant.kinetics(self.plant, vec4(nu), vec4(tau)))
 
     def dynamics(self, t: float, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """x_dot = f(t, x, tau) for x = [eta, nu] and the force 4-vector tau (Eq. 1), no current."""
+        """x_dot = f(t, x, tau) for x = [eta, nu] and the force 4-vector tau (Eq. 1), no current.
+
+        The signature of an ODE right-hand side (``scipy.integrate.solve_ivp`` with ``args``);
+        no actuator dynamics.
+
+        Parameters
+        ----------
+        t : float
+            Time [s]; unused (the vehicle is time-invariant).
+        x : numpy.ndarray
+            State [x, y, z, psi, u, v, w, r], shape (8,).
+        tau : numpy.ndarray
+            Force on each DOF [N, N, N, N m], shape (4,).
+
+        Returns
+        -------
+        numpy.ndarray
+            [eta_dot, nu_dot] = [J(psi) nu, M^-1 (tau - C nu - D nu)], shape (8,).
+        """
         x = np.asarray(x, dtype=float)
         nu = vec4(x[4:])
         eta_dot = _plant.rotation(float(x[3])) @ nu
         return np.concatenate((as_array(eta_dot), self.nu_dot(x[4:], tau)))
 
     def kinetic_energy(self, nu: np.ndarray) -> float:
-        """T = 1/2 nu^T M nu (only M's symmetric part contributes)."""
+        """T = 1/2 nu^T M nu (only M's symmetric part contributes).
+
+        Parameters
+        ----------
+        nu : numpy.ndarray
+            Body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s], shape (4,).
+
+        Returns
+        -------
+        float
+            Kinetic energy, rigid body plus added mass [J].
+        """
         nu = np.asarray(nu, dtype=float)
         return 0.5 * float(nu @ self.M @ nu)
 
@@ -156,12 +246,36 @@ class Vehicle:
 
 
 def rotation(psi: float) -> np.ndarray:
-    """J(psi) of Eq. (2) as a numpy array (:func:`~auvctl.model.plant.rotation`)."""
+    """J(psi) of Eq. (2) as a numpy array (:func:`~auvctl.model.plant.rotation`).
+
+    Parameters
+    ----------
+    psi : float
+        Heading [rad].
+
+    Returns
+    -------
+    numpy.ndarray
+        J(psi), shape (4, 4): the rotation by psi on [x, y], the identity on [z, psi].
+    """
     return as_array(_plant.rotation(float(psi)))
 
 
 def rotation_dot(psi: float, r: float) -> np.ndarray:
-    """d/dt J(psi) as a numpy array (:func:`~auvctl.model.plant.rotation_dot`)."""
+    """d/dt J(psi) as a numpy array (:func:`~auvctl.model.plant.rotation_dot`).
+
+    Parameters
+    ----------
+    psi : float
+        Heading [rad].
+    r : float
+        Yaw rate, psi_dot [rad/s].
+
+    Returns
+    -------
+    numpy.ndarray
+        r dJ/dpsi, shape (4, 4), zero outside the [x, y] block.
+    """
     return as_array(_plant.rotation_dot(float(psi), float(r)))
 
 
@@ -175,6 +289,12 @@ def _is_positive_definite(A: np.ndarray) -> bool:
 
 def check_inertia(M: np.ndarray) -> None:
     """M must be invertible with a positive definite symmetric part (Eq. 1 and Section 2).
+
+    Parameters
+    ----------
+    M : numpy.ndarray
+        An inertia matrix, shape (4, 4) (:func:`inertia_matrix`). Singular means a condition
+        number above 1e12.
 
     Raises
     ------

@@ -26,7 +26,48 @@ _STATUSES = {s.value for s in Status}
 
 @dataclass
 class RunRecord:
-    """One run in a comparison, with the data its metrics were computed from."""
+    """One run in a comparison, with the data its metrics were computed from.
+
+    Made by :func:`make_record`, which computes ``metrics`` over the finite prefix.
+
+    Attributes
+    ----------
+    label : str
+        The column title: the controller name, made unique (:func:`unique_labels`) if needed.
+    controller : str
+        The controller's name (``hsmc``, ``backstepping``...).
+    scenario_name : str
+        The name of the scenario the run is of.
+    status : str
+        How the run ended: a :class:`~auvctl.vocab.Status` value (``ok``, ``diverged``...), or
+        ``unknown`` for a run directory whose ``run.json`` does not say.
+    message : str
+        Why it ended so (empty for a run that completed).
+    run_dir : Path or None
+        The run directory; None for an in-memory run.
+    trajectory : Any
+        A :class:`~auvctl.sim.trajectory.Trajectory` (or an object with its arrays: ``t`` of
+        shape ``(n,)``, ``eta``, ``ref``, ``error``, ``tau_cmd`` of shape ``(n, 4)``...), all
+        samples recorded; None when nothing was recorded.
+    metrics : dict or None
+        :func:`~auvctl.metrics.tracking_metrics` over the first ``metrics_samples`` samples;
+        None with fewer than 2 finite samples.
+    metrics_source : str
+        Where the metrics' data came from: ``memory`` (a run just executed) or ``run.mcap``
+        (a run directory read back).
+    actuated : tuple of str
+        The DOFs that carry a control input (names of :data:`auvctl.dofs.DOFS`).
+    duration : float or None
+        The scenario's horizon [s]; None when unknown.
+    samples : int
+        How many samples the trajectory holds.
+    metrics_samples : int
+        How many leading samples the metrics cover (the finite prefix, :func:`finite_prefix`).
+    metrics_t_end : float or None
+        The time of the last sample the metrics cover [s]; None when they cover none.
+    scenario : dict or None
+        The resolved scenario (its JSON form), when known; its ``actuators`` give the limits.
+    """
 
     label: str  # column title: the controller name, made unique if needed
     controller: str
@@ -46,9 +87,19 @@ class RunRecord:
 
     @property
     def completed(self) -> bool:
+        """The run reached its horizon (status ``ok``)."""
         return self.status == COMPLETED
 
     def summary(self) -> dict[str, Any]:
+        """The record as JSON (an entry of ``runs`` in ``compare.json``), without the trajectory.
+
+        Returns
+        -------
+        dict
+            ``label``, ``controller``, ``scenario``, ``status``, ``message``, ``run_dir`` (str or
+            None), ``samples``, ``metrics_source``, ``metrics_samples``, ``metrics_t_end``,
+            ``duration`` and ``metrics``.
+        """
         return {
             "label": self.label,
             "controller": self.controller,
@@ -67,6 +118,24 @@ class RunRecord:
 
 @dataclass
 class Comparison:
+    """Runs side by side: what ``auvctl compare`` reports and :mod:`auvctl.report` renders.
+
+    Attributes
+    ----------
+    runs : list of RunRecord
+        The runs, one column each, in the order given.
+    band : float
+        The relative settling band the metrics were computed with, in (0, 1) (0.02 by default,
+        0.05 for the paper's "deviation of less than 5 %").
+    scenario_name : str
+        The first run's scenario (the runs may be of different ones: see ``warnings``).
+    warnings : list of str
+        Notes for the reader: skipped controllers, runs of different scenarios or resolved
+        scenarios, runs that did not complete (:func:`add_warnings`).
+    skipped : list of dict of str to str
+        The controllers that could not run the scenario, each ``{"controller", "reason"}``.
+    """
+
     runs: list[RunRecord]
     band: float
     scenario_name: str  # the first run's scenario
@@ -87,7 +156,22 @@ class Comparison:
 
 
 def finite_prefix(traj, names: Sequence[str] = ("eta", "error", "tau_cmd")) -> int:
-    """Number of leading samples whose arrays ``names`` (default ``eta``, ``error``, ``tau_cmd``) are all finite."""
+    """Number of leading samples whose arrays ``names`` (default ``eta``, ``error``, ``tau_cmd``) are all finite.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A trajectory, or any object with an array ``t`` of shape ``(n,)`` and the arrays ``names``,
+        each of shape ``(n, k)``.
+    names : sequence of str
+        The arrays checked, besides ``t``.
+
+    Returns
+    -------
+    int
+        The index of the first sample where ``t`` or any of the arrays has a nan or an inf; ``n``
+        when every sample is finite.
+    """
     ok = np.ones(len(traj.t), dtype=bool)
     for name in names:
         a = np.asarray(getattr(traj, name), dtype=float)
@@ -115,7 +199,28 @@ def metrics_of(
     traj, band: float, actuated: Sequence[str], limits: dict[str, float | None] | None = None
 ) -> tuple[dict[str, Any] | None, int]:
     """``tracking_metrics`` over the finite prefix of ``traj`` (with the actuator figures when
-    ``limits``); (None, k) if fewer than 2 samples."""
+    ``limits``); (None, k) if fewer than 2 samples.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A trajectory, or an object with its arrays: ``t`` ``(n,)``; ``eta``, ``ref``, ``error``,
+        ``tau_cmd`` ``(n, 4)``; with ``limits`` also ``tau_act``, ``tau`` and ``nu``.
+    band : float
+        The relative settling band, in (0, 1).
+    actuated : sequence of str
+        The DOFs that carry a control input (names of :data:`auvctl.dofs.DOFS`).
+    limits : dict of str to float or None, optional
+        DOF -> the input's saturation ``max`` [N, N m for yaw] (or None): adds the actuator
+        figures. None: no actuator section.
+
+    Returns
+    -------
+    metrics : dict or None
+        :func:`~auvctl.metrics.tracking_metrics` over the first ``k`` samples; None if ``k < 2``.
+    k : int
+        The finite prefix's length (:func:`finite_prefix`; ``ref`` is not checked).
+    """
     from auvctl.metrics import tracking_metrics
 
     names = ("eta", "ref", "error", "tau_cmd") + (("tau_act", "tau", "nu") if limits else ())
@@ -129,6 +234,31 @@ def metrics_of(
 def make_record(
     label, controller, scenario_name, status, message, run_dir, traj, band, actuated, duration, source, scenario=None
 ) -> RunRecord:
+    """A :class:`RunRecord`, its metrics computed over the finite prefix of ``traj``.
+
+    Parameters
+    ----------
+    label, controller, scenario_name, status, message, run_dir
+        As the :class:`RunRecord` fields of the same names.
+    traj : Trajectory or None
+        The recorded trajectory (stored as ``trajectory``); None: no samples, no metrics.
+    band : float
+        The relative settling band of the metrics, in (0, 1).
+    actuated : sequence of str
+        The DOFs that carry a control input.
+    duration : float or None
+        The scenario's horizon [s].
+    source : str
+        ``memory`` or ``run.mcap`` (stored as ``metrics_source``).
+    scenario : dict, optional
+        The resolved scenario (JSON form); its ``actuators`` add the actuator figures to the
+        metrics (:func:`actuator_limits_of`).
+
+    Returns
+    -------
+    RunRecord
+        With ``metrics``, ``samples``, ``metrics_samples`` and ``metrics_t_end`` filled in.
+    """
     metrics, k = (None, 0) if traj is None else metrics_of(traj, band, actuated, actuator_limits_of(scenario))
     return RunRecord(
         label=label,
@@ -150,7 +280,18 @@ def make_record(
 
 
 def unique_labels(names: Sequence[str]) -> list[str]:
-    """Controller names as column labels: repeated names get ``#2``, ``#3``..."""
+    """Controller names as column labels: repeated names get ``#2``, ``#3``...
+
+    Parameters
+    ----------
+    names : sequence of str
+        The controller names, in column order.
+
+    Returns
+    -------
+    list of str
+        One label per name: the first occurrence unchanged, the later ones ``name#2``, ``name#3``...
+    """
     seen: dict[str, int] = {}
     out = []
     for n in names:
@@ -160,6 +301,17 @@ def unique_labels(names: Sequence[str]) -> list[str]:
 
 
 def add_warnings(comp: Comparison) -> None:
+    """Append to ``comp.warnings`` what the reader of the comparison must know.
+
+    That is: the runs are of different scenarios, or of one scenario resolved differently
+    (overrides); and, for each run that did not complete, its status and the time its metrics
+    stop at.
+
+    Parameters
+    ----------
+    comp : Comparison
+        Changed in place.
+    """
     names = sorted({r.scenario_name for r in comp.runs})
     if len(names) > 1:
         comp.warnings.append(
@@ -182,7 +334,25 @@ def comparison_from_trajectories(
     actuated: Sequence[str] = ("surge", "sway"),
     scenario_name: str = "?",
 ) -> Comparison:
-    """A comparison of in-memory trajectories (for tests and notebooks)."""
+    """A comparison of in-memory trajectories (for tests and notebooks).
+
+    Parameters
+    ----------
+    runs : sequence of (str, Trajectory)
+        Label and trajectory of each run; a trajectory's ``status`` and ``message`` attributes,
+        when it has them, give the run's (else ``ok`` and ``""``).
+    band : float
+        The relative settling band of the metrics, in (0, 1).
+    actuated : sequence of str
+        The DOFs that carry a control input (the paper's cases 1 and 2: surge and sway).
+    scenario_name : str
+        The name the runs are reported under.
+
+    Returns
+    -------
+    Comparison
+        With the warnings of :func:`add_warnings`; no actuator figures (no scenario is given).
+    """
     recs = [
         make_record(
             lab,

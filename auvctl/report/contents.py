@@ -47,7 +47,19 @@ def _fmt(v: float | None, unit: str = "") -> str:
 
 
 def runs_table(comp: Comparison) -> Table:
-    """One row per run: who, what, how it ended, how far its metrics reach, where it is."""
+    """One row per run: who, what, how it ended, how far its metrics reach, where it is.
+
+    Parameters
+    ----------
+    comp : Comparison
+        The runs, in column order.
+
+    Returns
+    -------
+    Table
+        Columns run, controller, scenario, status, samples, metrics up to t [s], run directory,
+        message.
+    """
     head = ("run", "controller", "scenario", "status", "samples", "metrics up to t [s]", "run directory", "message")
     rows = tuple(
         cells(
@@ -69,6 +81,16 @@ def metrics_table(comp: Comparison) -> Table:
     """The compared figures, one column per run, the better value(s) of each row marked.
 
     Settling-time rows carry their band in the label (``x settling time (2 % band)``).
+
+    Parameters
+    ----------
+    comp : Comparison
+        The runs and their metrics (rows and best values from :func:`~auvctl.report.table.table_data`).
+
+    Returns
+    -------
+    Table
+        Columns metric, unit, then one per run; a value of a run that did not complete is dimmed.
     """
     data = table_data(comp)
     rows = []
@@ -94,7 +116,19 @@ def _measured(c: ClaimCheck) -> str:
 
 
 def claims_table(checks: Sequence[ClaimCheck]) -> Table:
-    """One row per claim and run: the paper's figure beside the measured one, the verdict and why."""
+    """One row per claim and run: the paper's figure beside the measured one, the verdict and why.
+
+    Parameters
+    ----------
+    checks : sequence of ClaimCheck
+        The claims checked against the runs (:mod:`auvctl.report.claims`).
+
+    Returns
+    -------
+    Table
+        Columns claim, paper, source, about, run, measured (settling times with their band),
+        verdict, why.
+    """
     head = ("claim", "paper", "source", "about", "run", "measured", "verdict", "why")
     rows = tuple(
         cells(
@@ -165,7 +199,21 @@ def claims_blocks(scenario: str, case: int, checks: Sequence[ClaimCheck], band: 
 
 
 def facts_blocks(analysis: Analysis | None, why_not: str) -> list[Block]:
-    """The structural facts of the runs' scenario (:mod:`auvctl.analysis`), or why they are missing."""
+    """The structural facts of the runs' scenario (:mod:`auvctl.analysis`), or why they are missing.
+
+    Parameters
+    ----------
+    analysis : Analysis or None
+        The structural analysis of the scenario; None when it could not be made.
+    why_not : str
+        Why there is no analysis (printed when ``analysis`` is None; ignored otherwise).
+
+    Returns
+    -------
+    list of Block
+        A heading, then the findings (:meth:`Analysis.findings`) and the axes the model cannot
+        hold at their reference with the reason for each; or one paragraph saying why not.
+    """
     blocks: list[Block] = [Heading(2, "Structural facts (auvctl analyze)")]
     if analysis is None:
         blocks.append(para(f"Not included: {why_not}."))
@@ -188,7 +236,19 @@ def facts_blocks(analysis: Analysis | None, why_not: str) -> list[Block]:
 
 
 def figure_blocks(specs: Sequence[FigureSpec]) -> list[Block]:
-    """Each figure under its own heading, with the paper's figure it mirrors."""
+    """Each figure under its own heading, with the paper's figure it mirrors.
+
+    Parameters
+    ----------
+    specs : sequence of FigureSpec
+        The figures drawn beside the document (:func:`~auvctl.report.figures.plan`), in order.
+
+    Returns
+    -------
+    list of Block
+        A "Figures" heading, then per figure a heading, a sentence naming the paper's figure it
+        mirrors (or "not in the paper") and the :class:`~auvctl.report.document.Figure` itself.
+    """
     blocks: list[Block] = [Heading(2, "Figures")]
     for spec in specs:
         what = f"mirrors the paper's {spec.mirrors}" if spec.mirrors else "not in the paper"

@@ -13,7 +13,13 @@ from enum import StrEnum
 
 @dataclass(frozen=True)
 class Code:
-    """An inline code span (a scenario name, a file, a command)."""
+    """An inline code span (a scenario name, a file, a command).
+
+    Attributes
+    ----------
+    text : str
+        The code, plain (the renderer escapes it and picks the delimiters).
+    """
 
     text: str
 
@@ -30,7 +36,15 @@ class Align(StrEnum):
 
 @dataclass(frozen=True)
 class Heading:
-    """A section title, ``level`` 1 (the document's) to 6."""
+    """A section title, ``level`` 1 (the document's) to 6.
+
+    Attributes
+    ----------
+    level : int
+        1 (the document's title) to 6: ``#`` ... ``######`` in Markdown, ``<h1>`` ... ``<h6>``.
+    text : str
+        The title, plain.
+    """
 
     level: int
     text: str
@@ -38,21 +52,39 @@ class Heading:
 
 @dataclass(frozen=True)
 class Paragraph:
-    """A paragraph of plain text and code spans."""
+    """A paragraph of plain text and code spans.
+
+    Attributes
+    ----------
+    parts : tuple of (str or Code)
+        The inlines, in order, joined without separators (see :func:`para`).
+    """
 
     parts: tuple[Inline, ...]
 
 
 @dataclass(frozen=True)
 class Quote:
-    """A sentence quoted verbatim (the paper's)."""
+    """A sentence quoted verbatim (the paper's).
+
+    Attributes
+    ----------
+    text : str
+        The sentence, plain (a block quote in both formats).
+    """
 
     text: str
 
 
 @dataclass(frozen=True)
 class BulletList:
-    """An unordered list; each item a run of inlines."""
+    """An unordered list; each item a run of inlines.
+
+    Attributes
+    ----------
+    items : tuple of tuple of (str or Code)
+        One tuple of inlines per item, in order.
+    """
 
     items: tuple[tuple[Inline, ...], ...]
 
@@ -126,19 +158,48 @@ Block = Heading | Paragraph | Quote | BulletList | Table | Figure
 
 @dataclass(frozen=True)
 class Document:
-    """A title and its blocks, in order (the first block is usually the level-1 heading)."""
+    """A title and its blocks, in order (the first block is usually the level-1 heading).
+
+    Attributes
+    ----------
+    title : str
+        The document's title (HTML's ``<title>``; not rendered as a block by itself).
+    blocks : tuple of Block
+        The content: headings, paragraphs, quotes, lists, tables and figures.
+    """
 
     title: str
     blocks: tuple[Block, ...]
 
 
 def para(*parts: Inline) -> Paragraph:
-    """A paragraph of ``parts`` (strings and :class:`Code` spans)."""
+    """A paragraph of ``parts`` (strings and :class:`Code` spans).
+
+    Parameters
+    ----------
+    *parts : str or Code
+        The inlines, in order; strings are joined as given (put the spaces in them).
+
+    Returns
+    -------
+    Paragraph
+    """
     return Paragraph(tuple(parts))
 
 
 def cells(*texts: object) -> tuple[Cell, ...]:
-    """Plain cells from values (``None`` shows as an empty cell)."""
+    """Plain cells from values (``None`` shows as an empty cell).
+
+    Parameters
+    ----------
+    *texts : object
+        The values, shown with ``str`` (None as ``""``).
+
+    Returns
+    -------
+    tuple of Cell
+        One cell per value, neither better nor dim.
+    """
     return tuple(Cell("" if t is None else str(t)) for t in texts)
 
 

@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from auvctl.safeio import save_figure
+
 FIG_SIZE = (8.0, 4.5)  # inches
 DPI = 100
 PIXELS = (int(FIG_SIZE[0] * DPI), int(FIG_SIZE[1] * DPI))  # (width, height) = (800, 450)
@@ -32,6 +34,26 @@ _OTHER_COLORS = ("tab:green", "tab:orange", "tab:purple", "tab:brown", "tab:pink
 
 @dataclass(frozen=True)
 class FigureSpec:
+    """One figure of a report: its file, the paper's figure it mirrors, what it draws.
+
+    Attributes
+    ----------
+    name : str
+        The PNG file name, relative to the report directory (``fig05_x.png``).
+    mirrors : str
+        The paper's figure it mirrors (``Fig. 5``), or ``""`` for a figure not in the paper.
+    caption : str
+        What it shows, in one line (the figure's title and the report's heading).
+    kind : str
+        What to draw: ``axis`` (a position against its reference and time), ``xy`` (the path in
+        the x-y plane), ``path3d``, ``error`` (one position error against time),
+        ``mean_error`` ((|ex| + |ey| + |ez|) / 3), ``error3d`` (the error point in 3D and its
+        norm) or ``control`` (the commanded force of each actuated input).
+    axis : int or None
+        For ``axis`` and ``error``: the position column, 0..3 for x, y, z, psi (Table 1 order);
+        None for the others.
+    """
+
     name: str  # file name, e.g. "fig05_x.png"
     mirrors: str  # e.g. "Fig. 5" (or "" for an extra)
     caption: str
@@ -40,7 +62,20 @@ class FigureSpec:
 
 
 def plan(case: int | None) -> list[FigureSpec]:
-    """The figures of a report for runs of paper case ``case`` (1, 2 or None)."""
+    """The figures of a report for runs of paper case ``case`` (1, 2 or None).
+
+    Parameters
+    ----------
+    case : int or None
+        The paper case of the runs' scenario: 2 numbers the axis figures as the paper's Figs.
+        10-13; 1 or None (any other scenario) as Figs. 5-8.
+
+    Returns
+    -------
+    list of FigureSpec
+        x, y, z against time and the x-y path (Figs. 5-8 or 10-13), the 3D path (Fig. 9), the
+        errors (Figs. 14-18), then the two extras: psi against time and the commanded forces.
+    """
     axes = ("x", "y", "z")
     first = 10 if case == 2 else 5
     which = "case 2" if case == 2 else "case 1"
@@ -95,6 +130,22 @@ def plan(case: int | None) -> list[FigureSpec]:
 
 
 def colors_for(labels: Sequence[str], controllers: Sequence[str]) -> list[str]:
+    """One matplotlib colour per run: the paper's for its controllers, ``tab10``'s next for the others.
+
+    Parameters
+    ----------
+    labels : sequence of str
+        The runs' labels (not used: the colour depends on the controller and the order only).
+    controllers : sequence of str
+        The runs' controller names, in order.
+
+    Returns
+    -------
+    list of str
+        ``tab:blue`` for the first backstepping run, ``tab:red`` for the first HSMC run; any
+        other run (a repeated controller included) the next of green, orange, purple, brown,
+        pink, olive, cyan, gray (cycling after eight).
+    """
     out, k = [], 0
     used: set[str] = set()
     for ctrl in controllers:
@@ -109,7 +160,24 @@ def colors_for(labels: Sequence[str], controllers: Sequence[str]) -> list[str]:
 
 @dataclass
 class Series:
-    """One run as the figures see it."""
+    """One run as the figures see it.
+
+    Attributes
+    ----------
+    label : str
+        The legend text (with the status appended when the run did not complete).
+    controller : str
+        The controller's name; picks the colour (:func:`colors_for`).
+    status : str
+        How the run ended; any status but ``ok`` marks the last finite sample with an ``x``.
+    traj : Any
+        A trajectory, or an object with its arrays: ``t`` ``(n,)``; ``eta``, ``ref``, ``error``,
+        ``tau_cmd`` ``(n, 4)``. Only the finite prefix is drawn (the reference in full).
+    actuated : tuple of str
+        The DOFs that carry a control input (the inputs of the ``control`` figure).
+    color : str
+        The matplotlib colour of its lines; :func:`draw_all` sets it.
+    """
 
     label: str  # legend text
     controller: str
@@ -312,7 +380,27 @@ _DRAW: dict[str, Callable] = {
 
 
 def draw_all(series: Sequence[Series], out_dir: Path, specs: Sequence[FigureSpec], title: str = "") -> dict[str, Path]:
-    """Draw every figure of ``specs`` into ``out_dir``; return name -> path."""
+    """Draw every figure of ``specs`` into ``out_dir``; return name -> path.
+
+    Each figure is ``FIG_SIZE`` inches at ``DPI`` (:data:`PIXELS` = 800 x 450 pixels), on
+    matplotlib's Agg canvas (no pyplot).
+
+    Parameters
+    ----------
+    series : sequence of Series
+        The runs, in legend order; their ``color`` is set here (:func:`colors_for`).
+    out_dir : Path
+        The directory the PNG files are saved into (each created new: an existing file or link there is an error).
+    specs : sequence of FigureSpec
+        The figures to draw (:func:`plan`).
+    title : str
+        A second title line under each caption (the scenario and its runs); ``""`` for none.
+
+    Returns
+    -------
+    dict of str to Path
+        Each figure's file name -> the path it was written to.
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -330,6 +418,6 @@ def draw_all(series: Sequence[Series], out_dir: Path, specs: Sequence[FigureSpec
             ax.grid(True)
             ax.legend(fontsize=7, loc="best")
         path = Path(out_dir) / spec.name
-        fig.savefig(path, dpi=DPI, format="png")
+        save_figure(fig, path, dpi=DPI)  # never over a file, never through a link
         written[spec.name] = path
     return written

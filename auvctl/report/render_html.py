@@ -36,7 +36,19 @@ def _e(text: str) -> str:
 
 
 def inlines(parts: tuple[Inline, ...]) -> str:
-    """A run of text and code spans."""
+    """A run of text and code spans.
+
+    Parameters
+    ----------
+    parts : tuple of (str or Code)
+        The inlines; strings are escaped, :class:`~auvctl.report.document.Code` parts become
+        ``<code>`` elements.
+
+    Returns
+    -------
+    str
+        The parts' HTML, concatenated.
+    """
     return "".join(f"<code>{_e(p.text)}</code>" if isinstance(p, Code) else _e(p) for p in parts)
 
 
@@ -55,7 +67,24 @@ def _table(t: Table) -> str:
 
 
 def block(b: Block) -> str:
-    """One block as HTML."""
+    """One block as HTML.
+
+    Parameters
+    ----------
+    b : Block
+        A heading, paragraph, quote, bullet list, table or figure.
+
+    Returns
+    -------
+    str
+        Its element: ``<h1>``...``<h6>``, ``<p>``, ``<blockquote>``, ``<ul>``, ``<table>`` (better
+        cells ``<strong>``, dim ones of class ``dim``), or a ``<figure>`` with a sized ``<img>``.
+
+    Raises
+    ------
+    TypeError
+        ``b`` is not one of the block types.
+    """
     if isinstance(b, Heading):
         return f"<h{b.level}>{_e(b.text)}</h{b.level}>"
     if isinstance(b, Paragraph):
@@ -77,6 +106,8 @@ def render_html(doc: Document) -> str:
     Parameters
     ----------
     doc : Document
+        The report (:func:`~auvctl.report.contents.report_document`); its ``title`` is the page's
+        ``<title>``.
 
     Returns
     -------

@@ -55,7 +55,19 @@ def escape(text: str, start: bool = True) -> str:
 
 
 def code_span(text: str) -> str:
-    """``text`` as a code span, fenced by more backticks than it contains in a row."""
+    """``text`` as a code span, fenced by more backticks than it contains in a row.
+
+    Parameters
+    ----------
+    text : str
+        The code, verbatim (backticks included; nothing is escaped inside a code span).
+
+    Returns
+    -------
+    str
+        ``text`` between fences of n + 1 backticks, n its longest run of backticks, padded with a
+        space when it starts or ends with a backtick.
+    """
     run = max((len(m) for m in re.findall(r"`+", text)), default=0)
     fence = "`" * (run + 1)
     pad = " " if text.startswith("`") or text.endswith("`") else ""
@@ -63,7 +75,19 @@ def code_span(text: str) -> str:
 
 
 def inlines(parts: tuple[Inline, ...]) -> str:
-    """A run of text and code spans."""
+    """A run of text and code spans.
+
+    Parameters
+    ----------
+    parts : tuple of (str or Code)
+        The inlines; strings are escaped (:func:`escape`, the first as the start of a block),
+        :class:`~auvctl.report.document.Code` parts become code spans (:func:`code_span`).
+
+    Returns
+    -------
+    str
+        The parts' Markdown, concatenated.
+    """
     out = []
     for i, p in enumerate(parts):
         out.append(code_span(p.text) if isinstance(p, Code) else escape(p, start=i == 0))
@@ -86,7 +110,24 @@ def _table(t: Table) -> str:
 
 
 def block(b: Block) -> str:
-    """One block as Markdown (without the blank line that separates blocks)."""
+    """One block as Markdown (without the blank line that separates blocks).
+
+    Parameters
+    ----------
+    b : Block
+        A heading, paragraph, quote, bullet list, table or figure.
+
+    Returns
+    -------
+    str
+        Its Markdown: an ATX heading, a paragraph, a ``>`` quote, ``-`` items, a GitHub table
+        (better cells ``**bold**``), or an image ``![alt](src)``.
+
+    Raises
+    ------
+    TypeError
+        ``b`` is not one of the block types.
+    """
     if isinstance(b, Heading):
         return "#" * b.level + " " + escape(b.text, start=False)
     if isinstance(b, Paragraph):
@@ -108,6 +149,8 @@ def render_markdown(doc: Document) -> str:
     Parameters
     ----------
     doc : Document
+        The report (:func:`~auvctl.report.contents.report_document`); its ``title`` is not
+        rendered by itself (the first block is usually the level-1 heading).
 
     Returns
     -------

@@ -6,9 +6,11 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from auvctl.report.bands import band_label
+from auvctl.sim.trajectory import CHANNELS
 
 STATUS_STYLE = {"ok": "green", "diverged": "yellow", "interrupted": "yellow", "error": "red"}
 
@@ -21,8 +23,22 @@ def _fmt(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
+# The summary's columns: the manifest's metric key, the column's title, its unit ("axis": the axis's own).
+COLUMNS = (
+    ("final_abs_error", "final abs error", "axis"),
+    ("max_abs_error", "max abs error", "axis"),
+    ("rmse", "rmse", "axis"),
+    ("settling_time", "settling time", "s"),
+    ("overshoot", "overshoot", "%"),
+)
+AXIS_UNITS = dict(zip(CHANNELS["error"].labels, CHANNELS["error"].units))  # x, y, z: m; psi: rad
+
+
 def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console | None = None) -> None:
-    """Print what ``auvctl run`` ended with: status, samples, the per-axis errors, the files.
+    """Print what ``auvctl run`` ended with: status, samples, overrides, the per-axis errors, the files.
+
+    The error columns are in each axis's unit (the ``unit`` column: m, or rad for psi), the
+    settling time in s with its band, the overshoot in percent of the initial error.
 
     Parameters
     ----------
@@ -46,32 +62,32 @@ def print_run_summary(manifest: dict[str, Any], run_dir: Path, console: Console 
         f"  {manifest['samples']} sample{plural} to t = {manifest['t_end']:.6g} s of {sc['duration']:g} s "
         f"(dt {sc['dt']:g} s), {manifest.get('engine', 'reference')} engine, wall time {manifest['wall_time_s']:.3f} s"
     )
+    if manifest.get("overrides"):
+        console.print("  overrides: " + escape(" ".join(f"--set {o}" for o in manifest["overrides"])))
     note = (manifest.get("model") or {}).get("note")
     if note:
         console.print(f"  [dim]note: {note}[/]")
     metrics = manifest.get("metrics") or {}
     per_axis = metrics.get("dofs") or metrics.get("errors") or {}
     if per_axis:
-        table = Table(box=None, padding=(0, 2))
-        keys = [
-            k
-            for k in ("final_abs_error", "max_abs_error", "rmse", "settling_time", "overshoot")
-            if any(k in v for v in per_axis.values())
-        ]
+        table = Table(box=None, padding=(0, 2), pad_edge=False)
+        cols = [c for c in COLUMNS if any(c[0] in v for v in per_axis.values())]
         band = metrics.get("band")
         table.add_column("axis")
-        for k in keys:
-            title = k.replace("_", " ")
-            if k == "settling_time" and band is not None:
+        table.add_column("unit")
+        for key, title, unit in cols:
+            if unit != "axis":
+                title += escape(f" [{unit}]")
+            if key == "settling_time" and band is not None:
                 title += f" ({band_label(band)})"  # the band beside every settling figure
             table.add_column(title, justify="right")
         for axis, vals in per_axis.items():
-            table.add_row(axis, *(_fmt(vals.get(k)) for k in keys))
+            table.add_row(axis, AXIS_UNITS.get(axis, ""), *(_fmt(vals.get(k)) for k, _, _ in cols))
         console.print(table)
         if band is not None:
             console.print(
                 f"  settling: band {band:g} x |initial error| (floor per axis); '-' = not settled or undefined"
             )
     console.print(f"  run directory: {run_dir}")
-    for name in manifest.get("files", {}):
+    for name in ("run.json", *manifest.get("files", {})):  # run.json: the manifest, always written
         console.print(f"    {name}")

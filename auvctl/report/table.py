@@ -13,6 +13,22 @@ from auvctl.report.comparison import Comparison
 
 @dataclass(frozen=True)
 class Row:
+    """One compared figure: where it is in the metrics, how it is labelled, which way is better.
+
+    Attributes
+    ----------
+    key : str
+        Dotted path into the metrics dict of :func:`~auvctl.metrics.tracking_metrics`
+        (``dofs.x.settling_time``, ``control.surge.int_tau_sq``).
+    label : str
+        The row's title in the table (``x settling time``).
+    unit : str
+        The value's unit as printed (``s``, ``m``, ``N m``, ``%``, ``fraction``).
+    lower_is_better : bool
+        The smaller value is the better one (errors, times, overshoot, effort: every row
+        :func:`rows_for` makes); False: the larger is.
+    """
+
     key: str  # dotted path into the metrics dict, e.g. "dofs.x.settling_time"
     label: str
     unit: str
@@ -21,7 +37,24 @@ class Row:
 
 def rows_for(actuated_sets: Sequence[Sequence[str]], actuators: bool = False) -> list[Row]:
     """The compared figures: per position axis, the 3D/mean errors, the effort per actuated input
-    (and, with ``actuators``, the actuator figures of docs/metrics.md)."""
+    (and, with ``actuators``, the actuator figures of docs/metrics.md).
+
+    Parameters
+    ----------
+    actuated_sets : sequence of sequence of str
+        Each run's actuated DOFs; a DOF actuated in any run gets effort rows (in Table 1 order).
+    actuators : bool
+        Add each input's actuator rows: time saturated, time commanded beyond ``max``,
+        chattering [N/s, N m/s for yaw] and mechanical work [J].
+
+    Returns
+    -------
+    list of Row
+        For each of x, y, z, psi: settling time [s], overshoot [%], IAE [m s or rad s], RMS, max
+        and final |error| [m or rad]; the 3D error mean, max and final and the mean of
+        (|ex| + |ey| + |ez|) / 3 (Fig. 17) [m]; per actuated input: int tau^2 [N^2 s], max |tau|
+        and total variation [N, N m for yaw].
+    """
     rows: list[Row] = []
     units = {"x": "m", "y": "m", "z": "m", "psi": "rad"}
     for p in POSITIONS:
@@ -59,6 +92,21 @@ def rows_for(actuated_sets: Sequence[Sequence[str]], actuators: bool = False) ->
 
 
 def lookup(metrics: dict | None, key: str):
+    """The number at dotted path ``key`` of a metrics dict, or None.
+
+    Parameters
+    ----------
+    metrics : dict or None
+        The metrics of one run (:func:`~auvctl.metrics.tracking_metrics`); None: no metrics.
+    key : str
+        A dotted path (``dofs.x.settling_time``), as :attr:`Row.key`.
+
+    Returns
+    -------
+    float or None
+        The value as a float; None when the path is missing, or its value is not a finite number
+        (None for not settled, a bool, nan, inf).
+    """
     node: Any = metrics
     for part in key.split("."):
         if not isinstance(node, dict) or part not in node:
@@ -78,6 +126,25 @@ def better(
     ``None`` (not settled, undefined) is worse than any number. Ties are all marked. Nothing is
     marked when fewer than two values are compared, or when none is a number. ``eligible``
     (default: all) excludes values from the choice, e.g. those of runs that did not complete.
+
+    Parameters
+    ----------
+    values : sequence of float or None
+        The row's value per run.
+    lower_is_better : bool
+        The smaller value is the better one; False: the larger.
+    eligible : sequence of bool, optional
+        Per run, whether its value may be marked; as long as ``values``.
+
+    Returns
+    -------
+    list of int
+        The indices of the best eligible values, in order; empty when all values tie.
+
+    Raises
+    ------
+    ValueError
+        ``values`` and ``eligible`` differ in length.
     """
     eligible = [True] * len(values) if eligible is None else list(eligible)
     if len(values) != len(eligible):
@@ -98,7 +165,24 @@ def better(
 
 def format_row(values: Sequence[float | None], best: Sequence[int], digits: int = 4, max_digits: int = 8) -> list[str]:
     """Values as text with ``digits`` significant digits, more (up to ``max_digits``) when a marked
-    value would otherwise print the same as an unmarked one; ``None`` as ``-``."""
+    value would otherwise print the same as an unmarked one; ``None`` as ``-``.
+
+    Parameters
+    ----------
+    values : sequence of float or None
+        The row's value per run.
+    best : sequence of int
+        The indices of the marked values (:func:`better`).
+    digits : int
+        Significant digits to start with (``g`` format).
+    max_digits : int
+        The most significant digits used to tell a marked value from an unmarked one.
+
+    Returns
+    -------
+    list of str
+        One text per value, all with the same number of significant digits.
+    """
 
     def fmt(d):
         return ["-" if v is None else f"{v:.{d}g}" for v in values]
@@ -116,7 +200,23 @@ def format_row(values: Sequence[float | None], best: Sequence[int], digits: int 
 
 
 def table_data(comp: Comparison) -> dict[str, Any]:
-    """Rows of values per run with the better ones marked (JSON-serialisable)."""
+    """Rows of values per run with the better ones marked (JSON-serialisable).
+
+    Only runs that completed are eligible to be marked better. A row with no value in any run
+    is left out, except the per-axis rows (``dofs.*``), which are always kept.
+
+    Parameters
+    ----------
+    comp : Comparison
+        The runs and their metrics; actuator rows are added when any run's metrics have them.
+
+    Returns
+    -------
+    dict
+        ``columns`` (the run labels), ``status``, ``eligible`` and ``metrics_t_end`` (one entry
+        per run) and ``rows``: per row, ``key``, ``label``, ``unit``, ``lower_is_better``,
+        ``values`` (float or None per run) and ``best`` (the indices of :func:`better`).
+    """
     runs = comp.runs
     eligible = [r.completed for r in runs]
     rows = []

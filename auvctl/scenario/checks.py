@@ -42,6 +42,20 @@ ORDERS = ("value", "first derivative", "second derivative")
 def horizon(duration: float, dt: float, max_steps: int) -> int:
     """The number of RK4 steps of a run of ``duration`` at ``dt``, if it can run.
 
+    Parameters
+    ----------
+    duration : float
+        The run's horizon [s], > 0.
+    dt : float
+        The fixed RK4 step [s], > 0.
+    max_steps : int
+        The most steps allowed (``limits.max_steps``).
+
+    Returns
+    -------
+    int
+        ``round(duration / dt)``: the run has ``steps + 1`` samples, t_k = k dt, k = 0..steps.
+
     Raises
     ------
     FieldError
@@ -116,7 +130,28 @@ def _first_non_finite(signal, steps: int, dt: float, order: int) -> tuple[float,
 
 
 def check_signal(field: str, signal, steps: int, dt: float) -> None:
-    """Refuse a signal whose value or first two derivatives are not finite on the grid k dt, k = 0..steps."""
+    """Refuse a signal whose value or first two derivatives are not finite on the grid k dt, k = 0..steps.
+
+    A finite analytic bound (the signal's ``bound``) settles each order at once; otherwise the
+    signal is evaluated on the grid in blocks of :data:`BLOCK` samples.
+
+    Parameters
+    ----------
+    field : str
+        The signal's dotted field path, named in the error (``reference.x``).
+    signal : Signal
+        A reference, disturbance or open-loop force signal (:mod:`auvctl.scenario.signals`).
+    steps : int
+        The run's number of steps (:func:`horizon`).
+    dt : float
+        The step [s].
+
+    Raises
+    ------
+    FieldError
+        The value, first or second derivative is nan or infinite at some t_k (the first such
+        time and value are given).
+    """
     t_end = steps * dt
     for order, what in enumerate(ORDERS):
         bound = signal.bound(t_end, order)  # Python floats: overflow gives inf, never an exception
@@ -133,7 +168,23 @@ def check_signal(field: str, signal, steps: int, dt: float) -> None:
 
 
 def signals(scenario: Scenario, steps: int) -> None:
-    """Check every signal of the scenario on its time grid (see :func:`check_signal`)."""
+    """Check every signal of the scenario on its time grid (see :func:`check_signal`).
+
+    The references, the disturbances and, when ``controllers.openloop.force`` holds them, the
+    open-loop forces (an entry that is not a signal is left to the app layer to refuse).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The scenario, its fields already valid (``dt`` is read from it).
+    steps : int
+        Its number of steps (:func:`horizon`).
+
+    Raises
+    ------
+    FieldError
+        The first signal that is not finite over the run.
+    """
     dt = scenario.dt
     for position, sig in scenario.reference.items():
         check_signal(f"reference.{position}", sig, steps, dt)

@@ -13,7 +13,35 @@ from pydantic import BaseModel, ValidationError
 
 
 class ScenarioError(ValueError):
-    """Bad input. ``str()`` is one paragraph naming the file, the field and what is allowed."""
+    """Bad input. ``str()`` is one paragraph naming the file, the field and what is allowed.
+
+    The CLI exits with :attr:`exit_code` (2) on it. ``str()`` is ``<file>:<line>, field
+    `<field>`: <message>``, each part present only when given.
+
+    Parameters
+    ----------
+    message : str
+        What is wrong and what is allowed (kept as ``detail``).
+    file : str or Path, optional
+        The file at fault (a scenario or vehicle file).
+    field : str, optional
+        The dotted path of the field at fault (``controllers.hsmc.k``).
+    line : int, optional
+        The line of ``file`` the field is on (1-based).
+
+    Attributes
+    ----------
+    file : str or None
+        ``file`` as a string.
+    field : str or None
+        As given.
+    line : int or None
+        As given.
+    detail : str
+        ``message``, without the file and field.
+    exit_code : int
+        2, the exit code of bad input (docs/errors.md).
+    """
 
     exit_code = 2
 
@@ -31,7 +59,23 @@ class ScenarioError(ValueError):
 
 
 class FieldError(ValueError):
-    """Raised inside a model validator to blame a named field (dotted) rather than the model."""
+    """Raised inside a model validator to blame a named field (dotted) rather than the model.
+
+    :func:`describe` appends ``field`` to the error's path and reports ``message`` there.
+
+    Parameters
+    ----------
+    field : str
+        The dotted path of the field at fault, relative to the model validated (``dt``,
+        ``reference.x``).
+    message : str
+        What is wrong with it, with the numbers.
+
+    Attributes
+    ----------
+    field, message : str
+        As given.
+    """
 
     def __init__(self, field: str, message: str):
         super().__init__(message)
@@ -251,6 +295,19 @@ def locate(text: str, loc: tuple) -> int | None:
     """Best-effort line number of the TOML key at ``loc`` (tables, dotted keys, inline tables).
 
     Returns the line of the longest prefix of ``loc`` that appears as a table header or key.
+
+    Parameters
+    ----------
+    text : str
+        The TOML source.
+    loc : tuple
+        The field's path (str keys; int list indices are skipped).
+
+    Returns
+    -------
+    int or None
+        The 1-based line, or None when no header or key of the path is found. Text after a
+        ``#`` is dropped as a comment (even inside a quoted string): a best effort, not a parse.
     """
     import re
 

@@ -118,7 +118,21 @@ def read_text(
 ) -> str:
     """The UTF-8 text of a regular file (a leading byte-order mark dropped); never blocks.
 
-    Parameters are those of :func:`check_regular`.
+    Parameters
+    ----------
+    path : Path
+        The file (a symlink is followed, and named as one in an error).
+    what : str
+        What the file is meant to be ("scenario file", "vehicle file"), for the message.
+    owner : Path or str, optional
+        The file that names ``path`` (the scenario, for its vehicle file): the error names it.
+    field : str, optional
+        The field that names ``path`` (``vehicle``), for the message.
+
+    Returns
+    -------
+    str
+        The decoded text, at most :data:`MAX_BYTES` bytes of UTF-8.
 
     Raises
     ------
@@ -161,6 +175,19 @@ def too_deep(value: Any, limit: int = MAX_DEPTH) -> bool:
     """Whether tables (dicts) and arrays (lists) nest more than ``limit`` deep in ``value``.
 
     Recursive, but never deeper than ``limit`` + 1 calls whatever the input.
+
+    Parameters
+    ----------
+    value : Any
+        A parsed document or a part of one (dicts, lists and scalars).
+    limit : int
+        The most levels of dicts and lists allowed, ``value`` itself being the first.
+
+    Returns
+    -------
+    bool
+        True when some chain of nested dicts and lists, from ``value`` down, has more than
+        ``limit`` levels (so ``too_deep({}, 0)`` is True); False for a scalar.
     """
     if isinstance(value, dict):
         children: Any = value.values()
@@ -174,7 +201,22 @@ def too_deep(value: Any, limit: int = MAX_DEPTH) -> bool:
 
 
 def check_depth(doc: Any, file: Path | str | None, where: str = "the document") -> None:
-    """Refuse a document nested deeper than :data:`MAX_DEPTH`."""
+    """Refuse a document nested deeper than :data:`MAX_DEPTH`.
+
+    Parameters
+    ----------
+    doc : Any
+        The parsed document (a dict as read from TOML, perhaps overridden).
+    file : Path or str or None
+        The file it came from, named in the error.
+    where : str
+        What the document is, for the message (``the scenario after the overrides``).
+
+    Raises
+    ------
+    ScenarioError
+        ``doc`` nests too deep (:func:`too_deep`).
+    """
     if too_deep(doc):
         raise ScenarioError(
             f"{where} nests tables and arrays more than {MAX_DEPTH} levels deep (the limit; a scenario needs "
@@ -185,6 +227,20 @@ def check_depth(doc: Any, file: Path | str | None, where: str = "the document") 
 
 def parse_toml(text: str, path: Path | str | None, what: str = "scenario file") -> dict[str, Any]:
     """Parse TOML text (safe: ``tomllib``, data only), checking its nesting depth.
+
+    Parameters
+    ----------
+    text : str
+        The TOML source.
+    path : Path or str or None
+        The file it came from, named in the error.
+    what : str
+        What the file is ("scenario file", "vehicle file"), for the message.
+
+    Returns
+    -------
+    dict of str to Any
+        The document.
 
     Raises
     ------
@@ -207,7 +263,31 @@ def parse_toml(text: str, path: Path | str | None, what: str = "scenario file") 
 def read_toml(
     path: Path, what: str = "scenario file", owner: Path | str | None = None, field: str | None = None
 ) -> tuple[dict[str, Any], str]:
-    """The parsed document and the text of a TOML file (see :func:`read_text`, :func:`parse_toml`)."""
+    """The parsed document and the text of a TOML file (see :func:`read_text`, :func:`parse_toml`).
+
+    Parameters
+    ----------
+    path : Path
+        The file (a symlink is followed, and named as one in an error).
+    what : str
+        What the file is meant to be ("scenario file", "vehicle file"), for the message.
+    owner : Path or str, optional
+        The file that names ``path`` (the scenario, for its vehicle file): the error names it.
+    field : str, optional
+        The field that names ``path`` (``vehicle``), for the message.
+
+    Returns
+    -------
+    doc : dict of str to Any
+        The parsed document.
+    text : str
+        Its source, for line numbers in later errors.
+
+    Raises
+    ------
+    ScenarioError
+        The file cannot be read (:func:`read_text`), is not TOML, or nests too deep.
+    """
     text = read_text(path, what, owner, field)
     return parse_toml(text, path, what), text
 

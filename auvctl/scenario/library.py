@@ -94,12 +94,34 @@ def vehicles() -> dict[str, Path]:
 
 
 def is_path(text: str) -> bool:
-    """Whether a scenario or vehicle reference is a path (ends in .toml or holds a separator), not a name."""
+    """Whether a scenario or vehicle reference is a path (ends in .toml or holds a separator), not a name.
+
+    Parameters
+    ----------
+    text : str
+        The reference as written (``case1``, ``my.toml``, ``../vehicles/v``).
+
+    Returns
+    -------
+    bool
+        True when ``text`` ends in ``.toml`` or holds ``os.sep`` (or ``os.altsep``).
+    """
     return text.endswith(".toml") or os.sep in text or (os.altsep is not None and os.altsep in text)
 
 
 def find(name_or_path: str | Path) -> Path:
     """A scenario file from a path or a name in :func:`scenario_dirs`.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A :class:`~pathlib.Path` (always a path), a path text (:func:`is_path`), or a name; a
+        name that is no scenario's but exists in the working directory is taken as a path.
+
+    Returns
+    -------
+    Path
+        The scenario file (a regular file; a name's file from :func:`available`).
 
     Raises
     ------
@@ -136,6 +158,11 @@ def find_vehicle(reference: str, base: Path, owner: Path | str, field: str = "ve
         The scenario file, for errors.
     field : str
         The field that names it (``vehicle``, or ``model``), for errors.
+
+    Returns
+    -------
+    Path
+        The vehicle file: ``base / reference`` for a relative path, else the library's file.
 
     Raises
     ------

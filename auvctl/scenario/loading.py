@@ -41,6 +41,17 @@ def _resolve_vehicle(
 def parse_value(text: str) -> Any:
     """A ``--set`` value: a TOML value (``1.5``, ``[1, 2]``, ``{kind = "sine"}``, ``true``), else a string.
 
+    Parameters
+    ----------
+    text : str
+        The text after ``=`` (stripped).
+
+    Returns
+    -------
+    Any
+        The TOML value it parses as (a float, int, bool, str, list or dict); ``text`` itself when
+        it is not TOML (``--set name=case9`` needs no quotes).
+
     Raises
     ------
     ScenarioError
@@ -59,6 +70,16 @@ def parse_value(text: str) -> Any:
 
 def apply_override(doc: dict[str, Any], assignment: str) -> None:
     """Apply one ``dotted.path=value`` to the raw document (validation comes after).
+
+    Missing tables on the path are created (and a non-table there is replaced by one); an
+    integer key indexes an existing list (``reference.x.terms.0.amplitude=2``).
+
+    Parameters
+    ----------
+    doc : dict of str to Any
+        The raw document, changed in place.
+    assignment : str
+        ``dotted.path=value``; the value is read by :func:`parse_value`.
 
     Raises
     ------
@@ -115,7 +136,19 @@ def _list_item(node: list, key: str, keys: list[str]):
 
 @dataclass(frozen=True)
 class Loaded:
-    """A validated scenario with where it came from (``text``: the file's source, for line numbers)."""
+    """A validated scenario with where it came from (``text``: the file's source, for line numbers).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The validated scenario, overrides applied.
+    file : Path or None
+        The scenario file; None for a scenario built in memory.
+    overrides : tuple of str
+        The ``dotted.path=value`` assignments applied, in order.
+    text : str or None
+        The file's TOML source (before the overrides), for line numbers in later errors.
+    """
 
     scenario: Scenario
     file: Path | None
@@ -152,6 +185,24 @@ def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), t
 
     A vehicle given as a string is read first (a name, or a path relative to ``file``'s
     directory); a ``--set vehicle=...`` names one relative to the working directory.
+
+    Parameters
+    ----------
+    doc : dict of str to Any
+        The raw document; not changed (a deep copy is overridden and validated).
+    file : Path, optional
+        The file it was read from: the base of a relative vehicle path, and named in errors.
+        None: the working directory is the base.
+    overrides : sequence of str
+        ``dotted.path=value`` assignments applied before validation (:func:`apply_override`).
+    text : str, optional
+        The file's source, for line numbers (not used once there are overrides: the lines would
+        no longer match).
+
+    Returns
+    -------
+    Scenario
+        The validated scenario.
 
     Raises
     ------

@@ -38,7 +38,19 @@ def _vehicle_fields() -> dict[str, Any]:
 
 
 class VehicleParams(Strict):
-    """Coefficients of Eqs. (3)-(5), named as in the paper's Table 2 (see the vehicle files)."""
+    """Coefficients of Eqs. (3)-(5), named as in the paper's Table 2 (see the vehicle files).
+
+    Each coefficient field carries its unit in its ``description``; a coefficient a file leaves
+    out is 0, except ``m`` and ``I_z``, which are required and > 0.
+
+    Attributes
+    ----------
+    name : str
+        The vehicle's name (``paper-table2``); ``inline`` when the scenario gives the
+        coefficients itself.
+    description : str
+        Free text: where the numbers come from.
+    """
 
     name: str = "inline"
     description: str = ""
@@ -83,7 +95,21 @@ class VehicleParams(Strict):
 
 
 class InitialState(Strict):
-    """x(0) = [eta(0), nu(0)]; [m, m, m, rad, m/s, m/s, m/s, rad/s]."""
+    """x(0) = [eta(0), nu(0)]; [m, m, m, rad, m/s, m/s, m/s, rad/s].
+
+    Every component defaults to 0 (at rest at the origin, heading along +x).
+
+    Attributes
+    ----------
+    x, y, z : float
+        The initial position in the world frame [m] (eta(0), Eq. 2).
+    psi : float
+        The initial heading [rad].
+    u, v, w : float
+        The initial surge, sway and heave velocities in the body frame [m/s] (nu(0)).
+    r : float
+        The initial yaw rate [rad/s].
+    """
 
     x: FiniteFloat = 0.0
     y: FiniteFloat = 0.0
@@ -145,10 +171,12 @@ class Current(Strict):
     """A horizontal ocean current in the world frame (Fossen 2021, Section 10.3): constant, or a
     first-order Gauss-Markov speed around ``speed`` (docs/equations.md). Not in the paper."""
 
-    kind: Literal["constant", "gauss-markov"] = "constant"
+    kind: Literal["constant", "gauss-markov"] = Field(
+        "constant", description="constant: V = speed always; gauss-markov: V wanders around speed (mu, sigma)"
+    )
     speed: FiniteFloat = Field(..., ge=0, description="[m/s] the current's (nominal) speed")
     direction: FiniteFloat = Field(0.0, description="[deg] from +x toward +y in the world frame")
-    mu: FiniteFloat = Field(0.01, ge=0, description="[1/s] gauss-markov: V_dot + mu V = w")
+    mu: FiniteFloat = Field(0.01, ge=0, description="[1/s] gauss-markov: x_dot + mu x = w for x = V - speed")
     sigma: FiniteFloat = Field(0.02, ge=0, description="[m/s^2] gauss-markov: standard deviation of w")
     speed_min: FiniteFloat = Field(0.0, ge=0, description="[m/s] gauss-markov: lower bound of the speed")
     speed_max: FiniteFloat = Field(0.6, ge=0, description="[m/s] gauss-markov: upper bound of the speed")
@@ -169,7 +197,28 @@ class Current(Strict):
 
 
 class Scenario(Strict):
-    """One experiment: vehicle, actuation, initial state, references, disturbances, gains."""
+    """One experiment: vehicle, actuation, initial state, references, disturbances, gains.
+
+    The fields not listed here carry a ``description``. Validating the model also checks that
+    it can run (:mod:`auvctl.scenario.checks`): the horizon is a whole number of steps, the
+    actuator limits and disturbances apply to actuated inputs, and every signal is finite.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name: 1 to :data:`MAX_NAME` characters of ``NAME_PATTERN`` (it names the
+        run directories).
+    description : str
+        Free text: what the experiment is for.
+    vehicle : VehicleParams
+        The plant's coefficients (a name or a path in the file, inlined before validation).
+    initial : InitialState
+        x(0); at rest at the origin by default.
+    noise : Noise or None
+        The measurement noise on the state the controller sees; None: none.
+    limits : Limits
+        The divergence bounds and the caps on the run's size (defaults of :class:`Limits`).
+    """
 
     name: str = Field(..., min_length=1, max_length=MAX_NAME, pattern=NAME_PATTERN)
     description: str = ""
@@ -256,10 +305,21 @@ class Scenario(Strict):
         return round(self.duration / self.dt)
 
     def reference_signal(self, position: str):
-        """The reference of a position DOF (x, y, z, psi): the scenario's, or 0 where it gives none."""
+        """The reference of a position DOF (x, y, z, psi): the scenario's, or 0 where it gives none.
+
+        Parameters
+        ----------
+        position : str
+            A position name of :data:`~auvctl.dofs.POSITIONS` (any other name also gets 0).
+
+        Returns
+        -------
+        Signal
+            eta_d for that DOF [m, or rad for psi]; ``Constant(value=0.0)`` when not given.
+        """
         from auvctl.scenario.signals import Constant
 
         return self.reference.get(position, Constant(value=0.0))  # type: ignore[call-overload]  # any name: 0
 
 
-__all__ = ["DOFS", "POSITIONS", "InitialState", "Limits", "Noise", "Scenario", "VehicleParams"]
+__all__ = ["DOFS", "POSITIONS", "Actuator", "Current", "InitialState", "Limits", "Noise", "Scenario", "VehicleParams"]

@@ -35,6 +35,35 @@ class BatchResult:
     ``max_abs_error``, ``rms_error`` = sqrt(mean(e^2)). ``final_state`` is the true state at the
     last sample. ``rows`` holds what ``reduce`` returned for each run, ``trajectories`` the
     whole runs when kept.
+
+    Below, n is the number of runs.
+
+    Attributes
+    ----------
+    status : list of Status
+        How each run ended (``ok`` or ``diverged``).
+    message : list of str
+        Why each run stopped early ("" when it reached the horizon).
+    t_end : numpy.ndarray
+        Time of each run's last sample recorded [s], shape (n,).
+    samples : numpy.ndarray
+        Samples recorded per run, int64, shape (n,).
+    final_state : numpy.ndarray
+        True state [x, y, z, psi, u, v, w, r] at each run's last sample, shape (n, 8).
+    final_abs_error : numpy.ndarray
+        |eta - eta_d| at the last sample [m, m, m, rad], shape (n, 4).
+    max_abs_error : numpy.ndarray
+        max over the samples of |eta - eta_d| [m, m, m, rad], shape (n, 4).
+    rms_error : numpy.ndarray
+        sqrt(mean((eta - eta_d)^2)) over the samples [m, m, m, rad], shape (n, 4).
+    rows : list of dict or None
+        What ``reduce`` returned for each run; None without ``reduce``.
+    trajectories : list of Trajectory or None
+        Every run's whole trajectory when kept (``keep_trajectories``), else None.
+    wall_time_s : float
+        Wall-clock time of the whole batch, compilation included [s].
+    info : dict of str to object
+        About the batch: ``threads``, the number of threads used.
     """
 
     status: list[Status]
@@ -77,19 +106,30 @@ def simulate_batch(
     Parameters
     ----------
     specs : sequence of RunSpec
+        The runs, in the order of the result's entries.
     engine : Engine
         Where each law runs.
     threads : int, optional
-        Default: :func:`cpu_count`.
+        Threads to run on (at most one per run). Default: :func:`cpu_count`.
     keep_trajectories : bool
         Also return every run's whole :class:`~auvctl.sim.trajectory.Trajectory` (memory: about
         0.2 kB per sample and run).
     reduce : callable, optional
-        Applied to each run's trajectory on its thread; its results are ``rows``.
+        Applied to each run's trajectory on its thread; its results are ``rows``. It must be
+        thread-safe.
 
     Returns
     -------
     BatchResult
+        One entry per spec, in order.
+
+    Raises
+    ------
+    LawError
+        ``engine`` is ``COMPILED`` and numba cannot compile a law (before any run starts).
+    Exception
+        Whatever a run raised (a law on the Python path, ``reduce``) propagates; no result is
+        returned.
     """
     t0 = time.perf_counter()
     threads = max(1, min(threads or cpu_count(), len(specs) or 1))

@@ -40,7 +40,22 @@ class LawError(ValueError):
 
 @dataclass(frozen=True)
 class Prepared:
-    """A law ready for :func:`~auvctl.sim.loop.run_block`."""
+    """A law ready for :func:`~auvctl.sim.loop.run_block`.
+
+    Attributes
+    ----------
+    law : numba dispatcher
+        What the loop is called with: the compiled law, or the ``objmode`` shim that calls its
+        Python function.
+    engine : Engine
+        ``COMPILED`` or ``PYTHON``: where the law actually runs.
+    entry : callable
+        :func:`~auvctl.sim.loop.run_block` compiled for this law's signature (its entry point,
+        called with run_block's arguments).
+    notice : str
+        A line for the user (the Python path taken, a cache that could not be placed); "" when
+        there is nothing to say.
+    """
 
     law: Any  # what the loop is called with
     engine: Engine  # COMPILED or PYTHON
@@ -64,7 +79,19 @@ def _shape(value: Any) -> Any:
 
 def typeof(value: Any) -> Any:
     """``numba.typeof`` of a value made of named tuples and numbers, memoised by its shape
-    (numba's own is slow on nested tuples: a batch asks thousands of times)."""
+    (numba's own is slow on nested tuples: a batch asks thousands of times).
+
+    Parameters
+    ----------
+    value : object
+        A number, or a (named) tuple of numbers and tuples: gains, a Plant, Actuators, a Carry.
+        Its shape is its class and, recursively, the classes of its items; values of the same
+        shape are taken to have the same numba type.
+
+    Returns
+    -------
+    numba.types.Type
+    """
     key = _shape(value)
     found = _types.get(key)
     if found is None:
@@ -73,7 +100,18 @@ def typeof(value: Any) -> Any:
 
 
 def law_argument_types(controller: Controller) -> tuple:
-    """numba types of a law's arguments (t, eta, nu, ref, model, gains) for ``controller``."""
+    """numba types of a law's arguments (t, eta, nu, ref, model, gains) for ``controller``.
+
+    Parameters
+    ----------
+    controller : Controller
+        A built controller: ``model`` is typed from its split's vehicle, ``gains`` from its gains.
+
+    Returns
+    -------
+    tuple of numba.types.Type
+        Six types: float64, Vec4, Vec4, Reference, Plant and the gains' named tuple.
+    """
     vec = typeof(ZERO)
     ref = typeof(Reference(ZERO, ZERO, ZERO, ZERO))
     return (types.float64, vec, vec, ref, typeof(controller.split.vehicle.plant), typeof(controller.gains))
@@ -91,6 +129,12 @@ def prepare(controller: Controller, loop_values: tuple, engine: Engine = Engine.
         limits, carry`` (their types, with the fixed types of the others, select the loop).
     engine : Engine
         ``AUTO``, ``COMPILED`` or ``PYTHON``.
+
+    Returns
+    -------
+    Prepared
+        Shared by every call with the same law, gain and plant shapes, loop types and engine
+        (prepared once per process).
 
     Raises
     ------

@@ -35,7 +35,25 @@ WHOLE_RUN_SAMPLES = 20 * BLOCK_SIZE
 
 
 def stop_message(stop: int, value: float, t: float, spec: RunSpec) -> str:
-    """Why a run stopped at time ``t`` (:class:`~auvctl.sim.loop.Stop`), in words."""
+    """Why a run stopped at time ``t`` (:class:`~auvctl.sim.loop.Stop`), in words.
+
+    Parameters
+    ----------
+    stop : int
+        A :class:`~auvctl.sim.loop.Stop` code.
+    value : float
+        The number the stop is about: the position [m] or velocity reached (NaN when not
+        finite).
+    t : float
+        Time of the last sample recorded [s].
+    spec : RunSpec
+        The run (its ``limits`` are quoted).
+
+    Returns
+    -------
+    str
+        One sentence; "" for ``Stop.NONE``.
+    """
     lim = spec.limits
     if stop == Stop.STATE_NOT_FINITE:
         return f"the state is not finite at t = {t:.6g} s"
@@ -67,13 +85,44 @@ def _cols(a: np.ndarray, at: int, width: int = 4) -> np.ndarray:
 class Simulation:
     """One run of ``spec``; see the module docstring.
 
+    Building one prepares the law (compiles it, or loads it from numba's cache: see
+    :func:`auvctl.sim.compiled.prepare`); nothing is simulated until :meth:`blocks` or
+    :meth:`run` is called.
+
     Parameters
     ----------
     spec : RunSpec
+        The run to simulate.
     engine : Engine
         Where the law runs (:mod:`auvctl.sim.compiled`); the loop is always compiled.
-    block_size : int
-        Samples per block.
+    block_size : int, optional
+        Samples per block. Default: :data:`BLOCK_SIZE` on the compiled engine,
+        :data:`PYTHON_BLOCK_SIZE` on the Python path.
+
+    Attributes
+    ----------
+    engine : Engine
+        Where the law actually runs (``COMPILED`` or ``PYTHON``; ``AUTO`` resolved).
+    notice : str
+        A line for the user ("" when there is nothing to say).
+    info_labels : dict of str to tuple of str
+        Column labels of each diagnostic the law logs.
+    status : Status
+        ``running`` until an iteration of :meth:`blocks` ends, then ``ok`` or ``diverged``
+        (it stays ``running`` when an exception ends it).
+    t_end : float
+        Time of the last sample recorded [s].
+    samples : int
+        Samples recorded so far.
+    message : str
+        Why the run stopped early ("" when it did not).
+    partial : Block or None
+        The samples computed of the block an exception interrupted.
+
+    Raises
+    ------
+    LawError
+        ``engine`` is ``COMPILED`` and numba cannot compile the law.
     """
 
     def __init__(self, spec: RunSpec, engine: Engine = Engine.AUTO, block_size: int | None = None):
@@ -136,6 +185,21 @@ class Simulation:
         arrays are valid only until the next block is asked for: for consumers that copy what
         they keep (the sinks, a run's kept arrays). It saves a fresh 3 MB a block and its page
         faults, about a tenth of a long run's time.
+
+        Each call runs the simulation again from the initial state.
+
+        Parameters
+        ----------
+        block_size : int, optional
+            Samples per block (the last one may be shorter). Default: the simulation's.
+        reuse : bool
+            Write every block's records into one buffer (see above).
+
+        Yields
+        ------
+        Block
+            Consecutive blocks; after a divergence, the block holding the offending sample is
+            the last.
         """
         sp, p = self.spec, self.prepared
         n_total, k_last = sp.samples, sp.steps
@@ -178,7 +242,14 @@ class Simulation:
 
     def run(self) -> Trajectory:
         """The whole run as one trajectory (one block when it has at most :data:`WHOLE_RUN_SAMPLES`
-        samples on the compiled engine)."""
+        samples on the compiled engine).
+
+        Returns
+        -------
+        Trajectory
+            Every sample recorded, with ``status`` ``ok`` or ``diverged``, ``t_end`` and
+            ``message``.
+        """
         whole = self.engine is Engine.COMPILED and self.spec.samples <= WHOLE_RUN_SAMPLES
         blocks = list(self.blocks(self.spec.samples if whole else None))
         return Trajectory.concat(

@@ -34,12 +34,38 @@ CURRENT_STREAM = 0x63757272  # "curr": the current's generator is default_rng([s
 
 
 def times(k0: int, n: int, dt: float) -> np.ndarray:
-    """t_k = k dt for k = k0 .. k0 + n - 1 (each a product, so blocks agree with the whole run)."""
+    """t_k = k dt for k = k0 .. k0 + n - 1 (each a product, so blocks agree with the whole run).
+
+    Parameters
+    ----------
+    k0 : int
+        Index of the first sample.
+    n : int
+        Number of samples.
+    dt : float
+        Time step [s].
+
+    Returns
+    -------
+    numpy.ndarray
+        The times [s], float64, shape (n,).
+    """
     return np.arange(k0, k0 + n, dtype=np.float64) * dt
 
 
 class CurrentProcess:
-    """V_c on the time grid, block after block (see the module docstring)."""
+    """V_c on the time grid, block after block (see the module docstring).
+
+    Stateful: each call of :meth:`speeds` or :meth:`block` continues where the last one ended,
+    so the blocks must be asked for in order.
+
+    Parameters
+    ----------
+    spec : CurrentSpec
+        The current: speed, direction, and the Gauss-Markov parameters and seed.
+    dt : float
+        Time step of the grid [s] (the Euler step of the Gauss-Markov process).
+    """
 
     def __init__(self, spec: CurrentSpec, dt: float):
         self.spec = spec
@@ -49,7 +75,18 @@ class CurrentProcess:
         self.x = 0.0  # deviation from the nominal speed at the next sample
 
     def speeds(self, n: int) -> np.ndarray:
-        """The speed V at the next ``n`` samples [m/s]."""
+        """The speed V at the next ``n`` samples [m/s].
+
+        Parameters
+        ----------
+        n : int
+            Number of samples; the process advances by ``n`` steps.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (n,): ``spec.speed`` throughout for a constant current.
+        """
         s = self.spec
         if self.rng is None:
             return np.full(n, s.speed)
@@ -63,7 +100,18 @@ class CurrentProcess:
         return s.speed + out
 
     def block(self, n: int) -> np.ndarray:
-        """V_c = V (cos beta, sin beta) at the next ``n`` samples, shape (n, 2)."""
+        """V_c = V (cos beta, sin beta) at the next ``n`` samples, shape (n, 2).
+
+        Parameters
+        ----------
+        n : int
+            Number of samples; the process advances by ``n`` steps.
+
+        Returns
+        -------
+        numpy.ndarray
+            World-frame current velocity, columns x and y [m/s], shape (n, 2).
+        """
         return self.speeds(n)[:, None] * self.direction[None, :]
 
 
@@ -99,7 +147,14 @@ def _fill(U: np.ndarray, at: int, signals: dict[int, Any], t: np.ndarray, order:
 
 
 class InputStream:
-    """The inputs of one run, handed out block by block in order."""
+    """The inputs of one run, handed out block by block in order.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run: its reference, the controller's feed-forward signals, the disturbance, noise
+        and current, and ``dt``.
+    """
 
     def __init__(self, spec: RunSpec):
         self.spec = spec
@@ -139,7 +194,23 @@ class InputStream:
     def block(self, k0: int, n: int) -> np.ndarray:
         """The inputs of samples k0 .. k0 + n - 1 as one array of shape (channels, n), as
         :mod:`auvctl.sim.loop` lays them out (call with consecutive blocks). Without noise and current, runs with the
-        same signals share one read-only array."""
+        same signals share one read-only array.
+
+        Parameters
+        ----------
+        k0 : int
+            Index of the block's first sample; each call must start where the previous one
+            ended (the noise and current streams advance with every call).
+        n : int
+            Samples in the block.
+
+        Returns
+        -------
+        numpy.ndarray
+            float64, shape (:data:`~auvctl.sim.loop.INPUT_CHANNELS`, n): eta_d and its two
+            derivatives, feed-forward, disturbance, noise on [eta, nu] and current, in the rows
+            :mod:`auvctl.sim.loop` names. Read-only when shared (no noise, no current).
+        """
         key = self._signal_key(k0, n)
         random = self.noise is not None or self.current is not None
         if key is None:

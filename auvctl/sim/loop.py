@@ -51,14 +51,41 @@ class Stop(IntEnum):
 
 
 class Limits(NamedTuple):
-    """Bounds past which a run counts as diverged."""
+    """Bounds past which a run counts as diverged.
+
+    Attributes
+    ----------
+    max_position : float
+        Bound on |x|, |y|, |z| [m] (the heading is not bounded).
+    max_velocity : float
+        Bound on |u|, |v|, |w| [m/s] and |r| [rad/s], one number for all four.
+    """
 
     max_position: float  # [m] |x|, |y|, |z|
     max_velocity: float  # [m/s, rad/s] |u|, |v|, |w|, |r|
 
 
 class Carry(NamedTuple):
-    """A run's state between blocks."""
+    """A run's state between blocks.
+
+    Attributes
+    ----------
+    eta : Vec4
+        True position and heading at the next sample [m, m, m, rad].
+    nu : Vec4
+        True body velocity over ground at the next sample [m/s, m/s, m/s, rad/s].
+    tau_act : Vec4
+        Actuator output (a state where an input lags) [N, N, N, N m].
+    tau_lim : Vec4
+        The last saturated, rate-limited command: where the next rate limit starts from
+        (zero at the start: actuators at rest) [N, N, N, N m].
+    pending : int
+        A :class:`Stop` found after the last step (or at the initial state): the next sample
+        is recorded, then the run stops. 0 for none.
+    pending_value : float
+        The number that Stop is about (the position or velocity reached; NaN for a non-finite
+        state).
+    """
 
     eta: Vec4  # true position and heading
     nu: Vec4  # true body velocity over ground
@@ -91,7 +118,28 @@ RECORD_CHANNELS = 16  # before the diagnostics
 
 @njit
 def out_of_bounds(eta: Vec4, nu: Vec4, limits: Limits) -> tuple[int, float]:
-    """The Stop a state calls for (``Stop.NONE`` within bounds) and the number it is about."""
+    """The Stop a state calls for (``Stop.NONE`` within bounds) and the number it is about.
+
+    Checked in order: a non-finite entry, then the largest of |x|, |y|, |z|, then the largest
+    of |u|, |v|, |w|, |r|.
+
+    Parameters
+    ----------
+    eta : Vec4
+        Position and heading [m, m, m, rad].
+    nu : Vec4
+        Body velocity [m/s, m/s, m/s, rad/s].
+    limits : Limits
+        The bounds.
+
+    Returns
+    -------
+    stop : int
+        ``Stop.STATE_NOT_FINITE``, ``POSITION``, ``VELOCITY`` or ``NONE``, as an int.
+    value : float
+        The largest position or velocity magnitude past its bound; NaN for a non-finite
+        state, 0.0 within bounds.
+    """
     if not (all_finite(eta) and all_finite(nu)):
         return 1, math.nan
     pos = max(abs(eta[0]), abs(eta[1]), abs(eta[2]))
@@ -107,7 +155,36 @@ def out_of_bounds(eta: Vec4, nu: Vec4, limits: Limits) -> tuple[int, float]:
 def rk4_step(
     p: Plant, act: Actuators, eta: Vec4, nu: Vec4, tau_act: Vec4, tau_lim: Vec4, dist: Vec4, current: Vec4, dt: float
 ) -> tuple[Vec4, Vec4, Vec4]:
-    """One classical fourth-order Runge-Kutta step of the plant, inputs held over the step."""
+    """One classical fourth-order Runge-Kutta step of the plant, inputs held over the step.
+
+    Integrates (eta, nu, tau_act) with :func:`auvctl.model.plant.x_dot`.
+
+    Parameters
+    ----------
+    p : Plant
+        The vehicle simulated.
+    act : Actuators
+        The actuator chain (its lags).
+    eta : Vec4
+        Position and heading at the start of the step [m, m, m, rad].
+    nu : Vec4
+        Body velocity over ground at the start of the step [m/s, m/s, m/s, rad/s].
+    tau_act : Vec4
+        Actuator output at the start of the step [N, N, N, N m].
+    tau_lim : Vec4
+        The saturated, rate-limited command, held [N, N, N, N m].
+    dist : Vec4
+        The disturbance Delta on the inputs, held [N, N, N, N m].
+    current : Vec4
+        V_c = (V_x, V_y, 0, 0), world frame, held [m/s].
+    dt : float
+        Step [s].
+
+    Returns
+    -------
+    eta, nu, tau_act : Vec4
+        The three states at the end of the step.
+    """
     h = dt / 2
     e1, n1, a1 = x_dot(p, act, eta, nu, tau_act, tau_lim, dist, current)
     e2, n2, a2 = x_dot(p, act, eta + h * e1, nu + h * n1, tau_act + h * a1, tau_lim, dist, current)
@@ -159,6 +236,48 @@ def run_block(
     (``NONE`` unless the run diverged in this block), the rows written, and the state to
     continue from. ``k_last`` is the run's last sample (no step is taken after it); a block
     never goes past it.
+
+    Parameters
+    ----------
+    law : first-class function
+        The control law ``(t, eta, nu, ref, model, gains) -> (tau, info)``, compiled or the
+        Python adapter (:mod:`auvctl.sim.compiled`).
+    gains : tuple
+        The controller's gains (its :meth:`~auvctl.controllers.base.Controller.make_gains`).
+    plant : Plant
+        The vehicle simulated.
+    model : Plant
+        The vehicle the law is built on (passed to the law).
+    act : Actuators
+        The actuator chain: mask, saturation, rate limit, lag.
+    limits : Limits
+        Divergence bounds, checked after every step.
+    dt : float
+        Time step [s].
+    k0 : int
+        Index of the block's first sample (t = k0 dt).
+    k_last : int
+        Index of the run's last sample (``steps``).
+    carry : Carry
+        The state to start from (the initial one, or what the previous block returned).
+    U : numpy.ndarray
+        The block's inputs, float64, C-contiguous, shape (INPUT_CHANNELS, n), rows as laid out
+        above (ETA_D .. CURRENT).
+    R : numpy.ndarray
+        The records, written: float64, C-contiguous, shape (RECORD_CHANNELS + the law's Info
+        width, at least n).
+    done : numpy.ndarray
+        int64, shape (1,): samples recorded so far in this block, kept current.
+
+    Returns
+    -------
+    stop : int
+        A :class:`Stop` code; ``NONE`` (0) when the block ran to its end or to ``k_last``.
+    rows : int
+        The columns of ``R`` written.
+    carry : Carry
+        The state to continue from: at the sample after the last one recorded when the block
+        ran to its end; at the last sample recorded when the run ended (``k_last`` or a stop).
     """
     eta, nu, tau_act, tau_lim_prev, pending, pending_value = carry
     step = act.rate * dt

@@ -22,7 +22,20 @@ class Signal(Protocol):
     """A function of time with analytic derivatives (the scenario's signals are)."""
 
     def evaluate(self, t: np.ndarray, order: int = 0) -> np.ndarray:
-        """The ``order``-th time derivative at the times ``t``."""
+        """The ``order``-th time derivative at the times ``t``.
+
+        Parameters
+        ----------
+        t : numpy.ndarray
+            Times [s], any shape.
+        order : int
+            0 for the value, 1 and 2 for the first and second time derivatives (analytic).
+
+        Returns
+        -------
+        numpy.ndarray
+            Same shape as ``t``.
+        """
         ...
 
 
@@ -31,7 +44,16 @@ DEFAULT_LIMITS = Limits(max_position=1e4, max_velocity=1e3)  # the scenario's de
 
 @dataclass(frozen=True)
 class NoiseSpec:
-    """Gaussian measurement noise on [eta, nu] (what the controller sees, not the plant)."""
+    """Gaussian measurement noise on [eta, nu] (what the controller sees, not the plant).
+
+    Attributes
+    ----------
+    std : tuple of float
+        8 standard deviations, in the order x, y, z, psi, u, v, w, r [m, rad, m/s, rad/s];
+        0 for no noise on that state.
+    seed : int
+        Seed of the noise's generator (the current's generator derives from it too).
+    """
 
     std: tuple[float, ...]  # 8 standard deviations, in the order x, y, z, psi, u, v, w, r
     seed: int
@@ -39,7 +61,26 @@ class NoiseSpec:
 
 @dataclass(frozen=True)
 class CurrentSpec:
-    """A horizontal ocean current in the world frame (see :class:`~auvctl.sim.inputs.CurrentProcess`)."""
+    """A horizontal ocean current in the world frame (see :class:`~auvctl.sim.inputs.CurrentProcess`).
+
+    Attributes
+    ----------
+    speed : float
+        Nominal speed V [m/s]: the constant speed, or the mean the Gauss-Markov process
+        fluctuates around.
+    direction : float
+        Direction beta the current flows toward, from +x toward +y [rad].
+    gauss_markov : bool
+        False: constant speed; True: a first-order Gauss-Markov speed (the fields below).
+    mu : float
+        Its rate constant in x_dot + mu x = w [1/s] (0: a random walk).
+    sigma : float
+        Standard deviation of the white noise w [m/s^2].
+    speed_min, speed_max : float
+        Bounds the speed is kept within [m/s].
+    seed : int
+        Seed; the current's generator is ``default_rng([seed, CURRENT_STREAM])``.
+    """
 
     speed: float  # [m/s] nominal (constant) speed
     direction: float  # [rad] from +x toward +y
@@ -53,7 +94,40 @@ class CurrentSpec:
 
 @dataclass(frozen=True)
 class RunSpec:
-    """Everything one run needs, and nothing of where it came from."""
+    """Everything one run needs, and nothing of where it came from.
+
+    Attributes
+    ----------
+    name : str
+        The scenario's name.
+    controller : Controller
+        Built, with its gains; ``controller.split`` is the split of the vehicle it is designed on.
+    plant : Plant
+        The vehicle simulated.
+    model : Plant
+        The vehicle the controller's law is built on (the plant itself unless the scenario
+        gives a different ``model``: model error).
+    dt : float
+        Time step of RK4 and of the control, held over each step [s].
+    steps : int
+        RK4 steps; the run has ``steps + 1`` samples, t = 0 .. steps dt.
+    eta0 : Vec4
+        Initial position and heading [x, y, z, psi] [m, m, m, rad].
+    nu0 : Vec4
+        Initial body velocity [u, v, w, r] [m/s, m/s, m/s, rad/s].
+    reference : tuple of 4 Signal
+        eta_d for x, y, z, psi, with analytic derivatives.
+    actuators : Actuators
+        The actuator chain on each DOF (the paper's pass-through: :func:`no_limits`).
+    disturbance : dict of int to Signal
+        DOF index -> the disturbance Delta added to that input (Section 4) [N, N m].
+    noise : NoiseSpec or None
+        Measurement noise; None for exact measurements.
+    current : CurrentSpec or None
+        Ocean current; None for still water.
+    limits : Limits
+        Bounds past which the run counts as diverged.
+    """
 
     name: str  # the scenario's name
     controller: Controller  # built, with its gains; controller.split is the model's split
@@ -77,7 +151,18 @@ class RunSpec:
 
 
 def no_limits(mask: Vec4) -> Actuators:
-    """The actuator chain of the paper: the command passes through on the DOFs of ``mask``."""
+    """The actuator chain of the paper: the command passes through on the DOFs of ``mask``.
+
+    Parameters
+    ----------
+    mask : Vec4
+        1 on the actuated DOFs, 0 elsewhere (``split.mask_a``).
+
+    Returns
+    -------
+    Actuators
+        No saturation or rate limit (infinite) and no lag.
+    """
     from auvctl.model.vec import INF, ZERO
 
     return Actuators(mask=mask, max=INF, rate=INF, lagged=ZERO, inv_T=ZERO)

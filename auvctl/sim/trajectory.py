@@ -21,7 +21,17 @@ from auvctl.vocab import Status
 
 
 class Channel(NamedTuple):
-    """One array of a trajectory: its column labels, their units, and what it holds."""
+    """One array of a trajectory: its column labels, their units, and what it holds.
+
+    Attributes
+    ----------
+    labels : tuple of str
+        Column labels (e.g. ``("x", "y", "z", "psi")``).
+    units : tuple of str
+        Unit of each column, as written in files (``"m"``, ``"rad/s"``, ``"N m"``).
+    description : str
+        What the array holds, in a phrase.
+    """
 
     labels: tuple[str, ...]
     units: tuple[str, ...]
@@ -56,6 +66,37 @@ class Block:
 
     Sinks receive blocks while the simulation runs. ``info`` holds the controller's diagnostics
     (for example the sliding variable ``S`` of the HSMC) as arrays of shape (len(t), k).
+
+    Every array but ``t`` has one row per sample (n = len(t)); the columns and units are those
+    of :data:`CHANNELS`. Arrays from the simulation are views into its records, each column
+    contiguous in time (Fortran order).
+
+    Attributes
+    ----------
+    start : int
+        Index of the first sample in the run (sample k is at t = k dt).
+    t : numpy.ndarray
+        Times [s], shape (n,).
+    eta : numpy.ndarray
+        True position and heading [x, y, z, psi], world frame [m, m, m, rad], shape (n, 4).
+    nu : numpy.ndarray
+        True body velocity over ground [u, v, w, r] [m/s, m/s, m/s, rad/s], shape (n, 4).
+    ref, ref_dot, ref_ddot : numpy.ndarray
+        eta_d and its first two time derivatives (analytic), shape (n, 4) each.
+    error : numpy.ndarray
+        eta - eta_d (e1, e3 of Eq. 12/21, measured on the true state), shape (n, 4).
+    tau_cmd : numpy.ndarray
+        The controller's command, zero on unactuated DOFs [N, N, N, N m], shape (n, 4).
+    tau_act : numpy.ndarray
+        The actuator output (the command when no actuator limits are set), shape (n, 4).
+    tau_dist : numpy.ndarray
+        The disturbance Delta on the inputs (Section 4), shape (n, 4).
+    tau : numpy.ndarray
+        The applied force, ``tau_act + tau_dist``, shape (n, 4).
+    current : numpy.ndarray
+        Ocean current V_c, world frame x and y [m/s], shape (n, 2); zero in still water.
+    info : dict of str to numpy.ndarray
+        Diagnostic name -> its columns, shape (n, k) (see the controller's ``info_labels``).
     """
 
     start: int
@@ -77,7 +118,18 @@ class Block:
         return len(self.t)
 
     def head(self, n: int) -> Block:
-        """The first ``n`` samples (views, not copies)."""
+        """The first ``n`` samples (views, not copies).
+
+        Parameters
+        ----------
+        n : int
+            Samples to keep (all of them when ``n >= len(self)``).
+
+        Returns
+        -------
+        Block
+            Same ``start``; every array, ``info``'s included, cut to its first ``n`` rows.
+        """
         kw = {f.name: getattr(self, f.name) for f in fields(Block)}
         for name in ("t", *COLUMNS):
             kw[name] = kw[name][:n]
@@ -91,6 +143,17 @@ class Trajectory(Block):
 
     ``status`` is ``ok`` (reached the horizon), ``diverged`` (a non-finite value or a state past
     the scenario's limits at ``t_end``), ``interrupted`` or ``error``.
+
+    Attributes
+    ----------
+    status : Status
+        How the run ended.
+    t_end : float
+        Time of the last sample computed [s].
+    message : str
+        Why the run stopped, when it did not reach the horizon ("" otherwise).
+    info_labels : dict of str to tuple of str
+        Column labels of each diagnostic in ``info``.
     """
 
     status: Status = Status.OK

@@ -24,7 +24,24 @@ InfoKeys = list[tuple[str, tuple[str, ...]]]
 
 
 def sample_columns(block: Block, rows: slice, info_keys: InfoKeys) -> dict[str, np.ndarray]:
-    """The columns of ``block``'s samples ``rows`` (see the module docstring)."""
+    """The columns of ``block``'s samples ``rows`` (see the module docstring).
+
+    Parameters
+    ----------
+    block : Block
+        The block the samples come from.
+    rows : slice
+        Block-local rows to take (the sink's decimation, :func:`~auvctl.sinks.base.decimation`).
+    info_keys : list of (str, tuple of str)
+        The diagnostics to include, ``(name, labels)`` in file order (fixed at the first block).
+        A diagnostic missing from ``block.info``, or a label past its width, is all NaN.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        Column name -> values, each of shape ``(m,)`` with ``m`` the number of rows taken; the
+        array columns may be views into the block's arrays, not copies.
+    """
     t = np.asarray(block.t[rows], dtype=np.float64)
     ns = time_ns(t)
     cols: dict[str, np.ndarray] = {

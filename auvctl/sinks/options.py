@@ -52,14 +52,32 @@ class SinkOptions:
     rerun_worker: bool = True
 
     def files(self) -> dict[str, int]:
-        """Log file kind (``rrd``, ``mcap``) -> log_every, for the files written."""
+        """Log file kind (``rrd``, ``mcap``) -> log_every, for the files written.
+
+        Returns
+        -------
+        dict of str to int
+            One entry per file the options write (none when both are off).
+        """
         return {k: self.log_every for k, on in (("rrd", self.rerun), ("mcap", self.mcap)) if on}
 
 
 def prestart(options: SinkOptions) -> RerunWorker | None:
     """Start the Rerun worker now (it imports rerun while the caller goes on), or None when the
     options write no ``.rrd`` in a worker. Hand it to :func:`make_sinks`; a worker never used
-    must be ended with ``worker.close("invalid", "")`` (it also exits when this process does)."""
+    must be ended with ``worker.close("invalid", "")`` (it also exits when this process does).
+
+    Parameters
+    ----------
+    options : SinkOptions
+        The run's log options: a worker is started only when ``rerun`` and ``rerun_worker`` are
+        both on.
+
+    Returns
+    -------
+    RerunWorker or None
+        The started worker (its ``import rerun`` still under way), or None.
+    """
     if not (options.rerun and options.rerun_worker):
         return None
     from auvctl.sinks.rerun.worker import RerunWorker
@@ -75,6 +93,7 @@ def make_sinks(run_dir: Path, options: SinkOptions, worker: RerunWorker | None =
     run_dir : Path
         The run's directory.
     options : SinkOptions
+        Which files to write and how (decimation, live viewer, MCAP profile).
     worker : RerunWorker, optional
         A worker from :func:`prestart` (else the Rerun sink starts its own at ``open``).
 

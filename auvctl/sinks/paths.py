@@ -44,7 +44,14 @@ class PathTrace:
         self._whole_tail: tuple[int, np.ndarray, np.ndarray] | None = None
 
     def add(self, block: Block) -> None:
-        """Take the path points of ``block`` (every ``stride``-th sample index)."""
+        """Take the path points of ``block`` (every ``stride``-th sample index).
+
+        Parameters
+        ----------
+        block : Block
+            The next block of the run, every sample (not only the logged ones); its last sample
+            is also remembered as the end of :meth:`whole`.
+        """
         n = len(block)
         s = decimation(block.start, n, self.stride)
         idx = np.arange(block.start + s.start, block.start + n, self.stride, dtype=np.int64)
@@ -58,7 +65,19 @@ class PathTrace:
 
     def segment(self, upto: int) -> tuple[np.ndarray, np.ndarray] | None:
         """The travelled and reference points (n, 3) with sample index ``<= upto`` not handed out
-        yet, after the previous segment's last point; None when there is no new point."""
+        yet, after the previous segment's last point; None when there is no new point.
+
+        Parameters
+        ----------
+        upto : int
+            Global sample index: points of later samples stay pending for the next segment.
+
+        Returns
+        -------
+        tuple of numpy.ndarray, or None
+            ``(travelled, reference)`` world ``x, y, z`` [m], each of shape ``(n, 3)``; from the
+            second segment on, row 0 repeats the previous segment's last point.
+        """
         if not self._pending:
             return None
         idx = np.concatenate([p[0] for p in self._pending])
@@ -86,7 +105,13 @@ class PathTrace:
 
     def whole(self) -> tuple[np.ndarray, np.ndarray]:
         """The whole travelled and reference paths so far (n, 3), at most ``max_points + 1`` points:
-        every ``whole_stride``-th sample and the last sample taken."""
+        every ``whole_stride``-th sample and the last sample taken.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            ``(travelled, reference)`` world ``x, y, z`` [m], each of shape ``(n, 3)``.
+        """
         idx, eta, ref = self._whole
         if self._whole_tail is not None and (not idx.size or self._whole_tail[0] > idx[-1]):
             eta = np.vstack([eta, self._whole_tail[1]])

@@ -32,6 +32,7 @@ from auvctl.app.sweep import files, stats
 from auvctl.app.sweep.execute import run_chunk
 from auvctl.app.sweep.plan import Distribution, GridSpec, SweepError, SweepRun, VarySpec, plan_runs, resolve_vary
 from auvctl.metrics.defaults import DEFAULT_BAND
+from auvctl.safeio import write_new
 from auvctl.scenario import Loaded
 from auvctl.vocab import EXIT_CODES, ModelChoice, Status
 
@@ -40,7 +41,47 @@ SWEEP_FILES = ("sweep.json", "runs.csv", "runs.parquet", "summary.json", "hist.p
 
 @dataclass(frozen=True)
 class SweepOptions:
-    """What to sweep and how (the options of ``auvctl sweep``)."""
+    """What to sweep and how (the options of ``auvctl sweep``).
+
+    Attributes
+    ----------
+    runs : int
+        Draws per grid point (>= 1); the sweep has ``runs`` times the number of grid points runs.
+    seed : int
+        The master seed every draw derives from (:func:`~auvctl.app.sweep.plan.plan_runs`).
+    vary : tuple of str
+        ``--vary`` options, ``PATH=SPREAD`` or ``PATH=SPREAD%`` (:class:`~auvctl.app.sweep.plan.VarySpec`).
+    grid : tuple of str
+        ``--grid`` options, ``PATH=V1,V2,...`` (:class:`~auvctl.app.sweep.plan.GridSpec`).
+    distribution : Distribution
+        Uniform within +-spread, or normal with the spread as one standard deviation.
+    noise_seed : {"scenario", "random"} or int
+        The runs' ``noise.seed``: the scenario's, one drawn per draw, or ``S + draw``.
+    metrics : {"full", "light"}
+        ``full``: every run's tracking metrics; ``light``: only the final, max and RMS error per
+        position (faster).
+    band : float
+        Relative settling band of the settling times (0.02: 2 % of the initial error).
+    model : ModelChoice
+        The vehicle the controller is built on when ``vehicle.*`` is drawn: the nominal one
+        (robustness to model error) or each drawn one.
+    chunk_size : int, optional
+        Runs per chunk; None: :func:`~auvctl.app.executor.chunk_size` chooses.
+    threads : int, optional
+        Threads of a local batch; None: the batch's default. A Dask task uses one.
+    workers : int, optional
+        A local Dask cluster of this many worker processes (not with ``dask``).
+    dask : str, optional
+        The address of an existing Dask scheduler (not with ``workers``).
+    plot : bool
+        Also write ``hist.png`` (when any row exists).
+    out : Path, optional
+        The sweep directory; None: a new ``sweep-<scenario>-<controller>-<UTC stamp>`` under ``root``.
+    force : bool
+        Clear an existing ``out`` of the files a sweep writes instead of refusing it.
+    root : Path, optional
+        Where sweep directories go without ``out`` (default ``./logs``).
+    """
 
     runs: int = 100
     seed: int = 0
@@ -63,7 +104,28 @@ class SweepOptions:
 
 @dataclass
 class SweepOutcome:
-    """A finished sweep: its directory, rows, summary and how it ended."""
+    """A finished sweep: its directory, rows, summary and how it ended.
+
+    Attributes
+    ----------
+    out_dir : Path
+        The sweep directory.
+    rows : list of dict
+        One row per finished run, sorted by ``run`` (the rows of ``runs.csv``); fewer than
+        ``runs_total`` when the sweep was interrupted or failed.
+    summary : dict
+        ``summary.json``'s content (:func:`~auvctl.app.sweep.stats.summarize`).
+    manifest : dict
+        ``sweep.json``'s content as last written (non-finite floats are ``null`` in the file only).
+    status : Status
+        ``ok`` (every run done, whatever their own statuses), ``interrupted`` or ``error``.
+    wall_time_s : float
+        Wall time [s] from the end of planning (a Dask cluster's start-up included) to the files written.
+    runs_total : int
+        The runs planned.
+    files : list of str
+        The names of the files written into ``out_dir``, ``sweep.json`` last.
+    """
 
     out_dir: Path
     rows: list[dict[str, Any]]
@@ -101,6 +163,37 @@ def execute_runs(
 
     ``rows`` (a list of the caller's) receives the rows as chunks complete, so a caller whose
     ``check`` raised (an interrupt) still holds every finished chunk.
+
+    Parameters
+    ----------
+    nominal : dict
+        The scenario document the runs' overrides apply to (:attr:`SweepPlan.runs_doc`).
+    controller : str
+        The registered controller every run uses.
+    specs : list of SweepRun
+        The runs to execute.
+    ex : Executor
+        Where the chunks run (:func:`~auvctl.app.executor.executor`).
+    size : int
+        Runs per chunk.
+    metrics : {"full", "light"}
+        What each run is measured by (:func:`~auvctl.app.sweep.execute.run_chunk`).
+    band : float
+        Relative settling band of the settling times.
+    threads : int, optional
+        Threads of a local batch (a Dask task uses one whatever this is).
+    check : callable, optional
+        Called between chunks (e.g. :meth:`auvctl.app.signals.Signals.check`); what it raises
+        cancels the chunks not yet done and propagates.
+    progress : callable, optional
+        Called with the number of runs of each chunk as it completes.
+    rows : list of dict, optional
+        The list the rows are appended to (and returned); None: a new one.
+
+    Returns
+    -------
+    list of dict
+        ``rows``, with every chunk's rows, sorted by ``run``.
     """
     rows = [] if rows is None else rows
     chunks = _chunks(specs, size)
@@ -123,7 +216,26 @@ def _dask_version(info: dict[str, Any]) -> dict[str, str]:
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """A sweep planned and checked, nothing run yet (see :func:`plan_sweep`)."""
+    """A sweep planned and checked, nothing run yet (see :func:`plan_sweep`).
+
+    Attributes
+    ----------
+    controller : str
+        The controller every run uses (resolved: the command line's, the scenario's, or ``openloop``).
+    nominal : dict
+        The nominal scenario, validated, as a document (``model_dump(mode="json")``).
+    runs_doc : dict
+        What each run's overrides apply to: ``nominal``, with the controller's ``model`` pinned
+        to the nominal vehicle for :attr:`ModelChoice.NOMINAL` (:func:`pin_model`).
+    model : ModelChoice
+        Which vehicle the controller is built on when ``vehicle.*`` is drawn.
+    vary : list of VarySpec
+        The ``--vary`` specs, with their nominal values.
+    grid : list of GridSpec
+        The ``--grid`` specs.
+    runs : list of SweepRun
+        Every run, ordered by its index.
+    """
 
     controller: str
     nominal: dict[str, Any]  # the nominal scenario, validated, as a document
@@ -136,7 +248,19 @@ class SweepPlan:
 
 def pin_model(doc: dict[str, Any]) -> dict[str, Any]:
     """The scenario document with the controller's model fixed to its vehicle as it stands, so
-    that drawing ``vehicle.*`` changes the plant only (:attr:`ModelChoice.NOMINAL`)."""
+    that drawing ``vehicle.*`` changes the plant only (:attr:`ModelChoice.NOMINAL`).
+
+    Parameters
+    ----------
+    doc : dict
+        A scenario document (``model_dump(mode="json")``); not modified.
+
+    Returns
+    -------
+    dict
+        ``doc`` itself when it already sets a ``model``; else a shallow copy whose ``model`` is
+        a deep copy of its ``vehicle``.
+    """
     if doc.get("model") is not None:
         return doc
     return {**doc, "model": copy.deepcopy(doc["vehicle"])}  # a copy: a draw of vehicle.* must not reach it
@@ -144,6 +268,20 @@ def pin_model(doc: dict[str, Any]) -> dict[str, Any]:
 
 def plan_sweep(loaded: Loaded, controller: str | None, options: SweepOptions) -> SweepPlan:
     """Every run of a sweep drawn up front and the nominal scenario checked, before anything runs.
+
+    Parameters
+    ----------
+    loaded : Loaded
+        The validated nominal scenario, with its file and overrides.
+    controller : str, optional
+        The controller to run; None: the scenario's ``controller``, else ``openloop``.
+    options : SweepOptions
+        What to sweep (``runs``, ``seed``, ``vary``, ``grid``, ``distribution``,
+        ``noise_seed``, ``metrics``, ``model`` are used here).
+
+    Returns
+    -------
+    SweepPlan
 
     Raises
     ------
@@ -167,6 +305,23 @@ def run_sweep(
     loaded: Loaded, controller: str | None, options: SweepOptions, progress: Callable[[int], None] | None = None
 ) -> SweepOutcome:
     """Plan, run and summarise a sweep (see the module docstring).
+
+    Parameters
+    ----------
+    loaded : Loaded
+        The validated nominal scenario, with its file and overrides.
+    controller : str, optional
+        The controller to run; None: the scenario's ``controller``, else ``openloop``.
+    options : SweepOptions
+        What to sweep, where to write and where to execute.
+    progress : callable, optional
+        Called with the number of runs of each chunk as it completes (a progress bar).
+
+    Returns
+    -------
+    SweepOutcome
+        Also when the sweep was interrupted or failed while running (its ``status`` says so);
+        the files hold every chunk finished.
 
     Raises
     ------
@@ -250,7 +405,7 @@ def _finish(
     written = []
     files.write_csv(out_dir / "runs.csv", rows, grid, vary)
     files.write_parquet(out_dir / "runs.parquet", rows, grid, vary)
-    (out_dir / "summary.json").write_text(files.dumps(summary) + "\n", encoding="utf-8")
+    write_new(out_dir / "summary.json", files.dumps(summary) + "\n")
     written += ["runs.csv", "runs.parquet", "summary.json"]
     if options.plot and rows:
         files.plot(out_dir / "hist.png", rows, f"{name} x {controller}: final |error|, {len(rows)} runs")

@@ -10,12 +10,21 @@ and metrics; never wall times, so they are the same wherever they were computed.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from functools import partial
 from typing import Any
 
 from auvctl.app.sweep.plan import SweepRun
 from auvctl.dofs import POSITIONS
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.scenario.errors import ScenarioError
+
+
+def _measure(traj, actuated: Sequence[str], band: float, limits) -> dict[str, Any]:
+    """:func:`_metric_row`, a failure recorded in the row (``metrics_error``) instead of raised."""
+    try:
+        return _metric_row(traj, actuated, band, limits)
+    except Exception as exc:
+        return {"metrics_error": f"metrics failed: {exc}"}
 
 
 def _metric_row(traj, actuated: Sequence[str], band: float, limits=None) -> dict[str, float | None]:
@@ -64,6 +73,35 @@ def run_chunk(
     ``specs`` are :class:`~auvctl.app.sweep.plan.SweepRun` as dicts (plain data, cheap to ship). Rows hold the run's
     identification, status, t_end, message and metrics; never wall times, so they are the same
     wherever they were computed.
+
+    Parameters
+    ----------
+    nominal_doc : dict
+        The scenario document each run's overrides apply to (the validated nominal scenario,
+        with the controller's ``model`` pinned for ``--model nominal``).
+    controller : str
+        The registered controller every run uses.
+    specs : sequence of dict
+        The chunk's runs, each ``dataclasses.asdict`` of a :class:`~auvctl.app.sweep.plan.SweepRun`.
+    metrics : {"full", "light"}
+        ``"full"``: the tracking metrics of every run (``<pos>_iae``, ``<pos>_settling_time``,
+        ``<pos>_overshoot``, ``e3d_rms``, ``e3d_final``, ``<dof>_int_tau_sq``, ``<dof>_max_abs_tau``
+        and the actuator figures); ``"light"``: only the per-position final, max and RMS error
+        that every row has.
+    band : float
+        Relative settling band for the settling times (0.02: 2 % of the initial error).
+    threads : int, optional
+        Threads of the batch (:func:`~auvctl.sim.batch.simulate_batch`); None: its default.
+
+    Returns
+    -------
+    list of dict
+        One row per spec, in the order of ``specs``: ``run``, ``grid_point``, ``draw``, ``seed``,
+        ``noise_seed``, the grid and drawn values by path, ``status``, ``t_end`` [s], ``samples``,
+        ``message``, ``<pos>_final``/``_max``/``_rms`` (|error| [m], psi [rad]) and the metrics. A
+        draw whose scenario does not validate or build has status ``invalid``, ``t_end`` None,
+        0 samples and the reason as its ``message``; a metric that fails leaves its reason in
+        ``message`` and the run's status as simulated.
     """
     from auvctl.app.plan import actuator_limits, build
     from auvctl.scenario.loading import from_document
@@ -97,30 +135,31 @@ def run_chunk(
         where.append(len(rows) - 1)
     if not plans:
         return rows
-    actuated = plans[0].split.actuated
-    limits = actuator_limits(plans[0].scenario)
-
-    def measure(traj):
-        try:
-            return _metric_row(traj, actuated, band, limits) if metrics == "full" else {}
-        except Exception as exc:
-            return {"metrics_error": f"metrics failed: {exc}"}
-
-    res = simulate_batch([p.spec for p in plans], threads=threads, reduce=measure)
-    for j, i in enumerate(where):
-        row = rows[i]
-        row.update(
-            status=str(res.status[j].value),
-            t_end=float(res.t_end[j]),
-            samples=int(res.samples[j]),
-            message=res.message[j],
+    # the metrics need each run's actuated DOFs and actuator limits, which a --vary/--grid of
+    # `actuated` or `actuators.*` changes from run to run: one batch per distinct pair (usually one)
+    groups: dict[tuple[str, str], list[int]] = {}
+    for j, p in enumerate(plans):
+        groups.setdefault((repr(p.split.actuated), repr(actuator_limits(p.scenario))), []).append(j)
+    for members in groups.values():
+        first = plans[members[0]]
+        measure = partial(_measure, actuated=first.split.actuated, band=band, limits=actuator_limits(first.scenario))
+        res = simulate_batch(
+            [plans[j].spec for j in members], threads=threads, reduce=measure if metrics == "full" else None
         )
-        row.update(_light(res.final_abs_error[j], res.max_abs_error[j], res.rms_error[j]))
-        extra = dict(res.rows[j]) if res.rows else {}
-        err = extra.pop("metrics_error", None)
-        row.update(extra)
-        if err:
-            row["message"] = (row["message"] + "; " + err).strip("; ")
+        for k, j in enumerate(members):
+            row = rows[where[j]]
+            row.update(
+                status=str(res.status[k].value),
+                t_end=float(res.t_end[k]),
+                samples=int(res.samples[k]),
+                message=res.message[k],
+            )
+            row.update(_light(res.final_abs_error[k], res.max_abs_error[k], res.rms_error[k]))
+            extra = dict(res.rows[k]) if res.rows else {}
+            err = extra.pop("metrics_error", None)
+            row.update(extra)
+            if err:
+                row["message"] = (row["message"] + "; " + err).strip("; ")
     return rows
 
 

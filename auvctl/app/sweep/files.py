@@ -12,17 +12,51 @@ from typing import Any
 from auvctl.app.sweep.plan import GridSpec, VarySpec
 from auvctl.app.sweep.stats import ID_COLUMNS, STATE_COLUMNS, metric_columns
 from auvctl.dofs import POSITIONS
+from auvctl.safeio import create_new, save_figure
 
 
 def row_columns(rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> list[str]:
-    """The columns of runs.csv and runs.parquet, in order: identification, grid, drawn values, state, metrics."""
+    """The columns of runs.csv and runs.parquet, in order: identification, grid, drawn values, state, metrics.
+
+    Parameters
+    ----------
+    rows : sequence of dict
+        The sweep's rows (:func:`~auvctl.app.sweep.execute.run_chunk`); the metric columns are
+        every other key they hold, in the order first met.
+    grid : sequence of GridSpec
+        The ``--grid`` specs: one column per path.
+    vary : sequence of VarySpec
+        The ``--vary`` specs: one column per path.
+
+    Returns
+    -------
+    list of str
+        ``run, grid_point, draw, seed, noise_seed``, the grid paths, the drawn paths,
+        ``status, t_end, samples, message``, then the metrics.
+    """
     gcols, vcols = [g.path for g in grid], [v.path for v in vary]
     return list(ID_COLUMNS) + gcols + vcols + list(STATE_COLUMNS) + metric_columns(rows, gcols + vcols)
 
 
 def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> None:
+    """runs.csv: a header of :func:`row_columns`, then one line per row.
+
+    Floats are written as ``repr`` (read back exactly, ``nan``/``inf`` as such), a missing value
+    (None, or a column the row lacks) as an empty field.
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (overwritten if it exists).
+    rows : sequence of dict
+        The sweep's rows, in the order to write.
+    grid : sequence of GridSpec
+        The ``--grid`` specs, for the columns (:func:`row_columns`).
+    vary : sequence of VarySpec
+        The ``--vary`` specs, for the columns.
+    """
     cols = row_columns(rows, grid, vary)
-    with open(path, "w", newline="", encoding="utf-8") as fh:
+    with create_new(path, "w") as fh:  # never over a file, never through a link
         w = csv.DictWriter(fh, fieldnames=cols, extrasaction="ignore")
         w.writeheader()
         for r in rows:
@@ -34,7 +68,20 @@ def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpe
 def write_parquet(
     path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]
 ) -> None:
-    """runs.parquet: the rows of runs.csv with their types (:func:`auvctl.app.export.sweep_frame`)."""
+    """runs.parquet: the rows of runs.csv with their types (:func:`auvctl.app.export.sweep_frame`).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (overwritten if it exists).
+    rows : sequence of dict
+        The sweep's rows, in the order to write.
+    grid : sequence of GridSpec
+        The ``--grid`` specs, for the columns (:func:`row_columns`); a grid column is stored as
+        float64 when every one of its values is a number, else as text.
+    vary : sequence of VarySpec
+        The ``--vary`` specs, for the columns.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -45,7 +92,20 @@ def write_parquet(
 
 
 def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
-    """Histograms of the final |error| per position DOF, one colour per grid point (ok runs)."""
+    """Histograms of the final |error| per position DOF, one colour per grid point (ok runs).
+
+    One panel per position (x, y, z [m], psi [rad]), 30 bins; at most the first 8 grid points
+    are drawn.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG file to write (hist.png; overwritten if it exists).
+    rows : sequence of dict
+        The sweep's rows; those with status ``ok`` and a ``<pos>_final`` value are counted.
+    title : str
+        The figure's title.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -68,12 +128,24 @@ def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
         axes[0].legend(fontsize="small")
     fig.suptitle(title, fontsize="medium")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
 def json_safe(obj: Any) -> Any:
-    """Replace non-finite floats by None, recursively (JSON has no nan/inf)."""
+    """Replace non-finite floats by None, recursively (JSON has no nan/inf).
+
+    Parameters
+    ----------
+    obj : Any
+        A JSON-like value: dicts, lists and tuples are walked, floats checked, anything else
+        returned as it is.
+
+    Returns
+    -------
+    Any
+        A copy with every NaN and +-inf float replaced by None (tuples become lists).
+    """
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
@@ -84,6 +156,18 @@ def json_safe(obj: Any) -> Any:
 
 
 def dumps(obj: Any) -> str:
+    """``obj`` as indented JSON text, non-finite floats written as ``null`` (:func:`json_safe`).
+
+    Parameters
+    ----------
+    obj : Any
+        A JSON-serialisable value (summary.json's).
+
+    Returns
+    -------
+    str
+        The JSON text, indented by 2, without a trailing newline.
+    """
     return json.dumps(json_safe(obj), indent=2)
 
 

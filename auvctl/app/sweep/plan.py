@@ -1,4 +1,4 @@
-"""Planning a sweep: Monte Carlo draws and gain grids: many runs of one scenario with drawn parameters and gain grids.
+"""Planning a sweep: many runs of one scenario with Monte Carlo draws and gain grids, fixed up front.
 
 A sweep is planned entirely in the client, from one seeded generator, before any run starts:
 
@@ -41,12 +41,31 @@ from auvctl.vocab import Distribution
 
 
 class SweepError(ScenarioError):
-    """A malformed --vary/--grid option (exit code 2, like any bad input)."""
+    """A malformed --vary/--grid option (exit code 2, like any bad input).
+
+    Constructed as :class:`~auvctl.scenario.ScenarioError` (``message``, ``file``, ``field``,
+    ``line``); ``field`` names the option at fault (``--vary``, ``--grid``, ``--runs``...).
+    """
 
 
 @dataclass(frozen=True)
 class VarySpec:
-    """``path=spread`` (absolute) or ``path=spread%`` (relative to the nominal value)."""
+    """``path=spread`` (absolute) or ``path=spread%`` (relative to the nominal value).
+
+    Attributes
+    ----------
+    path : str
+        The dotted scenario path drawn (as for ``--set``), e.g. ``vehicle.m``, ``initial.x``,
+        ``controllers.hsmc.k1``; a list item by its index (``PATH.0`` for the first).
+    spread : float
+        Half-width of the uniform draw, or one standard deviation of the normal draw (>= 0):
+        in percent of ``|nominal|`` when ``relative``, else in the field's own unit.
+    relative : bool
+        Whether ``spread`` is a percentage (the option ended in ``%``).
+    nominal : float
+        The field's value in the validated nominal scenario, set by :func:`resolve_vary`
+        (0 until then, so :attr:`half_width` of a relative spec is 0 before it is resolved).
+    """
 
     path: str
     spread: float
@@ -55,10 +74,30 @@ class VarySpec:
 
     @property
     def half_width(self) -> float:
+        """The spread in the field's unit: ``|nominal| spread / 100`` when relative, else ``spread``."""
         return abs(self.nominal) * self.spread / 100.0 if self.relative else self.spread
 
     @classmethod
     def parse(cls, text: str) -> VarySpec:
+        """Read one ``--vary`` option.
+
+        Parameters
+        ----------
+        text : str
+            ``PATH=SPREAD`` (absolute, in the field's unit) or ``PATH=SPREAD%`` (relative), e.g.
+            ``vehicle.m=10%`` or ``initial.x=0.5``.
+
+        Returns
+        -------
+        VarySpec
+            Not yet resolved: ``nominal`` is 0 (see :func:`resolve_vary`).
+
+        Raises
+        ------
+        SweepError
+            No ``=``, an empty path or spread, a spread that is not a number, or one that is
+            negative or not finite.
+        """
         path, sep, raw = text.partition("=")
         path, raw = path.strip(), raw.strip()
         if not sep or not path or not raw:
@@ -75,11 +114,26 @@ class VarySpec:
         return cls(path, spread, relative)
 
     def text(self) -> str:
+        """The option as it would be typed, e.g. ``vehicle.m=10%`` (the spread to 6 significant digits, ``:g``)."""
         return f"{self.path}={self.spread:g}{'%' if self.relative else ''}"
 
 
 def split_values(raw: str) -> list[str]:
-    """Split ``1,2,[3, 4],{a = 1, b = 2}`` at top-level commas."""
+    """Split ``1,2,[3, 4],{a = 1, b = 2}`` at top-level commas.
+
+    Commas inside brackets, braces or quotes do not split; brackets are not checked for balance
+    (the TOML parser reports a malformed value when it is applied).
+
+    Parameters
+    ----------
+    raw : str
+        The values of a ``--grid`` option, after its ``=``.
+
+    Returns
+    -------
+    list of str
+        Each value's TOML text, stripped; empty values (``1,,2``, a trailing comma) are dropped.
+    """
     out: list[str] = []
     cur: list[str] = []
     depth = 0
@@ -107,13 +161,40 @@ def split_values(raw: str) -> list[str]:
 
 @dataclass(frozen=True)
 class GridSpec:
-    """``path=v1,v2,...`` (each value a TOML value, as for ``--set``)."""
+    """``path=v1,v2,...`` (each value a TOML value, as for ``--set``).
+
+    Attributes
+    ----------
+    path : str
+        The dotted scenario path gridded, e.g. ``controllers.hsmc.k`` or ``dt``.
+    values : tuple of str
+        The TOML text of each value, in the order given (:func:`split_values`); parsed and
+        validated only when a run's scenario is built from it.
+    """
 
     path: str
     values: tuple[str, ...]
 
     @classmethod
     def parse(cls, text: str) -> GridSpec:
+        """Read one ``--grid`` option.
+
+        Parameters
+        ----------
+        text : str
+            ``PATH=V1,V2,...``, e.g. ``controllers.hsmc.k=1,2,5``, or
+            ``actuated=["surge", "sway"],["surge", "yaw"]`` (a list value is kept whole, see
+            :func:`split_values`).
+
+        Returns
+        -------
+        GridSpec
+
+        Raises
+        ------
+        SweepError
+            No ``=``, an empty path, or no value.
+        """
         path, sep, raw = text.partition("=")
         path = path.strip()
         values = tuple(split_values(raw))
@@ -122,12 +203,35 @@ class GridSpec:
         return cls(path, values)
 
     def text(self) -> str:
+        """The option as it would be typed, e.g. ``controllers.hsmc.k=1,2,5``."""
         return f"{self.path}={','.join(self.values)}"
 
 
 @dataclass
 class SweepRun:
-    """One run of the sweep, fully determined before anything is simulated."""
+    """One run of the sweep, fully determined before anything is simulated.
+
+    Attributes
+    ----------
+    run : int
+        The run's index over the whole sweep, ``grid_point * runs + draw`` (the row order of
+        ``runs.csv``).
+    grid_point : int
+        Index of the grid point in the cartesian product of the ``--grid`` values (the last
+        ``--grid`` varying fastest); 0 without a grid.
+    draw : int
+        Index of the draw within its grid point, ``0 .. runs - 1``: the same draw index has the
+        same drawn values, ``seed`` and ``noise_seed`` at every grid point (common random numbers).
+    seed : int
+        The 63-bit seed of the draw's generator, ``default_rng(seed)``: the drawn values reproduce
+        from it alone.
+    noise_seed : int or None
+        The run's ``noise.seed`` override; None keeps the scenario's own.
+    grid : dict of str to str
+        Path -> the TOML text of this grid point's value.
+    drawn : dict of str to float
+        Path -> the value drawn for it, in the field's unit.
+    """
 
     run: int
     grid_point: int
@@ -138,6 +242,14 @@ class SweepRun:
     drawn: dict[str, float]
 
     def overrides(self) -> list[str]:
+        """The run's ``--set``-style assignments to the nominal scenario document.
+
+        Returns
+        -------
+        list of str
+            ``path=value``: the grid values first, then the drawn values (``repr``: the float
+            read back exactly), then ``noise.seed=N`` when the run sets one.
+        """
         out = [f"{p}={v}" for p, v in self.grid.items()]
         out += [f"{p}={v!r}" for p, v in self.drawn.items()]
         if self.noise_seed is not None:
@@ -146,7 +258,25 @@ class SweepRun:
 
 
 def lookup(doc: Any, path: str) -> Any:
-    """The value at a dotted path of a scenario document (list items by index)."""
+    """The value at a dotted path of a scenario document (list items by index).
+
+    Parameters
+    ----------
+    doc : dict
+        A scenario document: nested dicts and lists, as ``Scenario.model_dump(mode="json")``.
+    path : str
+        Dotted keys, e.g. ``vehicle.m``; an all-digit part indexes a list (``PATH.0``).
+
+    Returns
+    -------
+    Any
+        The value there (a number, a string, a list, a table...).
+
+    Raises
+    ------
+    KeyError
+        ``path`` (whole) when a part of it is not in the document.
+    """
     node = doc
     for key in path.split("."):
         if isinstance(node, dict) and key in node:
@@ -163,7 +293,27 @@ TIME_GRID = ("dt", "duration")
 
 
 def resolve_vary(specs: Sequence[VarySpec], nominal_doc: dict[str, Any]) -> list[VarySpec]:
-    """Attach each spec's nominal value, read from the validated nominal scenario."""
+    """Attach each spec's nominal value, read from the validated nominal scenario.
+
+    Parameters
+    ----------
+    specs : sequence of VarySpec
+        The parsed ``--vary`` options (:meth:`VarySpec.parse`), in order.
+    nominal_doc : dict
+        The validated nominal scenario as a document (``model_dump(mode="json")``).
+
+    Returns
+    -------
+    list of VarySpec
+        The same specs, in the same order, with ``nominal`` set (as a float).
+
+    Raises
+    ------
+    SweepError
+        A path that sets the time grid (``dt``, ``duration``: grid those instead), a path not in
+        the scenario, a field that is not a number (a boolean, a list, a string...), or a
+        relative spread on a field whose nominal value is 0.
+    """
     out = []
     for s in specs:
         if s.path in TIME_GRID:
@@ -203,7 +353,39 @@ def plan_runs(
     distribution: str = "uniform",
     noise_seed: str | int = "scenario",
 ) -> list[SweepRun]:
-    """Every run of the sweep, drawn up front from ``default_rng(seed)`` (see the module doc)."""
+    """Every run of the sweep, drawn up front from ``default_rng(seed)`` (see the module doc).
+
+    Parameters
+    ----------
+    nominal_doc : dict
+        The validated nominal scenario as a document; the ``vary`` nominals are read from it.
+    runs : int
+        Draws per grid point (>= 1).
+    seed : int
+        The master seed: it draws one 63-bit seed per draw index.
+    vary : sequence of VarySpec
+        The ``--vary`` specs, resolved here (:func:`resolve_vary`); each draw's values are drawn
+        in this order.
+    grid : sequence of GridSpec
+        The ``--grid`` specs; several make a cartesian product.
+    distribution : {"uniform", "normal"}
+        Uniform in ``[nominal - s, nominal + s)``, or ``nominal + s N(0, 1)``; ``s`` is
+        :attr:`VarySpec.half_width`.
+    noise_seed : {"scenario", "random"} or int
+        ``"scenario"``: keep the scenario's ``noise.seed``; ``"random"``: draw one in
+        ``[0, 2**32)`` per draw, from the draw's generator after its ``vary`` values (so adding
+        a ``--vary`` changes these seeds); an integer ``S``: draw ``d`` gets ``S + d``.
+
+    Returns
+    -------
+    list of SweepRun
+        ``len(grid points) * runs`` runs, ordered by :attr:`SweepRun.run`.
+
+    Raises
+    ------
+    SweepError
+        An unknown ``distribution``, ``runs < 1``, or a ``vary`` spec :func:`resolve_vary` refuses.
+    """
     try:
         distribution = Distribution(distribution)
     except ValueError:
@@ -215,6 +397,13 @@ def plan_runs(
         raise SweepError("--runs must be at least 1", field="--runs")
     vary = resolve_vary(vary, nominal_doc)
     master = np.random.default_rng(seed)
+    if noise_seed not in ("random", "scenario"):
+        try:
+            int(noise_seed)
+        except (TypeError, ValueError):
+            raise SweepError(
+                f"noise seed must be scenario, random or an integer, got {noise_seed!r}", field="--noise-seed"
+            ) from None
     run_seeds = master.integers(0, 2**63 - 1, size=runs, dtype=np.int64)
     draws: list[tuple[int, dict[str, float], int | None]] = []
     for d in range(runs):

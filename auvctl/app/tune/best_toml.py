@@ -28,6 +28,7 @@ from typing import Any
 
 import tomlkit
 
+from auvctl.safeio import write_new
 from auvctl.scenario.errors import ScenarioError
 from auvctl.scenario.loading import apply_override, from_document
 
@@ -58,7 +59,19 @@ def _inline_vehicle(doc, vehicle_file: Path | None) -> None:
 
 
 def vehicle_file(scenario) -> Path | None:
-    """The vehicle file the loader read (``vehicle.source``; None for an inline vehicle)."""
+    """The vehicle file the loader read (``vehicle.source``; None for an inline vehicle).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+
+    Returns
+    -------
+    Path or None
+        ``vehicle.source`` when it names an existing file; None for an inline vehicle, or one
+        whose source is no longer a file.
+    """
     src = scenario.vehicle.source
     path = Path(src) if src else None
     return path if path is not None and path.is_file() else None
@@ -70,7 +83,30 @@ def _fmt(v: Any) -> str:
 
 def tuned_document(text: str, vehicle: Path | None, overrides, controller: str, gains: dict[str, Any], note: str):
     """The scenario source ``text`` with the vehicle file ``vehicle`` inlined (the one the loader
-    read, so names and paths resolve as it resolves them), ``overrides`` applied and ``gains`` written in."""
+    read, so names and paths resolve as it resolves them), ``overrides`` applied and ``gains`` written in.
+
+    Parameters
+    ----------
+    text : str
+        The scenario file's TOML source.
+    vehicle : Path or None
+        The vehicle file the loader read (:func:`vehicle_file`); it replaces a ``vehicle`` given
+        as a name or path (before and after the overrides). None: nothing inlined.
+    overrides : iterable of str
+        The tune call's ``--set`` assignments, ``dotted.path=value``, applied in order.
+    controller : str
+        The controller tuned: the gains go into ``[controllers.<controller>]`` (made if absent).
+    gains : dict of str to Any
+        The tuned gains (:meth:`~auvctl.app.tune.space.Space.tuned_gains`), each written with the
+        comment ``tuned by auvctl tune: <note>; <the scenario's old value>``.
+    note : str
+        What the comment says of the tuning (objective, seed, sampler, trial).
+
+    Returns
+    -------
+    tomlkit.TOMLDocument
+        The edited document, its other comments kept.
+    """
     doc = tomlkit.parse(text)
     _inline_vehicle(doc, vehicle)
     for assignment in overrides:
@@ -117,8 +153,24 @@ def _plain(obj: Any) -> Any:
 def best_text(result, trial, keep_comments: bool = True) -> tuple[str, Any]:
     """best.toml's text for ``trial``, and the tuned scenario it must validate to.
 
-    ``keep_comments``: edit the scenario's own source (see the module docstring); otherwise write
-    the validated tuned scenario as a plain TOML document (the fallback of :func:`write_best`).
+    Parameters
+    ----------
+    result : TuneResult
+        The tune call (its setup: scenario, space, objectives, seed, study).
+    trial : optuna.trial.FrozenTrial
+        The trial whose gains are written (:func:`~auvctl.app.tune.outputs.best_trial`).
+    keep_comments : bool
+        Edit the scenario's own source (see the module docstring); otherwise write the validated
+        tuned scenario as a plain TOML document (the fallback of :func:`write_best`). Without a
+        source text (a scenario not read from a file) the plain document is written anyway.
+
+    Returns
+    -------
+    text : str
+        The file's text: a comment header (origin, trial, objective values, axes, draws) and the
+        document; the run command holds the placeholder ``<this file>``.
+    expected : Scenario
+        The tuned scenario: the nominal one with the trial's gains and a description saying so.
     """
     from auvctl.app.manifest import software
 
@@ -172,6 +224,16 @@ def write_best(path: Path, result, trial) -> bool:
     The scenario's own source, edited, is written when it reads back so; else the validated tuned
     scenario as a plain document (every number, no comments), with a header line saying so.
 
+    Parameters
+    ----------
+    path : Path
+        The file to write (``<tune dir>/best.toml``); relative paths in the text are read back
+        from its directory.
+    result : TuneResult
+        The tune call.
+    trial : optuna.trial.FrozenTrial
+        The trial whose gains are written.
+
     Returns
     -------
     bool
@@ -189,7 +251,7 @@ def write_best(path: Path, result, trial) -> bool:
                 text = (
                     "# (the scenario's source could not be edited in place: written from its validated form)\n" + text
                 )
-            path.write_text(text.replace("<this file>", str(path)), encoding="utf-8")
+            write_new(path, text.replace("<this file>", str(path)))  # never over a file, never through a link
             return keep
     raise RuntimeError("best.toml does not read back as the tuned scenario; not written")
 

@@ -35,7 +35,21 @@ from auvctl.vocab import ModelChoice
 
 @dataclass(frozen=True)
 class Draw:
-    """One draw of the uncertain parameters: its index, generator seed and values."""
+    """One draw of the uncertain parameters: its index, generator seed and values.
+
+    Attributes
+    ----------
+    index : int
+        The draw's index, ``0 .. K - 1`` (the sweep's draw index).
+    seed : int or None
+        The 63-bit seed of the draw's generator (the values reproduce from it); None when
+        nothing is drawn (no ``--robust``).
+    values : dict of str to float
+        Dotted scenario path -> the value drawn for it, in the field's unit.
+    noise_seed : int or None
+        The draw's ``noise.seed`` override (the scenario's seed + index for K > 1 draws); None
+        keeps the scenario's own.
+    """
 
     index: int
     seed: int | None
@@ -43,7 +57,14 @@ class Draw:
     noise_seed: int | None = None
 
     def overrides(self) -> list[str]:
-        """The draw as ``--set``-style assignments."""
+        """The draw as ``--set``-style assignments.
+
+        Returns
+        -------
+        list of str
+            ``path=value`` for each drawn value (``repr``: read back exactly), then
+            ``noise.seed=N`` when the draw sets one; empty for the nominal scenario.
+        """
         out = [f"{p}={v!r}" for p, v in self.values.items()]
         if self.noise_seed is not None:
             out.append(f"noise.seed={self.noise_seed}")
@@ -52,7 +73,23 @@ class Draw:
 
 @dataclass(frozen=True)
 class Problem:
-    """Everything needed to score a candidate, as plain data (cheap to ship to a Dask worker)."""
+    """Everything needed to score a candidate, as plain data (cheap to ship to a Dask worker).
+
+    Attributes
+    ----------
+    nominal_doc : dict of str to Any
+        The validated nominal scenario as a document (``model_dump(mode="json")``).
+    controller : str
+        The registered name of the controller tuned.
+    draws : tuple of Draw
+        The K draws every candidate is scored on (one, the nominal scenario, without ``--robust``).
+    axes : tuple of str
+        The position axes of the tracking term (from :data:`auvctl.dofs.POSITIONS`).
+    actuated : tuple of str
+        The split's actuated inputs: those of the effort and chattering terms.
+    model : ModelChoice
+        Build the controller once on the nominal scenario (``nominal``) or on each draw (``drawn``).
+    """
 
     nominal_doc: dict[str, Any]  # the validated nominal scenario, model_dump(mode="json")
     controller: str
@@ -62,9 +99,24 @@ class Problem:
     model: ModelChoice = ModelChoice.NOMINAL
 
     def digest(self) -> str:
-        """A digest of the problem (what a worker caches its built draws under)."""
+        """A digest of the problem (what a worker caches its built draws under).
+
+        Returns
+        -------
+        str
+            16 hex digits of the SHA-256 of every field: the nominal document, the controller, the
+            draws' overrides, the axes, the actuated inputs and the model choice (two problems that
+            differ only in ``--axes`` must not share a cached evaluator).
+        """
         text = json.dumps(
-            [self.nominal_doc, self.controller, [d.overrides() for d in self.draws], self.model.value],
+            [
+                self.nominal_doc,
+                self.controller,
+                [d.overrides() for d in self.draws],
+                list(self.axes),
+                list(self.actuated),
+                self.model.value,
+            ],
             sort_keys=True,
             default=str,
         )
@@ -73,7 +125,16 @@ class Problem:
 
 @dataclass(frozen=True)
 class Outcome:
-    """A candidate's result: the terms of each draw, or why it could not run (``reason``)."""
+    """A candidate's result: the terms of each draw, or why it could not run (``reason``).
+
+    Attributes
+    ----------
+    terms : tuple of Terms
+        One per draw, in the order of :attr:`Problem.draws`; empty when pruned.
+    reason : str
+        Non-empty: why the candidate could not be built (the parameter model or the controller's
+        precondition refused its gains); it is then pruned.
+    """
 
     terms: tuple[Terms, ...] = ()
     reason: str = ""
@@ -93,7 +154,25 @@ class _Built:
 
 def vehicle_split(scenario) -> tuple[Any, Any]:
     """The plant's vehicle and the split the controller is built on, as
-    :func:`auvctl.app.plan.build` makes them (:func:`auvctl.app.plan.vehicle_and_split`)."""
+    :func:`auvctl.app.plan.build` makes them (:func:`auvctl.app.plan.vehicle_and_split`).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A validated scenario; its ``model`` (else its ``vehicle``) gives the split.
+
+    Returns
+    -------
+    vehicle : Vehicle
+        The plant simulated.
+    split : Split
+        The decomposition of the controller's model into actuated and unactuated DOFs.
+
+    Raises
+    ------
+    ScenarioError
+        A vehicle or model whose M or D is unusable, or a split refused.
+    """
     from auvctl.app.plan import vehicle_and_split
 
     return vehicle_and_split(scenario)
@@ -109,6 +188,11 @@ def _build(doc: dict[str, Any], overrides: Sequence[str] = ()) -> _Built:
 
 class Evaluator:
     """Scores candidates of one :class:`Problem`; builds the nominal scenario and the draws once.
+
+    Parameters
+    ----------
+    problem : Problem
+        What to score on: the nominal scenario, the controller, the draws and the axes.
 
     Raises
     ------
@@ -140,6 +224,18 @@ class Evaluator:
     def specs(self, gains: dict[str, Any]) -> list:
         """One RunSpec per draw for the gains ``gains``.
 
+        Parameters
+        ----------
+        gains : dict of str to Any
+            The controller's whole parameter table (:meth:`~auvctl.app.tune.space.Space.gains`),
+            replacing the scenario's.
+
+        Returns
+        -------
+        list of RunSpec
+            In the order of the draws; with ``model`` nominal they share one controller built on
+            the nominal scenario.
+
         Raises
         ------
         ScenarioError
@@ -162,7 +258,22 @@ class Evaluator:
         return out
 
     def evaluate(self, candidates: Sequence[dict[str, Any]], threads: int | None = None) -> list[Outcome]:
-        """Score every candidate (a controller's whole gain table) over every draw, in one batch."""
+        """Score every candidate (a controller's whole gain table) over every draw, in one batch.
+
+        Parameters
+        ----------
+        candidates : sequence of dict of str to Any
+            The candidates' gain tables.
+        threads : int, optional
+            Threads of the batch simulation (default: every CPU).
+
+        Returns
+        -------
+        list of Outcome
+            One per candidate, in order: its terms per draw, or the reason it could not be built.
+            If the batch raises (a law that raised), the runs are redone one by one and a run that
+            raises again gets NaN terms, not finished, with status ``error: ...``.
+        """
         from auvctl.sim.batch import simulate_batch
 
         outcomes: list[Outcome | None] = [None] * len(candidates)
@@ -211,7 +322,30 @@ _CACHE: dict[str, Evaluator] = {}
 
 
 def evaluate(problem: Problem, candidates: Sequence[dict[str, Any]], threads: int | None = None) -> list[Outcome]:
-    """:meth:`Evaluator.evaluate` with the evaluator built once per process (the Dask task)."""
+    """:meth:`Evaluator.evaluate` with the evaluator built once per process (the Dask task).
+
+    The evaluator is cached under :meth:`Problem.digest`; a problem of another digest replaces it
+    (one study at a time per process).
+
+    Parameters
+    ----------
+    problem : Problem
+        What to score on.
+    candidates : sequence of dict of str to Any
+        The candidates' gain tables.
+    threads : int, optional
+        Threads of the batch simulation (default: every CPU; 1 on a Dask worker).
+
+    Returns
+    -------
+    list of Outcome
+        One per candidate, in order.
+
+    Raises
+    ------
+    ScenarioError
+        A draw of ``problem`` does not validate (when the evaluator is built).
+    """
     key = problem.digest()
     ev = _CACHE.get(key)
     if ev is None:

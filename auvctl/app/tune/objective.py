@@ -51,7 +51,25 @@ class ObjectiveError(ScenarioError):
 
 @dataclass(frozen=True)
 class Terms:
-    """The terms of one run, and whether it reached the horizon (``finished``: status ok)."""
+    """The terms of one run, and whether it reached the horizon (``finished``: status ok).
+
+    Attributes
+    ----------
+    tracking : float
+        Mean squared position error over the reachable axes [m^2, rad^2 for psi] (NaN when
+        not computable).
+    effort : float
+        Mean squared command over the actuated inputs [N^2, (N m)^2].
+    chattering : float
+        Mean absolute step-to-step change of the command [N/s, N m/s].
+    finished : bool
+        The run's status is ``ok``, it did not diverge, and every term is finite; a draw not
+        finished costs the penalty (:func:`combine`).
+    status : str
+        The run's status word (``ok``, ``diverged``, ``error``...).
+    t_end : float
+        Time of the last sample recorded [s].
+    """
 
     tracking: float
     effort: float
@@ -61,7 +79,17 @@ class Terms:
     t_end: float = 0.0
 
     def get(self, term: Term) -> float:
-        """The value of ``term``."""
+        """The value of ``term``.
+
+        Parameters
+        ----------
+        term : Term
+            Which term.
+
+        Returns
+        -------
+        float
+        """
         return float(getattr(self, str(term)))
 
 
@@ -103,13 +131,35 @@ def objective_terms(
 
 @dataclass(frozen=True)
 class Objective:
-    """A weighted sum of terms, e.g. ``tracking=1,effort=1e-4``."""
+    """A weighted sum of terms, e.g. ``tracking=1,effort=1e-4``.
+
+    Attributes
+    ----------
+    weights : tuple of (Term, float)
+        Each term given and its weight (finite, >= 0; at least one > 0), in the option's order.
+    """
 
     weights: tuple[tuple[Term, float], ...]
 
     @classmethod
     def parse(cls, text: str) -> Objective:
-        """Parse ``TERM[=WEIGHT],...`` (a term without a weight has weight 1)."""
+        """Parse ``TERM[=WEIGHT],...`` (a term without a weight has weight 1).
+
+        Parameters
+        ----------
+        text : str
+            One ``--objective`` option, e.g. ``tracking=1,effort=1e-4``.
+
+        Returns
+        -------
+        Objective
+
+        Raises
+        ------
+        ObjectiveError
+            An unknown term, a weight that is not a finite number >= 0, a term given twice, or
+            no term with a positive weight.
+        """
         out: dict[Term, float] = {}
         for part in [p.strip() for p in text.split(",") if p.strip()]:
             name, sep, raw = part.partition("=")
@@ -140,7 +190,17 @@ class Objective:
         return cls(tuple(out.items()))
 
     def value(self, terms: Terms) -> float:
-        """sum_i w_i term_i of one run."""
+        """sum_i w_i term_i of one run.
+
+        Parameters
+        ----------
+        terms : Terms
+            The run's terms (a zero weight skips its term, so a NaN there does not spread).
+
+        Returns
+        -------
+        float
+        """
         return float(sum(w * terms.get(t) for t, w in self.weights if w != 0))
 
     def text(self) -> str:
@@ -150,13 +210,34 @@ class Objective:
 
 @dataclass(frozen=True)
 class Aggregate:
-    """How the draws of a candidate combine: their mean, or their q-th percentile (``p90``)."""
+    """How the draws of a candidate combine: their mean, or their q-th percentile (``p90``).
+
+    Attributes
+    ----------
+    q : float or None
+        The percentile, 0 <= q <= 100 (``p90``: 90); None: the mean.
+    """
 
     q: float | None = None  # None: the mean
 
     @classmethod
     def parse(cls, text: str) -> Aggregate:
-        """Parse ``mean`` or ``pQ`` (0 <= Q <= 100)."""
+        """Parse ``mean`` or ``pQ`` (0 <= Q <= 100).
+
+        Parameters
+        ----------
+        text : str
+            The ``--aggregate`` option (case and surrounding blanks ignored).
+
+        Returns
+        -------
+        Aggregate
+
+        Raises
+        ------
+        ObjectiveError
+            Neither ``mean`` nor ``p`` followed by a number in [0, 100].
+        """
         text = text.strip().lower()
         if text == "mean":
             return cls(None)
@@ -186,6 +267,18 @@ def combine(
 ) -> tuple[list[float], int]:
     """The values a candidate is scored with, over its draws (see the module docstring).
 
+    Parameters
+    ----------
+    objectives : sequence of Objective
+        One (a scalar study) or two (a Pareto front).
+    draws : sequence of Terms
+        The candidate's terms on each of its K draws.
+    aggregate : Aggregate
+        How the finished draws' values combine (mean or a percentile).
+    penalty : float
+        Added to every objective once per draw that did not finish (default
+        :data:`DEFAULT_PENALTY`).
+
     Returns
     -------
     values : list of float
@@ -214,6 +307,11 @@ def reachable_axes(scenario) -> tuple[list[str], dict[str, str]]:
     (e.g. case 1's z = -10 m), or when, with the heading held, an unactuated surge or sway pins
     the world component its reference moves along.
 
+    Parameters
+    ----------
+    scenario : Scenario
+        The resolved scenario tuned (its model, split and reference are analysed).
+
     Returns
     -------
     axes : list of str
@@ -231,7 +329,18 @@ def reachable_axes(scenario) -> tuple[list[str], dict[str, str]]:
 
 
 def json_terms(t: Terms) -> dict[str, Any]:
-    """A run's terms as JSON (None for a non-finite value)."""
+    """A run's terms as JSON (None for a non-finite value).
+
+    Parameters
+    ----------
+    t : Terms
+        One run's terms.
+
+    Returns
+    -------
+    dict of str to Any
+        ``tracking``, ``effort``, ``chattering``, ``status`` and ``t_end`` (``finished`` is left out).
+    """
     return {
         k: (v if not isinstance(v, float) or math.isfinite(v) else None)
         for k, v in (

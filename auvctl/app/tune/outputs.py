@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from auvctl.app.tune.tuner import TuneResult
-from auvctl.safeio import create_new
+from auvctl.safeio import create_new, save_figure
 from auvctl.vocab import Status
 
 STATE_NAMES = ("COMPLETE", "PRUNED", "FAIL", "RUNNING", "WAITING")
@@ -46,7 +46,20 @@ def complete_trials(study) -> list:
 
 
 def compromise(front: list) -> Any:
-    """The trial of the Pareto front ``front`` nearest the utopia point (see the module docstring)."""
+    """The trial of the Pareto front ``front`` nearest the utopia point (see the module docstring).
+
+    Parameters
+    ----------
+    front : list of optuna.trial.FrozenTrial
+        The front's trials (``study.best_trials``), each with one value per objective.
+
+    Returns
+    -------
+    FrozenTrial or None
+        The trial of least Euclidean distance to the utopia point, each objective scaled to
+        [0, 1] over the front (an objective constant over the front counts 0); a tie goes to the
+        lower trial number. None for an empty front.
+    """
     if not front:
         return None
     n = len(front[0].values)
@@ -61,7 +74,19 @@ def compromise(front: list) -> Any:
 
 
 def best_trial(result: TuneResult):
-    """The trial whose gains best.toml holds (None when no trial completed)."""
+    """The trial whose gains best.toml holds (None when no trial completed).
+
+    Parameters
+    ----------
+    result : TuneResult
+        The tune call (its study holds the trials of earlier calls too).
+
+    Returns
+    -------
+    FrozenTrial or None
+        One objective: the study's best trial; two: :func:`compromise` of the Pareto front.
+        It may be a penalised trial, when no candidate finished every draw.
+    """
     study = result.study
     if not complete_trials(study):
         return None
@@ -82,7 +107,27 @@ def _trial_summary(result: TuneResult, t) -> dict[str, Any]:
 
 
 def manifest(result: TuneResult, command: list[str], started: str, finished: str, files: list[str]) -> dict[str, Any]:
-    """The content of tune.json (JSON-ready)."""
+    """The content of tune.json (JSON-ready).
+
+    Parameters
+    ----------
+    result : TuneResult
+        The tune call.
+    command : list of str
+        The command line (``sys.argv``).
+    started, finished : str
+        The call's start and end times, ISO 8601 UTC (:func:`~auvctl.app.manifest.utc_iso`).
+    files : list of str
+        Names of the files written into the tune directory.
+
+    Returns
+    -------
+    dict of str to Any
+        Status (``ok`` or ``interrupted``), settings, axes, space, draws, the starting and best
+        trials, trial counts, executor, versions and times; for two objectives the Pareto front;
+        ``warnings`` when the best trial failed a draw or a finished value comes within a factor
+        10 of the penalty.
+    """
     from importlib.metadata import PackageNotFoundError, version
 
     from auvctl.app.manifest import software
@@ -176,11 +221,16 @@ def trials_table(result: TuneResult) -> tuple[list[str], list[list[Any]]]:
     Parameters
     ----------
     result : TuneResult
+        The tune call; every trial of its study is a row, earlier calls' included.
 
     Returns
     -------
     columns : list of str
+        ``trial``, ``state``, ``value`` (or ``value_0``, ``value_1`` and ``pareto``), ``start``,
+        one per dimension of the space, the terms aggregated over the finished draws
+        (``tracking``, ``effort``, ``chattering``), ``draws``, ``failed_draws``, ``reason``.
     rows : list of list
+        One per trial, in trial order, matching ``columns``.
     """
     setup, study = result.setup, result.study
     dims = [d.name for d in setup.space.dimensions]
@@ -210,7 +260,9 @@ def write_trials_csv(path: Path, result: TuneResult) -> None:
     Parameters
     ----------
     path : Path
+        The file to create (it must not exist: never overwritten, never through a link).
     result : TuneResult
+        The tune call whose study is written.
     """
     cols, rows = trials_table(result)
     with create_new(path, "w") as fh:
@@ -227,7 +279,9 @@ def write_trials_parquet(path: Path, result: TuneResult) -> None:
     Parameters
     ----------
     path : Path
+        The file to create (it must not exist: never overwritten, never through a link).
     result : TuneResult
+        The tune call whose study is written.
     """
     import pandas as pd
     import pyarrow as pa
@@ -242,7 +296,18 @@ def write_trials_parquet(path: Path, result: TuneResult) -> None:
 
 
 def plot_history(path: Path, result: TuneResult) -> None:
-    """history.png: each objective's value per trial (failed draws marked) and its best so far."""
+    """history.png: each objective's value per trial (failed draws marked) and its best so far.
+
+    A trial scored at or above the penalty (a draw failed) is drawn as a vertical line, not a
+    point; the axis is logarithmic when every other value is positive.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG to write.
+    result : TuneResult
+        The tune call; its study's COMPLETE trials are plotted, one panel per objective.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -276,12 +341,22 @@ def plot_history(path: Path, result: TuneResult) -> None:
         ax.legend(fontsize="small")
     fig.suptitle(f"{setup.loaded.scenario.name} x {setup.settings.controller}: tune history", fontsize="medium")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
 def plot_pareto(path: Path, result: TuneResult) -> None:
-    """pareto.png: the finished trials of a two-objective study, its Pareto front, best.toml's point."""
+    """pareto.png: the finished trials of a two-objective study, its Pareto front, best.toml's point.
+
+    Trials with a value at or above the penalty (a draw failed) are left out.
+
+    Parameters
+    ----------
+    path : Path
+        The PNG to write.
+    result : TuneResult
+        The tune call, of two objectives.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -308,12 +383,32 @@ def plot_pareto(path: Path, result: TuneResult) -> None:
     ax.legend(fontsize="small")
     ax.set_title(f"{setup.loaded.scenario.name} x {setup.settings.controller}: Pareto front", fontsize="medium")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
 def write_all(out: Path, result: TuneResult, command: list[str], started: str, plots: bool = True) -> list[str]:
-    """Write every file of the tune directory ``out``; returns their names (tune.json last)."""
+    """Write every file of the tune directory ``out``; returns their names (tune.json last).
+
+    Parameters
+    ----------
+    out : Path
+        The tune directory, claimed (:func:`~auvctl.app.files.output_dir`).
+    result : TuneResult
+        The tune call.
+    command : list of str
+        The command line, recorded in tune.json.
+    started : str
+        The call's start time, ISO 8601 UTC.
+    plots : bool
+        Draw history.png (and pareto.png for two objectives) when some trial completed.
+
+    Returns
+    -------
+    list of str
+        ``trials.csv``, ``trials.parquet``, ``best.toml`` (when a trial completed), the figures,
+        ``tune.json``.
+    """
     from auvctl.app.files import write_json_atomic
     from auvctl.app.manifest import utc_iso
     from auvctl.app.sweep.files import json_safe

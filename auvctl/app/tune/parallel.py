@@ -20,6 +20,21 @@ from auvctl.scenario.errors import ScenarioError
 class DaskPool:
     """Callable ``pool(candidates) -> outcomes`` on a Dask cluster; :meth:`close` ends what it started.
 
+    Calling the pool cuts the candidates into one contiguous chunk per worker, submits each as a
+    task of :func:`~auvctl.app.tune.evaluate.evaluate` (one thread) and returns the outcomes in
+    the candidates' order.
+
+    Parameters
+    ----------
+    problem : Problem
+        What to score on; scattered to every worker once.
+    address : str, optional
+        ``--dask``: the address of a running scheduler (e.g. ``tcp://host:8786``); connected to
+        with a 10 s timeout.
+    workers : int, optional
+        ``--workers``: without ``address``, the number of processes of the local cluster started
+        (one thread each; None: Dask's default).
+
     Raises
     ------
     ScenarioError

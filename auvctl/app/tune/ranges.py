@@ -21,10 +21,23 @@ from pydantic.fields import FieldInfo
 class Rule:
     """A built-in gain's default range and how it applies.
 
-    ``axes``: the split's label group of a per-axis gain (``eta1``, ``eta2``, ``nu1``, ``nu2``,
-    or ``actuated``); ``needs_subsystem2``: unused on a fully actuated split; ``held``: not
-    tuned unless ``--space`` names it, for the reason ``held`` says; ``with_boundary_layer``:
-    used only with ``sat``/``tanh`` switching.
+    Attributes
+    ----------
+    low, high : float
+        The default range, in the gain's own unit (``low < high``; ``low > 0`` on a log scale).
+    log : bool
+        Sample on a log scale (ranges of several decades) rather than linearly.
+    reason : str
+        Why this range, citing the paper's equation; shown in tune.json and docs/tune.md.
+    axes : str or None
+        The split's label group of a per-axis gain (``eta1``, ``eta2``, ``nu1``, ``nu2``, or
+        ``actuated``): one dimension per label; None: one dimension for the whole gain.
+    needs_subsystem2 : bool
+        Unused on a fully actuated split (no subsystem 2): held there.
+    held : str
+        Non-empty: not tuned unless ``--space`` names it, for the reason this says.
+    with_boundary_layer : bool
+        Used only with ``sat``/``tanh`` switching: held with ``sign``.
     """
 
     low: float
@@ -142,7 +155,19 @@ GENERIC_DECADES = 2.0  # a gain outside RANGES with a positive lower bound: valu
 
 @dataclass(frozen=True)
 class Bounds:
-    """The hard limits of a gain from its Field constraints (None: unbounded on that side)."""
+    """The hard limits of a gain from its Field constraints (None: unbounded on that side).
+
+    Attributes
+    ----------
+    low : float or None
+        Lower limit (``gt`` or ``ge``); None: none.
+    low_open : bool
+        True for ``gt`` (``low`` itself excluded), False for ``ge``.
+    high : float or None
+        Upper limit (``lt`` or ``le``); None: none.
+    high_open : bool
+        True for ``lt`` (``high`` itself excluded), False for ``le``.
+    """
 
     low: float | None = None
     low_open: bool = False  # gt (True) or ge (False)
@@ -150,7 +175,17 @@ class Bounds:
     high_open: bool = False
 
     def admits(self, x: float) -> bool:
-        """Whether ``x`` satisfies the constraints."""
+        """Whether ``x`` satisfies the constraints.
+
+        Parameters
+        ----------
+        x : float
+            A candidate value of the gain.
+
+        Returns
+        -------
+        bool
+        """
         if self.low is not None and (x <= self.low if self.low_open else x < self.low):
             return False
         return not (self.high is not None and (x >= self.high if self.high_open else x > self.high))
@@ -175,7 +210,20 @@ class Kind(StrEnum):
 
 @dataclass(frozen=True)
 class GainKind:
-    """What the parameter model says of one gain: a float (per axis or not), a choice, or other."""
+    """What the parameter model says of one gain: a float (per axis or not), a choice, or other.
+
+    Attributes
+    ----------
+    kind : Kind
+        Float range, categorical choice, or neither (held).
+    per_axis : bool
+        The gain may be a list with one value per axis (a float or a list of floats).
+    bounds : Bounds
+        The Field's hard limits (of each element, for a per-axis gain); unbounded for a choice.
+    choices : tuple
+        The allowed values of a choice (an enum's values, ``(False, True)``, a ``Literal``'s);
+        empty otherwise.
+    """
 
     kind: Kind
     per_axis: bool = False
@@ -203,7 +251,20 @@ def _bounds_of(metadata: list[Any]) -> Bounds:
 
 
 def gain_kind(info: FieldInfo) -> GainKind:
-    """Read a gain's type and constraints from its Pydantic field (see the module docstring)."""
+    """Read a gain's type and constraints from its Pydantic field (see the module docstring).
+
+    Parameters
+    ----------
+    info : FieldInfo
+        The gain's field of the controller's parameter model (``Params.model_fields[name]``).
+
+    Returns
+    -------
+    GainKind
+        A choice for an enum, ``bool`` or ``Literal``; a float for ``float``/``int`` (also
+        ``Annotated``), a per-axis float for a union of a constrained scalar and a list; else
+        :attr:`Kind.OTHER`.
+    """
     ann = info.annotation
     if isinstance(ann, type) and issubclass(ann, Enum):
         return GainKind(Kind.CHOICE, choices=tuple(m.value for m in ann))
@@ -224,7 +285,22 @@ def gain_kind(info: FieldInfo) -> GainKind:
 
 
 def generic_range(kind: GainKind, start: Any) -> tuple[float, float, bool, str] | None:
-    """Default range of a gain without a RANGES entry (see GENERIC_DECADES), or None."""
+    """Default range of a gain without a RANGES entry (see GENERIC_DECADES), or None.
+
+    Parameters
+    ----------
+    kind : GainKind
+        The gain's kind, from :func:`gain_kind`; only its bounds are used.
+    start : Any
+        The scenario's value of the gain (a per-axis list: its first element is used).
+
+    Returns
+    -------
+    tuple of (float, float, bool, str) or None
+        ``(low, high, log, reason)``: the Field's own bounds, linear, when it has both; else
+        ``GENERIC_DECADES`` decades either side of a positive start value, log, capped at the
+        upper bound, when the lower bound is >= 0; else None (no default: the gain is held).
+    """
     b = kind.bounds
     if b.low is not None and b.high is not None:
         return b.low, b.high, False, "the Field's own bounds, linear"

@@ -61,7 +61,28 @@ class Form(StrEnum):
 
 @dataclass(frozen=True)
 class Dimension:
-    """One tuned coordinate: an Optuna parameter (``name``) and where it goes (``gain``, ``axis``)."""
+    """One tuned coordinate: an Optuna parameter (``name``) and where it goes (``gain``, ``axis``).
+
+    Attributes
+    ----------
+    name : str
+        The Optuna parameter's name: ``GAIN.AXIS`` for one axis of a per-axis gain (``k1.x``),
+        ``GAIN`` for a scalar gain (``k``).
+    gain : str
+        The controller's gain this coordinate sets.
+    axis : str or None
+        The split's axis label of a per-axis gain; None for a scalar gain.
+    low, high : float
+        The range, in the gain's unit (unused for a categorical dimension).
+    log : bool
+        Sample on a log scale (then ``low > 0``).
+    choices : tuple
+        Non-empty: a categorical dimension over these values; ``low``/``high``/``log`` unused.
+    source : Source
+        Where the range comes from: the built-in table, ``--space``, or the Field's bounds.
+    reason : str
+        Why this range (the table's reason, or the ``--space`` option that gave it).
+    """
 
     name: str  # "k1.x", or "k" for a scalar gain
     gain: str
@@ -74,13 +95,38 @@ class Dimension:
     reason: str = ""
 
     def suggest(self, trial) -> Any:
-        """The value Optuna's ``trial`` suggests for this dimension."""
+        """The value Optuna's ``trial`` suggests for this dimension.
+
+        Parameters
+        ----------
+        trial : optuna.Trial
+            The trial being asked (``suggest_categorical`` or ``suggest_float`` under ``name``).
+
+        Returns
+        -------
+        Any
+            One of ``choices``, or a float in ``[low, high]``.
+        """
         if self.choices:
             return trial.suggest_categorical(self.name, list(self.choices))
         return trial.suggest_float(self.name, self.low, self.high, log=self.log)
 
     def clip(self, value: Any) -> tuple[Any, bool]:
-        """``value`` moved into the range (for the starting trial), and whether it had to move."""
+        """``value`` moved into the range (for the starting trial), and whether it had to move.
+
+        Parameters
+        ----------
+        value : Any
+            The scenario's value of this coordinate: a number, or for a categorical dimension
+            any value (one not among ``choices`` is replaced by the first choice).
+
+        Returns
+        -------
+        value : Any
+            ``value`` clamped to ``[low, high]`` (as a float), or the choice.
+        moved : bool
+            Whether it differs from the value given.
+        """
         if self.choices:
             return (value, False) if value in self.choices else (self.choices[0], True)
         x = min(max(float(value), self.low), self.high)
@@ -98,21 +144,54 @@ class Dimension:
 
 @dataclass(frozen=True)
 class Slot:
-    """A tuned gain: one part per axis (per-axis gain) or one part, each a Dimension or a held value."""
+    """A tuned gain: one part per axis (per-axis gain) or one part, each a Dimension or a held value.
+
+    Attributes
+    ----------
+    gain : str
+        The controller's gain.
+    axes : tuple of str or None
+        The split's axes of a per-axis gain, in order (one part each); None for a scalar gain.
+    parts : tuple
+        One entry per axis (or one): a :class:`Dimension` when tuned, else the value held.
+    """
 
     gain: str
     axes: tuple[str, ...] | None
     parts: tuple[Any, ...]
 
     def value(self, params: dict[str, Any]) -> Any:
-        """The gain's value for the Optuna parameters ``params`` (a list for a per-axis gain)."""
+        """The gain's value for the Optuna parameters ``params`` (a list for a per-axis gain).
+
+        Parameters
+        ----------
+        params : dict of str to Any
+            Optuna parameter name -> value (a trial's ``params``), with every dimension of the slot.
+
+        Returns
+        -------
+        Any
+            The scalar value, or one value per axis in the order of ``axes``.
+        """
         vals = [params[p.name] if isinstance(p, Dimension) else p for p in self.parts]
         return vals if self.axes is not None else vals[0]
 
 
 @dataclass(frozen=True)
 class Space:
-    """The whole search space of one controller on one split (see the module docstring)."""
+    """The whole search space of one controller on one split (see the module docstring).
+
+    Attributes
+    ----------
+    controller : str
+        The controller's registered name.
+    slots : tuple of Slot
+        The gains with at least one tuned part, in the parameter model's order.
+    held : dict of str to Any
+        The gains not tuned at all -> their value (JSON-ready).
+    held_reasons : dict of str to str
+        Why each gain of ``held`` is held (e.g. "unused: a fully actuated split has no subsystem 2").
+    """
 
     controller: str
     slots: tuple[Slot, ...]
@@ -125,21 +204,65 @@ class Space:
         return tuple(p for s in self.slots for p in s.parts if isinstance(p, Dimension))
 
     def suggest(self, trial) -> dict[str, Any]:
-        """Ask ``trial`` for every dimension, in a fixed order; returns the Optuna parameters."""
+        """Ask ``trial`` for every dimension, in a fixed order; returns the Optuna parameters.
+
+        Parameters
+        ----------
+        trial : optuna.Trial
+            The trial being asked.
+
+        Returns
+        -------
+        dict of str to Any
+            Dimension name -> suggested value, in the order of :attr:`dimensions`.
+        """
         return {d.name: d.suggest(trial) for d in self.dimensions}
 
     def gains(self, params: dict[str, Any]) -> dict[str, Any]:
-        """The controller's whole parameter table for the Optuna parameters ``params``."""
+        """The controller's whole parameter table for the Optuna parameters ``params``.
+
+        Parameters
+        ----------
+        params : dict of str to Any
+            Optuna parameter name -> value, with every dimension of the space.
+
+        Returns
+        -------
+        dict of str to Any
+            Every gain: the held ones at their value, the tuned ones from ``params`` (lists per axis).
+        """
         return {**self.held, **{s.gain: s.value(params) for s in self.slots}}
 
     def tuned_gains(self, params: dict[str, Any]) -> dict[str, Any]:
-        """Only the gains that have a tuned part (what best.toml rewrites)."""
+        """Only the gains that have a tuned part (what best.toml rewrites).
+
+        Parameters
+        ----------
+        params : dict of str to Any
+            Optuna parameter name -> value, with every dimension of the space.
+
+        Returns
+        -------
+        dict of str to Any
+            Gain -> value for each slot (a held axis of a partly tuned gain keeps its held value).
+        """
         return {s.gain: s.value(params) for s in self.slots}
 
     def start(self, gains: dict[str, Any]) -> tuple[dict[str, Any], list[str]]:
         """The Optuna parameters of the gains ``gains`` (the scenario's), clipped into the space.
 
-        Returns the parameters and the names of those that had to be clipped.
+        Parameters
+        ----------
+        gains : dict of str to Any
+            The scenario's gains with the defaults filled in; a per-axis gain a scalar or one
+            value per axis.
+
+        Returns
+        -------
+        params : dict of str to Any
+            Optuna parameter name -> value, for every dimension (an enqueueable trial).
+        clipped : list of str
+            The names of the parameters that had to be moved into their range.
 
         Raises
         ------
@@ -176,7 +299,25 @@ class Space:
 
 @dataclass(frozen=True)
 class SpaceSpec:
-    """One ``--space`` option: a gain (or one axis of it) and a range, a held value or choices."""
+    """One ``--space`` option: a gain (or one axis of it) and a range, a held value or choices.
+
+    Attributes
+    ----------
+    text : str
+        The option as given, for the error messages and the dimension's reason.
+    gain : str
+        The gain named (the ``controllers.NAME.`` prefix removed).
+    axis : str or None
+        The axis named (``GAIN.AXIS``); None: the whole gain.
+    low, high : float or None
+        The range ``LOW:HIGH`` (finite, ``low < high``); None unless a range was given.
+    log : bool
+        ``:log``: sample on a log scale (then ``low > 0``).
+    value : Any
+        The held value of ``=VALUE`` (parsed as a TOML value: a number, string, list...).
+    choices : tuple
+        The values of ``=A,B,C``, each parsed as a TOML value; empty otherwise.
+    """
 
     text: str
     gain: str
@@ -194,7 +335,27 @@ class SpaceSpec:
 
     @classmethod
     def parse(cls, text: str, controller: str) -> SpaceSpec:
-        """Parse ``[controllers.NAME.]GAIN[.AXIS]=LOW:HIGH[:log|:linear]`` (or ``=VALUE``, ``=A,B,C``)."""
+        """Parse ``[controllers.NAME.]GAIN[.AXIS]=LOW:HIGH[:log|:linear]`` (or ``=VALUE``, ``=A,B,C``).
+
+        Parameters
+        ----------
+        text : str
+            One ``--space`` option.
+        controller : str
+            The controller tuned: a ``controllers.NAME.`` prefix must name it.
+
+        Returns
+        -------
+        SpaceSpec
+            Not yet checked against the gain's parameter model (:func:`build_space` does that).
+
+        Raises
+        ------
+        SpaceError
+            No ``=``, a path that is not ``[controllers.NAME.]GAIN[.AXIS]``, another controller,
+            or a range that is not ``LOW:HIGH[:log|:linear]`` with finite ``LOW < HIGH`` (and
+            ``LOW > 0`` for log).
+        """
         path, sep, raw = text.partition("=")
         path, raw = path.strip(), raw.strip()
         example = f"e.g. --space controllers.{controller}.k=0.1:10:log"

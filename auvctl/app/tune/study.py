@@ -25,7 +25,6 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -34,14 +33,7 @@ from auvctl.app.tune.evaluate import Outcome
 from auvctl.app.tune.objective import Aggregate, Objective, Term, combine
 from auvctl.app.tune.space import Space
 from auvctl.scenario.errors import ScenarioError
-
-
-class SamplerKind(StrEnum):
-    """The Optuna samplers ``--sampler`` offers."""
-
-    TPE = "tpe"
-    CMAES = "cmaes"
-    NSGA2 = "nsga2"
+from auvctl.vocab import SamplerKind
 
 
 class StudyError(ScenarioError):
@@ -83,19 +75,58 @@ def storage_of(url: str):
 def sampler_seed(seed: int, n_before: int) -> int:
     """The sampler's seed: ``seed`` for a new study; for a study that already holds ``n_before``
     trials, a seed drawn from ``numpy.random.SeedSequence([seed, n_before])`` (so a continued study
-    does not replay the first call's random start-up trials)."""
+    does not replay the first call's random start-up trials).
+
+    Parameters
+    ----------
+    seed : int
+        ``--seed`` (>= 0).
+    n_before : int
+        Trials the study held before this call (0 for a new study).
+
+    Returns
+    -------
+    int
+        A 32-bit seed when derived, else ``seed``.
+    """
     if n_before == 0:
         return int(seed)
     return int(np.random.SeedSequence([int(seed), int(n_before)]).generate_state(1)[0])
 
 
 def nsga2_population(trials: int) -> int:
-    """NSGA-II's population for a study of ``trials`` trials (see the module docstring)."""
+    """NSGA-II's population for a study of ``trials`` trials (see the module docstring).
+
+    Parameters
+    ----------
+    trials : int
+        ``--trials`` of the call that creates the study.
+
+    Returns
+    -------
+    int
+        ``trials // 5`` clamped to ``[10, 50]`` (about five generations).
+    """
     return int(min(50, max(10, trials // 5)))
 
 
 def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, population: int):
     """The seeded Optuna sampler ``kind`` (``population``: NSGA-II's; see the module docstring).
+
+    Parameters
+    ----------
+    kind : SamplerKind
+        ``tpe`` (multivariate, constant liar), ``cmaes`` or ``nsga2``.
+    seed : int
+        The sampler's seed (:func:`sampler_seed`).
+    n_objectives : int
+        1 or 2; CMA-ES takes only 1.
+    population : int
+        NSGA-II's population size (:func:`nsga2_population`); unused by the other samplers.
+
+    Returns
+    -------
+    optuna.samplers.BaseSampler
 
     Raises
     ------
@@ -118,6 +149,17 @@ def make_sampler(kind: SamplerKind, seed: int, n_objectives: int, population: in
 
 def find_study(storage: str | None, name: str, fingerprint: dict[str, Any]) -> tuple[Any, Any]:
     """Open the storage and find the study ``name`` in it, checking its settings.
+
+    Parameters
+    ----------
+    storage : str or None
+        An Optuna storage URL (``sqlite:///tune.db``: WAL mode, see :func:`storage_of`); None:
+        in memory, where there is nothing to find.
+    name : str
+        The study's name.
+    fingerprint : dict of str to Any
+        The settings that make trials comparable; must equal the one an existing study was made
+        with (its ``auvctl_settings`` user attribute).
 
     Returns
     -------
@@ -180,6 +222,8 @@ def open_study(
 ):
     """Create the study, or continue the one ``storage`` holds under ``name``.
 
+    A continued study's trials left RUNNING by a killed call are told FAIL first.
+
     Parameters
     ----------
     storage : str or None
@@ -194,8 +238,6 @@ def open_study(
     make : callable
         ``make(n_before, attrs)`` returns the sampler, given the number of trials already in the
         study and its user attributes (empty for a new study).
-
-    A continued study's trials left RUNNING by a killed call are told FAIL first.
 
     Returns
     -------
@@ -225,7 +267,25 @@ def open_study(
 
 @dataclass
 class BatchReport:
-    """What :func:`run_batches` did: trials told by state, batches, whether it was stopped."""
+    """What :func:`run_batches` did: trials told by state, batches, whether it was stopped.
+
+    Attributes
+    ----------
+    told : int
+        Trials of the batches that were scored and told (``complete + pruned``).
+    complete : int
+        Trials told COMPLETE with their objective value(s), penalised draws included.
+    pruned : int
+        Trials told PRUNED: the candidate could not be built (its ``reason`` user attribute).
+    failed : int
+        Trials told FAIL because scoring their batch raised (an interrupt).
+    batches : int
+        Batches scored and told.
+    stopped : bool
+        ``should_stop`` turned true before all ``n_trials`` were told.
+    failed_draws : int
+        Draws, over all complete trials, that diverged or failed (each penalised).
+    """
 
     told: int = 0
     complete: int = 0
@@ -277,6 +337,45 @@ def run_batches(
     the batch's trials are told ``FAIL`` with the reason "interrupted" before the error goes on,
     so the storage never keeps trials left running. ``report`` (updated in place, also when an
     exception ends the loop) counts what was told.
+
+    Parameters
+    ----------
+    study : optuna.Study
+        The study (:func:`open_study`); its enqueued trials are asked first.
+    space : Space
+        The search space: it suggests each trial's parameters and turns them into gains.
+    evaluate : callable
+        ``evaluate(candidates) -> outcomes``: one :class:`~auvctl.app.tune.evaluate.Outcome` per
+        gain table, in order (an :class:`~auvctl.app.tune.evaluate.Evaluator` or a
+        :class:`~auvctl.app.tune.parallel.DaskPool`).
+    n_trials : int
+        Trials to tell in this call (the last batch is shorter if need be).
+    batch : int
+        Trials asked and scored together (>= 1); part of what a seed reproduces.
+    objectives : sequence of Objective
+        One (the trial is told a scalar) or two (a Pareto front).
+    aggregate : Aggregate
+        How a candidate's draws combine.
+    penalty : float
+        Added to every objective per draw that did not finish.
+    should_stop : callable
+        ``should_stop() -> bool``, polled before each batch (default: never).
+    on_batch : callable, optional
+        ``on_batch(report)``, called after each batch is told (the progress bar).
+    report : BatchReport, optional
+        The report to update in place (default a new one); passing one keeps the counts when an
+        exception ends the loop.
+
+    Returns
+    -------
+    BatchReport
+        ``report``, updated.
+
+    Raises
+    ------
+    BaseException
+        Whatever ``evaluate`` raised (e.g. :class:`KeyboardInterrupt`), after the batch's
+        trials were told FAIL.
     """
     from optuna.trial import TrialState
 
@@ -308,7 +407,18 @@ def run_batches(
 
 
 def best_so_far(study) -> float | None:
-    """The best value of a one-objective study (None before any trial completed)."""
+    """The best value of a one-objective study (None before any trial completed).
+
+    Parameters
+    ----------
+    study : optuna.Study
+        A study of one objective (minimised).
+
+    Returns
+    -------
+    float or None
+        The least value of its COMPLETE trials (penalised ones included).
+    """
     from optuna.trial import TrialState
 
     vals = [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]

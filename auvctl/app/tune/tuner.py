@@ -40,7 +40,55 @@ DEFAULT_ROBUST_DRAWS = 8  # draws per candidate when --robust is given without -
 
 @dataclass(frozen=True)
 class TuneSettings:
-    """Everything a tune call is given (the command line's options, see docs/tune.md)."""
+    """Everything a tune call is given (the command line's options, see docs/tune.md).
+
+    Attributes
+    ----------
+    scenario : str
+        A scenario name (``auvctl scenarios``) or a path to a ``.toml`` file.
+    controller : str
+        The registered name of the controller tuned (``hsmc``, ``backstepping``).
+    trials : int
+        Trials to run in this call (>= 1; a continued study gets this many more).
+    seed : int
+        Seed of the sampler and of the draws.
+    objectives : tuple of str
+        One ``--objective`` (a weighted sum, ``TERM=WEIGHT,...``) or two (a Pareto front).
+    robust : tuple of str
+        ``--robust`` specs, ``PATH=10%`` (relative) or ``PATH=0.5`` (absolute), drawn as
+        ``auvctl sweep --vary`` draws them; empty: the nominal scenario only.
+    draws : int or None
+        Draws per candidate; None: :data:`DEFAULT_ROBUST_DRAWS` with ``robust``, else 1.
+    aggregate : str
+        How the draws combine: ``mean`` or ``pQ`` (e.g. ``p90``).
+    distribution : str
+        ``uniform`` within +-spread, or ``normal`` with the spread as standard deviation.
+    model : str
+        The vehicle the controller is built on: ``nominal`` (the scenario's) or ``drawn``.
+    storage : str or None
+        An Optuna storage URL (``sqlite:///tune.db``, resumable); None: in memory.
+    study : str or None
+        The study's name; None: ``<scenario>-<controller>``.
+    sampler : str or None
+        ``tpe``, ``cmaes`` or ``nsga2``; None: ``tpe`` for one objective, ``nsga2`` for two.
+    batch : int
+        Trials asked and scored together (>= 1); part of what a seed reproduces.
+    space : tuple of str
+        ``--space`` options (:class:`~auvctl.app.tune.space.SpaceSpec`).
+    overrides : tuple of str
+        ``--set`` assignments to the scenario, ``dotted.path=value``.
+    axes : tuple of str or None
+        The tracking term's position axes (some of x, y, z, psi); None: those the model can
+        reach (:func:`~auvctl.app.tune.objective.reachable_axes`).
+    penalty : float
+        Added to every objective per draw that diverged or failed (> 0).
+    threads : int or None
+        Threads of a local batch; None: every CPU.
+    workers : int or None
+        Score the batches on a local Dask cluster of this many processes.
+    dask : str or None
+        Score the batches on the Dask scheduler at this address (not with ``workers``).
+    """
 
     scenario: str
     controller: str
@@ -67,7 +115,49 @@ class TuneSettings:
 
 @dataclass
 class Setup:
-    """A checked tune call, ready to run."""
+    """A checked tune call, ready to run.
+
+    Attributes
+    ----------
+    settings : TuneSettings
+        The call's settings, as given.
+    loaded : Loaded
+        The scenario as loaded (:class:`auvctl.scenario.Loaded`: file, text, overrides, scenario).
+    space : Space
+        The search space.
+    objectives : tuple of Objective
+        One or two objectives.
+    aggregate : Aggregate
+        How a candidate's draws combine.
+    sampler : SamplerKind
+        The sampler chosen (default resolved from the number of objectives).
+    problem : Problem
+        What a candidate is scored on, as plain data (shipped to Dask workers).
+    evaluator : Evaluator
+        The local evaluator of ``problem``, its draws already built.
+    axes : list of str
+        The tracking term's position axes, in the order x, y, z, psi.
+    left_out : dict of str to str
+        Each position axis not in ``axes`` -> why.
+    axes_source : str
+        ``"analysis"`` (reachable axes) or ``"--axes"``.
+    start_gains : dict of str to Any
+        The scenario's gains with the defaults filled in (JSON-ready).
+    start_params : dict of str to Any or None
+        ``start_gains`` as Optuna parameters clipped into the space (enqueued as trial 0);
+        None when they do not fit the split (``start_note`` says why).
+    clipped : list of str
+        The parameters of ``start_params`` that had to be clipped.
+    study_name : str
+        The study's name.
+    fingerprint : dict of str to Any
+        The settings that make trials comparable (scenario digest, controller, objectives,
+        aggregate, penalty, axes, space, held gains, draws, model): a continued study must match.
+    robust : list
+        The resolved ``--robust`` specs (:class:`~auvctl.app.sweep.plan.VarySpec`).
+    start_note : str
+        Why the scenario's gains are not tried as trial 0 (empty when they are).
+    """
 
     settings: TuneSettings
     loaded: Any  # auvctl.scenario.Loaded
@@ -91,7 +181,30 @@ class Setup:
 
 @dataclass
 class TuneResult:
-    """A tune call's study and what happened in it."""
+    """A tune call's study and what happened in it.
+
+    Attributes
+    ----------
+    setup : Setup
+        The checked call.
+    study : optuna.Study
+        The study, with the trials of earlier calls and of this one.
+    n_before : int
+        Trials the study held before this call (0 for a new study).
+    report : BatchReport
+        What this call told, by state.
+    sampler_seed : int
+        The seed the sampler was made with (:func:`~auvctl.app.tune.study.sampler_seed`).
+    executor : dict of str to Any
+        Where the batches were scored: ``{"executor": "local", "threads": ...}`` or the Dask
+        pool's scheduler and worker count.
+    wall_time_s : float
+        Wall-clock time of the call [s].
+    interrupted : bool
+        The call was stopped (Ctrl-C) before all its trials were told.
+    population : int
+        NSGA-II's population (kept by the study; computed whatever the sampler).
+    """
 
     setup: Setup
     study: Any  # optuna.Study
@@ -144,6 +257,17 @@ def _digest(obj: Any) -> str:
 
 def prepare(settings: TuneSettings) -> Setup:
     """Check a tune call and build everything it needs (see the module docstring).
+
+    Parameters
+    ----------
+    settings : TuneSettings
+        The call's settings.
+
+    Returns
+    -------
+    Setup
+        Everything checked: the scenario, space, objectives, draws (each validated) and, with a
+        storage, that a study of the same name was made with the same settings.
 
     Raises
     ------
@@ -248,8 +372,29 @@ def run(
 ) -> TuneResult:
     """Open (or continue) the study and run ``settings.trials`` more trials in batches.
 
-    ``should_stop`` is polled before each batch (Ctrl-C: stop after the batch under way);
-    ``on_batch(report, study)`` is called after each batch (the progress bar).
+    A new study first gets the scenario's own gains as trial 0 (when they fit the split).
+
+    Parameters
+    ----------
+    setup : Setup
+        The checked call (:func:`prepare`).
+    should_stop : callable
+        ``should_stop() -> bool``, polled before each batch (Ctrl-C: stop after the batch under way).
+    on_batch : callable, optional
+        ``on_batch(report, study)``, called after each batch (the progress bar).
+
+    Returns
+    -------
+    TuneResult
+        Also when interrupted (a second Ctrl-C, or a Dask batch failed after a stop was asked):
+        then ``interrupted`` is True.
+
+    Raises
+    ------
+    StudyError
+        The study cannot be opened or continued.
+    ScenarioError
+        ``--workers``/``--dask`` without dask.distributed, or an unreachable scheduler.
     """
     s = setup.settings
     t0 = time.perf_counter()
@@ -317,7 +462,19 @@ def run(
 
 
 def default_out_name(setup: Setup, stamp: str) -> str:
-    """``tune-<scenario>-<controller>-<UTC>`` (the directory under logs/)."""
+    """``tune-<scenario>-<controller>-<UTC>`` (the directory under logs/).
+
+    Parameters
+    ----------
+    setup : Setup
+        The checked call (its scenario's name and controller).
+    stamp : str
+        The UTC time stamp (:func:`~auvctl.app.manifest.utc_stamp`).
+
+    Returns
+    -------
+    str
+    """
     return f"tune-{setup.loaded.scenario.name}-{setup.settings.controller}-{stamp}"
 
 

@@ -76,12 +76,43 @@ CURRENT_ARROW = Template(
 
 
 def stamp(ns: int) -> dict:
-    """A Foxglove time ``{sec, nsec}`` of ``ns`` nanoseconds."""
+    """A Foxglove time ``{sec, nsec}`` of ``ns`` nanoseconds.
+
+    Parameters
+    ----------
+    ns : int
+        A time [ns], not negative.
+
+    Returns
+    -------
+    dict
+        ``{"sec": ns // 10**9, "nsec": ns % 10**9}``.
+    """
     return {"sec": int(ns // 1_000_000_000), "nsec": int(ns % 1_000_000_000)}
 
 
 def entity(ns: int, frame: str, eid: str, frame_locked: bool, *, cubes=(), lines=()) -> dict:
-    """A complete SceneEntity (every primitive list present, empty where unused)."""
+    """A complete SceneEntity (every primitive list present, empty where unused).
+
+    Parameters
+    ----------
+    ns : int
+        The message's time [ns] (the entity's timestamp).
+    frame : str
+        The frame the entity is drawn in (``world`` or ``base_link``).
+    eid : str
+        The entity's id: a later entity with the same id on the same topic replaces it.
+    frame_locked : bool
+        Whether the entity moves with its frame (True for the hull in ``base_link``).
+    cubes, lines : sequence of dict
+        The entity's ``CubePrimitive`` and ``LinePrimitive`` objects.
+
+    Returns
+    -------
+    dict
+        The ``foxglove.SceneEntity`` as a JSON-ready dict, lifetime zero (it stays until
+        replaced).
+    """
     return {
         "timestamp": stamp(ns),
         "frame_id": frame,
@@ -101,7 +132,18 @@ def entity(ns: int, frame: str, eid: str, frame_locked: bool, *, cubes=(), lines
 
 
 def hull(ns: int) -> dict:
-    """The hull: a cube of ``HULL_SIZE`` in ``base_link``, frame-locked (it moves with /tf)."""
+    """The hull: a cube of ``HULL_SIZE`` in ``base_link``, frame-locked (it moves with /tf).
+
+    Parameters
+    ----------
+    ns : int
+        The message's time [ns] (the entity's timestamp).
+
+    Returns
+    -------
+    dict
+        The ``hull`` SceneEntity.
+    """
     lx, ly, lz = HULL_SIZE
     cube = {"pose": IDENTITY_POSE, "size": {"x": float(lx), "y": float(ly), "z": float(lz)}, "color": HULL_COLOR}
     return entity(ns, BODY_FRAME, "hull", True, cubes=[cube])
@@ -111,6 +153,24 @@ def line(ns: int, eid: str, points, color: dict, thickness: float = 3.0) -> dict
     """A line strip through ``points`` (n, 3) in ``world`` (thickness in pixels).
 
     Non-finite points (a diverged run) are left out: JSON has no NaN.
+
+    Parameters
+    ----------
+    ns : int
+        The message's time [ns] (the entity's timestamp).
+    eid : str
+        The entity's id (``travelled_path/<k>``, ``reference_path``, ...).
+    points : numpy.ndarray
+        The strip's points, world ``x, y, z`` [m], shape ``(n, 3)``.
+    color : dict
+        RGBA ``{"r", "g", "b", "a"}``, each in 0..1.
+    thickness : float
+        Line width [px] (scale-invariant: the same on screen at any zoom).
+
+    Returns
+    -------
+    dict
+        A SceneEntity in ``world`` holding one ``LINE_STRIP`` primitive.
     """
     pts = [{"x": x, "y": y, "z": z} for x, y, z in points.tolist() if abs(x) + abs(y) + abs(z) < float("inf")]
     prim = {
@@ -127,17 +187,56 @@ def line(ns: int, eid: str, points, color: dict, thickness: float = 3.0) -> dict
 
 
 def scene(entities: list[dict]) -> bytes:
-    """A SceneUpdate of ``entities`` (no deletions), compact JSON."""
+    """A SceneUpdate of ``entities`` (no deletions), compact JSON.
+
+    Parameters
+    ----------
+    entities : list of dict
+        SceneEntity dicts (from :func:`entity`, :func:`hull`, :func:`line`).
+
+    Returns
+    -------
+    bytes
+        The ``foxglove.SceneUpdate`` message's JSON payload.
+    """
     return compact({"deletions": [], "entities": entities})
 
 
 def hull_update(ns: int) -> bytes:
-    """/scene at the first sample: the hull."""
+    """/scene at the first sample: the hull.
+
+    Parameters
+    ----------
+    ns : int
+        The first logged sample's time [ns].
+
+    Returns
+    -------
+    bytes
+        The SceneUpdate's JSON payload.
+    """
     return scene([hull(ns)])
 
 
 def segment_update(ns: int, k: int, travelled, reference) -> bytes:
-    """/scene at the end of chunk ``k``: the hull and the new path strips."""
+    """/scene at the end of chunk ``k``: the hull and the new path strips.
+
+    Parameters
+    ----------
+    ns : int
+        The message's time [ns] (the chunk's last logged sample).
+    k : int
+        The chunk's number: the strips are entities ``travelled_path/<k>`` and
+        ``reference_path/<k>``.
+    travelled, reference : numpy.ndarray
+        The new strips' points, world ``x, y, z`` [m], shape ``(n, 3)`` (from
+        :meth:`~auvctl.sinks.paths.PathTrace.segment`).
+
+    Returns
+    -------
+    bytes
+        The SceneUpdate's JSON payload.
+    """
     return scene(
         [
             hull(ns),
@@ -148,7 +247,22 @@ def segment_update(ns: int, k: int, travelled, reference) -> bytes:
 
 
 def whole_update(ns: int, travelled, reference) -> bytes:
-    """/scene/whole_path: the whole paths (thinner and paler than the strips drawn over them)."""
+    """/scene/whole_path: the whole paths (thinner and paler than the strips drawn over them).
+
+    Parameters
+    ----------
+    ns : int
+        The message's time [ns]: the first logged sample's, so that it is the latest message of
+        its topic at any time.
+    travelled, reference : numpy.ndarray
+        The whole paths, world ``x, y, z`` [m], shape ``(n, 3)`` (from
+        :meth:`~auvctl.sinks.paths.PathTrace.whole`).
+
+    Returns
+    -------
+    bytes
+        The SceneUpdate's JSON payload (entities ``travelled_path`` and ``reference_path``).
+    """
     faint = {**TRAVELLED_COLOR, "a": 0.5}
     return scene(
         [

@@ -65,7 +65,18 @@ def _control() -> Template:
 
 
 def info_template(info_keys: list[tuple[str, tuple[str, ...]]]) -> Template:
-    """``{name: {label: value}}`` for the controller's diagnostics; columns ``info.name.label``."""
+    """``{name: {label: value}}`` for the controller's diagnostics; columns ``info.name.label``.
+
+    Parameters
+    ----------
+    info_keys : list of (str, tuple of str)
+        The diagnostics, ``(name, labels)``, in the message's key order.
+
+    Returns
+    -------
+    Template
+        The ``auvctl.Info`` message template.
+    """
     parts: list[str] = []
     cols: list[str] = []
     for name, labels in info_keys:
@@ -104,7 +115,16 @@ class JsonProfile:
         self._with_arrow: JsonEncoder | None = None
 
     def register(self, w: McapFileWriter, info_keys: list[tuple[str, tuple[str, ...]]]) -> None:
-        """Write the schema and channel records (before any message)."""
+        """Write the schema and channel records (before any message).
+
+        Parameters
+        ----------
+        w : McapFileWriter
+            The file's writer, its header written.
+        info_keys : list of (str, tuple of str)
+            The controller's diagnostics, ``(name, labels)`` in file order; empty: no
+            ``/auv/info`` topic.
+        """
         schema_ids: dict[str, int] = {}
         labels = dict(info_keys)
         topics = {t: s for t, (s, _) in SAMPLE_TOPICS.items() if t != "/auv/info" or info_keys} | SCENE_TOPICS
@@ -124,19 +144,84 @@ class JsonProfile:
         self._with_arrow = JsonEncoder([*sample, (self.ch["/scene/current"], fx.CURRENT_ARROW)], INT_COLUMNS)
 
     def samples(self, cols: dict[str, np.ndarray], log_time: np.ndarray, seq: np.ndarray, arrow: bool) -> Records:
-        """The per-sample messages of a chunk (with the current's arrow when ``arrow``)."""
+        """The per-sample messages of a chunk (with the current's arrow when ``arrow``).
+
+        Parameters
+        ----------
+        cols : dict of str to numpy.ndarray
+            The chunk's columns, each of shape ``(m,)`` (:func:`~auvctl.sinks.columns.sample_columns`).
+        log_time : numpy.ndarray
+            int64 of shape ``(m,)``: each sample's log time [ns].
+        seq : numpy.ndarray
+            int64 of shape ``(m,)``: each sample's sequence number (its step ``k``).
+        arrow : bool
+            Also write ``/scene/current``, the current's arrow, per sample (from the first block
+            with a non-zero current on).
+
+        Returns
+        -------
+        Records
+            The chunk's per-sample messages, sample by sample, in topic order.
+        """
         enc = self._with_arrow if arrow else self._plain
         assert enc is not None
         return enc.encode(cols, log_time, seq)
 
     def start(self, ns: int, seq: int) -> Records:
-        """The first sample's scene: the hull."""
+        """The first sample's scene: the hull.
+
+        Parameters
+        ----------
+        ns : int
+            The first logged sample's time [ns].
+        seq : int
+            Its sequence number (step ``k``).
+
+        Returns
+        -------
+        Records
+            One ``/scene`` message.
+        """
         return Records.single(self.ch["/scene"], ns, seq, fx.hull_update(ns))
 
     def segment(self, k: int, travelled: np.ndarray, reference: np.ndarray, ns: int, seq: int) -> Records:
-        """Chunk ``k``'s scene: the hull and the new path strips."""
+        """Chunk ``k``'s scene: the hull and the new path strips.
+
+        Parameters
+        ----------
+        k : int
+            The chunk's number (0, 1, ...): names the strips in the JSON profile.
+        travelled, reference : numpy.ndarray
+            The new path points, world ``x, y, z`` [m], shape ``(n, 3)``
+            (:meth:`~auvctl.sinks.paths.PathTrace.segment`).
+        ns : int
+            The message time [ns]: the chunk's last logged sample.
+        seq : int
+            The sequence number: that sample's step ``k``.
+
+        Returns
+        -------
+        Records
+            One ``/scene`` message.
+        """
         return Records.single(self.ch["/scene"], ns, seq, fx.segment_update(ns, k, travelled, reference))
 
     def whole(self, travelled: np.ndarray, reference: np.ndarray, ns: int, seq: int) -> Records:
-        """The whole paths, stamped ``ns`` (the first sample's time)."""
+        """The whole paths, stamped ``ns`` (the first sample's time).
+
+        Parameters
+        ----------
+        travelled, reference : numpy.ndarray
+            The whole paths, world ``x, y, z`` [m], shape ``(n, 3)``
+            (:meth:`~auvctl.sinks.paths.PathTrace.whole`).
+        ns : int
+            The message time [ns]: the first logged sample's, so a seek to any time shows them.
+        seq : int
+            The sequence number: the first logged sample's step.
+
+        Returns
+        -------
+        Records
+            One ``/scene/whole_path`` message.
+        """
         return Records.single(self.ch["/scene/whole_path"], ns, seq, fx.whole_update(ns, travelled, reference))

@@ -24,7 +24,20 @@ SLOT = "\x00"
 
 @dataclass(frozen=True)
 class Template:
-    """A JSON message's text with a slot (``SLOT``) per number, and the columns filling them."""
+    """A JSON message's text with a slot (``SLOT``) per number, and the columns filling them.
+
+    Attributes
+    ----------
+    text : str
+        The message's JSON text with ``SLOT`` (``"\\x00"``) where each number goes.
+    columns : tuple of str
+        The column (:mod:`auvctl.sinks.columns` name) filling each slot, in text order.
+
+    Raises
+    ------
+    ValueError
+        The count of slots in ``text`` differs from the count of ``columns``.
+    """
 
     text: str
     columns: tuple[str, ...]
@@ -83,7 +96,28 @@ class JsonEncoder:
         self.per_sample = len(topics)
 
     def encode(self, columns: dict[str, np.ndarray], log_time: np.ndarray, sequence: np.ndarray) -> Records:
-        """The message records of ``m`` samples: ``columns`` maps every column name to an (m,) array."""
+        """The message records of ``m`` samples: ``columns`` maps every column name to an (m,) array.
+
+        Parameters
+        ----------
+        columns : dict of str to numpy.ndarray
+            Column name -> values of shape ``(m,)``; must hold every column of the templates.
+        log_time : numpy.ndarray
+            int of shape ``(m,)``: each sample's log (and publish) time [ns].
+        sequence : numpy.ndarray
+            int of shape ``(m,)``: each sample's message sequence number.
+
+        Returns
+        -------
+        Records
+            ``m * per_sample`` message records, sample by sample, each sample's messages in
+            the order of ``topics``.
+
+        Raises
+        ------
+        KeyError
+            A template's column missing from ``columns``.
+        """
         from auvctl.sinks.mcap import assemble
 
         m = int(log_time.shape[0])
@@ -119,10 +153,32 @@ class JsonEncoder:
 
 
 def key(name: str) -> str:
-    """A JSON object key (quoted and escaped)."""
+    """A JSON object key (quoted and escaped).
+
+    Parameters
+    ----------
+    name : str
+        The key's text (converted with ``str``).
+
+    Returns
+    -------
+    str
+        ``name`` as a JSON string literal, quotes included, e.g. ``'"eta.x"'``.
+    """
     return orjson.dumps(str(name)).decode()
 
 
 def compact(obj) -> bytes:
-    """Compact JSON of a Python object (no NaN: callers write finite values or None)."""
+    """Compact JSON of a Python object (no NaN: callers write finite values or None).
+
+    Parameters
+    ----------
+    obj : object
+        A JSON-serialisable value (dicts, lists, strings, numbers, None).
+
+    Returns
+    -------
+    bytes
+        UTF-8 JSON without whitespace (orjson: NaN and infinities become ``null``).
+    """
     return orjson.dumps(obj)

@@ -50,6 +50,16 @@ CDR_LE = b"\x00\x01\x00\x00"  # encapsulation: plain CDR, little-endian
 def definition(type_name: str) -> str:
     """The shipped ``.msg`` text of ``pkg/msg/Name`` (or ``pkg/Name``).
 
+    Parameters
+    ----------
+    type_name : str
+        The ROS 2 type, e.g. ``geometry_msgs/msg/PoseStamped`` or ``std_msgs/Header``.
+
+    Returns
+    -------
+    str
+        The content of ``msg/<pkg>.<Name>.msg`` (cached).
+
     Raises
     ------
     FileNotFoundError
@@ -74,7 +84,23 @@ def _dependencies(type_name: str) -> list[str]:
 
 def schema_text(type_name: str) -> str:
     """The ``ros2msg`` schema of ``pkg/msg/Name``: its definition, then every dependency's (depth
-    first, each once) after a separator line and ``MSG: pkg/Name``."""
+    first, each once) after a separator line and ``MSG: pkg/Name``.
+
+    Parameters
+    ----------
+    type_name : str
+        The ROS 2 type, e.g. ``nav_msgs/msg/Path``.
+
+    Returns
+    -------
+    str
+        The schema record's text, as rosbag2 writes it.
+
+    Raises
+    ------
+    FileNotFoundError
+        The type, or one of its dependencies, is not shipped.
+    """
     seen: list[str] = []
 
     def visit(t: str) -> None:
@@ -90,7 +116,12 @@ def schema_text(type_name: str) -> str:
 
 
 class CdrLayout:
-    """The CDR bytes of a message whose layout is fixed for the run: constants and numeric columns."""
+    """The CDR bytes of a message whose layout is fixed for the run: constants and numeric columns.
+
+    Built field by field in the message definition's order (each builder method returns the
+    layout, so calls chain): the constant bytes are kept, with the offset of each field filled
+    from a column per sample by :meth:`encode`.
+    """
 
     def __init__(self) -> None:
         self._const = bytearray(CDR_LE)
@@ -100,7 +131,24 @@ class CdrLayout:
         self._const += b"\x00" * ((-(len(self._const) - len(CDR_LE))) % n)
 
     def number(self, dtype: str, column: str | None = None, value: float = 0) -> CdrLayout:
-        """A primitive: from ``column`` per sample, or the constant ``value``."""
+        """A primitive: from ``column`` per sample, or the constant ``value``.
+
+        Parameters
+        ----------
+        dtype : str
+            The numpy type of the CDR primitive, little-endian (``"<f8"``, ``"<u4"``, ``"<i4"``,
+            ``"<u8"``); the field is aligned to its size.
+        column : str, optional
+            The column (:mod:`auvctl.sinks.columns` name) filling the field per sample; None:
+            a constant.
+        value : float
+            The constant's value (ignored when ``column`` is given).
+
+        Returns
+        -------
+        CdrLayout
+            This layout.
+        """
         size = np.dtype(dtype).itemsize
         self._align(size)
         if column is not None:
@@ -109,24 +157,66 @@ class CdrLayout:
         return self
 
     def string(self, text: str) -> CdrLayout:
-        """A constant string (length with its NUL, bytes, NUL)."""
+        """A constant string (length with its NUL, bytes, NUL).
+
+        Parameters
+        ----------
+        text : str
+            The string, UTF-8 encoded.
+
+        Returns
+        -------
+        CdrLayout
+            This layout.
+        """
         raw = text.encode() + b"\x00"
         self.number("<u4", value=len(raw))
         self._const += raw
         return self
 
     def header(self) -> CdrLayout:
-        """``std_msgs/Header``: the sample's sim time, frame ``world``."""
+        """``std_msgs/Header``: the sample's sim time, frame ``world``.
+
+        Returns
+        -------
+        CdrLayout
+            This layout.
+        """
         return self.number("<i4", "sec").number("<u4", "nsec").string(WORLD_FRAME)
 
     def doubles(self, columns) -> CdrLayout:
-        """float64 fields from columns."""
+        """float64 fields from columns.
+
+        Parameters
+        ----------
+        columns : iterable of str
+            The columns filling consecutive float64 fields, in order.
+
+        Returns
+        -------
+        CdrLayout
+            This layout.
+        """
         for c in columns:
             self.number("<f8", c)
         return self
 
     def encode(self, cols: dict[str, np.ndarray], m: int) -> np.ndarray:
-        """The (m, size) payloads of ``m`` samples."""
+        """The (m, size) payloads of ``m`` samples.
+
+        Parameters
+        ----------
+        cols : dict of str to numpy.ndarray
+            Column name -> values of shape ``(m,)``; must hold every column of the layout.
+        m : int
+            Number of samples.
+
+        Returns
+        -------
+        numpy.ndarray
+            uint8 of shape ``(m, size)``: row ``i`` is sample ``i``'s CDR payload, encapsulation
+            header included.
+        """
         size = len(self._const)
         out = np.empty((m, size), dtype=np.uint8)
         out[:] = np.frombuffer(bytes(self._const), dtype=np.uint8)
@@ -141,7 +231,19 @@ def _cols(array: str) -> list[str]:
 
 
 def layouts(info_keys: list[tuple[str, tuple[str, ...]]]) -> dict[str, tuple[str, CdrLayout]]:
-    """Topic -> (type, layout) of the per-sample topics, in their order within a sample."""
+    """Topic -> (type, layout) of the per-sample topics, in their order within a sample.
+
+    Parameters
+    ----------
+    info_keys : list of (str, tuple of str)
+        The controller's diagnostics, ``(name, labels)``; empty: no ``/auv/info`` topic. Its
+        labels are written as ``name.label``.
+
+    Returns
+    -------
+    dict of str to (str, CdrLayout)
+        Topic -> its ROS 2 type name and its layout.
+    """
     control = CdrLayout().header()
     for array in CONTROL_KINDS.values():
         control.doubles(_cols(array))
@@ -187,7 +289,16 @@ class Ros2Profile:
         self._path_encoder: Callable[[Any], bytes] | None = None
 
     def register(self, w: McapFileWriter, info_keys: list[tuple[str, tuple[str, ...]]]) -> None:
-        """Write the schema and channel records (before any message)."""
+        """Write the schema and channel records (before any message).
+
+        Parameters
+        ----------
+        w : McapFileWriter
+            The file's writer, its header written.
+        info_keys : list of (str, tuple of str)
+            The controller's diagnostics, ``(name, labels)`` in file order; empty: no
+            ``/auv/info`` topic.
+        """
         self._layouts = layouts(info_keys)
         schema_ids: dict[str, int] = {}
         topics = {t: name for t, (name, _) in self._layouts.items()} | dict.fromkeys(PATH_TOPICS, PATH_TYPE)
@@ -197,7 +308,24 @@ class Ros2Profile:
             self.ch[topic] = w.add_channel(topic, schema_ids[type_name], self.message_encoding)
 
     def samples(self, cols: dict[str, np.ndarray], log_time: np.ndarray, seq: np.ndarray, arrow: bool) -> Records:
-        """The per-sample messages of a chunk (the current's arrow is a JSON-profile picture)."""
+        """The per-sample messages of a chunk (the current's arrow is a JSON-profile picture).
+
+        Parameters
+        ----------
+        cols : dict of str to numpy.ndarray
+            The chunk's columns, each of shape ``(m,)`` (:func:`~auvctl.sinks.columns.sample_columns`).
+        log_time : numpy.ndarray
+            int64 of shape ``(m,)``: each sample's log time [ns].
+        seq : numpy.ndarray
+            int64 of shape ``(m,)``: each sample's sequence number (its step ``k``).
+        arrow : bool
+            Ignored: the ROS 2 profile draws no arrow (same signature as the JSON profile's).
+
+        Returns
+        -------
+        Records
+            The chunk's per-sample messages, sample by sample, in topic order.
+        """
         m = int(log_time.shape[0])
         channels = [self.ch[t] for t in self._layouts]
         payloads = [layout.encode(cols, m) for _, layout in self._layouts.values()]
@@ -221,11 +349,42 @@ class Ros2Profile:
         return self._path_encoder({"header": header, "poses": poses})
 
     def start(self, ns: int, seq: int) -> Records:
-        """Nothing at the first sample (no hull in ROS 2 messages)."""
+        """Nothing at the first sample (no hull in ROS 2 messages).
+
+        Parameters
+        ----------
+        ns : int
+            The first logged sample's time [ns].
+        seq : int
+            Its sequence number (step ``k``).
+
+        Returns
+        -------
+        Records
+            No record.
+        """
         return Records.join([])
 
     def segment(self, k: int, travelled: np.ndarray, reference: np.ndarray, ns: int, seq: int) -> Records:
-        """Chunk ``k``'s new path points, one Path per path."""
+        """Chunk ``k``'s new path points, one Path per path.
+
+        Parameters
+        ----------
+        k : int
+            The chunk's number (0, 1, ...): names the strips in the JSON profile.
+        travelled, reference : numpy.ndarray
+            The new path points, world ``x, y, z`` [m], shape ``(n, 3)``
+            (:meth:`~auvctl.sinks.paths.PathTrace.segment`).
+        ns : int
+            The message time [ns]: the chunk's last logged sample.
+        seq : int
+            The sequence number: that sample's step ``k``.
+
+        Returns
+        -------
+        Records
+            ``/auv/path/travelled`` and ``/auv/path/reference`` messages.
+        """
         return Records.join(
             [
                 Records.single(self.ch["/auv/path/travelled"], ns, seq, self._path(ns, travelled)),
@@ -234,7 +393,23 @@ class Ros2Profile:
         )
 
     def whole(self, travelled: np.ndarray, reference: np.ndarray, ns: int, seq: int) -> Records:
-        """The whole paths, stamped ``ns`` (the first sample's time)."""
+        """The whole paths, stamped ``ns`` (the first sample's time).
+
+        Parameters
+        ----------
+        travelled, reference : numpy.ndarray
+            The whole paths, world ``x, y, z`` [m], shape ``(n, 3)``
+            (:meth:`~auvctl.sinks.paths.PathTrace.whole`).
+        ns : int
+            The message time [ns]: the first logged sample's, so a seek to any time shows them.
+        seq : int
+            The sequence number: the first logged sample's step.
+
+        Returns
+        -------
+        Records
+            ``/auv/path/travelled_whole`` and ``/auv/path/reference_whole`` messages.
+        """
         return Records.join(
             [
                 Records.single(self.ch["/auv/path/travelled_whole"], ns, seq, self._path(ns, travelled)),

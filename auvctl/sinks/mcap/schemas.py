@@ -23,7 +23,23 @@ FOXGLOVE = ("foxglove.FrameTransform", "foxglove.PoseInFrame", "foxglove.SceneUp
 
 
 def foxglove_schema(name: str) -> bytes:
-    """The bytes of a Foxglove schema file (``auvctl/sinks/mcap/schemas/<name>.json``)."""
+    """The bytes of a Foxglove schema file (``auvctl/sinks/mcap/schemas/<name>.json``).
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`FOXGLOVE`, e.g. ``foxglove.SceneUpdate``.
+
+    Returns
+    -------
+    bytes
+        The file's JSON Schema text.
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file shipped.
+    """
     return resources.files("auvctl.sinks.mcap").joinpath("schemas", f"{name}.json").read_bytes()
 
 
@@ -60,6 +76,11 @@ def auvctl_schema(name: str, info_labels: dict[str, tuple[str, ...]] | None = No
     info_labels : dict, optional
         For ``auvctl.Info``: the controller's diagnostics, name -> column labels.
 
+    Returns
+    -------
+    dict
+        The JSON Schema (draft 2020-12) document; every field required, numbers nullable.
+
     Raises
     ------
     KeyError
@@ -92,7 +113,25 @@ def auvctl_schema(name: str, info_labels: dict[str, tuple[str, ...]] | None = No
 
 
 def schema_bytes(name: str, info_labels: dict[str, tuple[str, ...]] | None = None) -> bytes:
-    """The schema record's data for ``name``: ours built, Foxglove's read from its file."""
+    """The schema record's data for ``name``: ours built, Foxglove's read from its file.
+
+    Parameters
+    ----------
+    name : str
+        The schema's name: ``auvctl.State``, ... or one of :data:`FOXGLOVE`.
+    info_labels : dict of str to tuple of str, optional
+        For ``auvctl.Info``: the controller's diagnostics, name -> column labels.
+
+    Returns
+    -------
+    bytes
+        The JSON Schema text (ours indented, with a final newline).
+
+    Raises
+    ------
+    KeyError
+        An unknown name.
+    """
     if name in FOXGLOVE:
         return foxglove_schema(name)
     return orjson.dumps(auvctl_schema(name, info_labels), option=orjson.OPT_INDENT_2) + b"\n"

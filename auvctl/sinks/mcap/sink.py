@@ -34,7 +34,23 @@ CHUNK_SAMPLES = 2000  # logged samples per chunk: ~2 MB of JSON before zstd; a p
 
 
 def make_profile(profile: McapProfile | str):
-    """The encoder of an MCAP profile (imports only what the profile needs)."""
+    """The encoder of an MCAP profile (imports only what the profile needs).
+
+    Parameters
+    ----------
+    profile : McapProfile or str
+        ``json`` or ``ros2``.
+
+    Returns
+    -------
+    JsonProfile or Ros2Profile
+        A new, unregistered profile encoder.
+
+    Raises
+    ------
+    ValueError
+        An unknown profile.
+    """
     profile = McapProfile(profile)
     if profile is McapProfile.ROS2:
         from auvctl.sinks.mcap.ros2 import Ros2Profile
@@ -104,6 +120,19 @@ class McapSink:
         The channels are made here, so the controller's diagnostics are those named by
         ``meta.info_labels``; with none named, the first block's ``info`` arrays (labels
         ``"0", "1", ...``) are used and nothing is written before it.
+
+        Parameters
+        ----------
+        meta : RunMeta
+            The run's identity: its ``dt`` sets the path spacing, the rest goes into the ``run``
+            metadata and ``scenario.json``.
+
+        Raises
+        ------
+        RuntimeError
+            Called twice.
+        FileExistsError
+            The file exists already (it is never overwritten).
         """
         if self._f is not None:
             raise RuntimeError("McapSink.open called twice")
@@ -147,7 +176,21 @@ class McapSink:
         self._w = w
 
     def write(self, block: Block) -> None:
-        """Write the logged samples of ``block`` as whole chunks (each with its path strip)."""
+        """Write the logged samples of ``block`` as whole chunks (each with its path strip).
+
+        Parameters
+        ----------
+        block : Block
+            The run's next samples; every sample feeds the path drawings, the ones kept by
+            ``log_every`` are written, at most ``chunk_samples`` per chunk.
+
+        Raises
+        ------
+        RuntimeError
+            Before :meth:`open` or after :meth:`close`.
+        ValueError
+            An array of ``block`` of the wrong shape (nothing of the block is written).
+        """
         if self._f is None or self.meta is None:
             raise RuntimeError("McapSink.write before open")
         if self._closed:
@@ -185,7 +228,16 @@ class McapSink:
         self._last_ns = int(ns[-1])
 
     def close(self, status: str, message: str = "") -> None:
-        """Finish the file: the whole paths, the ``status`` record, summary, footer. Idempotent."""
+        """Finish the file: the whole paths, the ``status`` record, summary, footer. Idempotent.
+
+        Parameters
+        ----------
+        status : str
+            How the run ended (``ok``, ``diverged``, ``interrupted``, ``error``), stored in the
+            ``status`` metadata record.
+        message : str
+            The reason to go with ``status`` (empty when there is none).
+        """
         if self._closed:
             return
         self._closed = True

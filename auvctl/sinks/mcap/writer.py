@@ -53,7 +53,20 @@ _HDR_FIXED = MSG_HDR.itemsize - 9  # bytes of a message record after its opcode 
 @dataclass
 class Records:
     """Message records for one chunk, in file order: their bytes and, per record, its channel,
-    log time and offset in ``data``."""
+    log time and offset in ``data``.
+
+    Attributes
+    ----------
+    data : bytes
+        The complete MCAP Message records (header and payload each), one after the other.
+    channel : numpy.ndarray
+        int of shape ``(n,)``: each record's channel id.
+    log_time : numpy.ndarray
+        int of shape ``(n,)``: each record's log time [ns] (for the chunk's time range and the
+        message indexes).
+    offset : numpy.ndarray
+        int of shape ``(n,)``: byte offset of each record's opcode in ``data``.
+    """
 
     data: bytes
     channel: np.ndarray
@@ -67,7 +80,24 @@ class Records:
 
     @staticmethod
     def single(channel: int, log_time: int, sequence: int, payload: bytes) -> Records:
-        """One message record."""
+        """One message record.
+
+        Parameters
+        ----------
+        channel : int
+            The channel id (from :meth:`McapFileWriter.add_channel`).
+        log_time : int
+            Log and publish time [ns].
+        sequence : int
+            The message's sequence number (stored modulo 2**32).
+        payload : bytes
+            The encoded message (JSON or CDR).
+
+        Returns
+        -------
+        Records
+            The single record, at offset 0.
+        """
         head = struct.pack("<BQHIQQ", Opcode.MESSAGE, len(payload) + _HDR_FIXED, channel, sequence % (1 << 32),
                            log_time, log_time)  # fmt: skip
         one = np.ones(1, dtype=np.int64)
@@ -75,7 +105,19 @@ class Records:
 
     @staticmethod
     def join(parts: list[Records]) -> Records:
-        """The records of ``parts`` one after the other."""
+        """The records of ``parts`` one after the other.
+
+        Parameters
+        ----------
+        parts : list of Records
+            The parts in file order; empty parts are skipped.
+
+        Returns
+        -------
+        Records
+            The concatenation, offsets shifted to the joined ``data`` (empty when every part is;
+            the part itself when only one is not).
+        """
         parts = [r for r in parts if r.size]
         if not parts:
             empty = np.zeros(0, dtype=np.int64)
@@ -99,6 +141,22 @@ def fixed_records(
     ``payloads[c]`` is an (m, size_c) uint8 array: channel ``channels[c]``'s payload per sample.
     One structured array holds a sample's records one after the other, so the chunk is built
     with one copy per field and no per-message work.
+
+    Parameters
+    ----------
+    channels : list of int
+        The channel id of each payload, in the order of a sample's messages.
+    payloads : list of numpy.ndarray
+        uint8 arrays of shape ``(m, size_c)``, one per channel: each sample's encoded message.
+    log_time : numpy.ndarray
+        int of shape ``(m,)``: each sample's log and publish time [ns].
+    sequence : numpy.ndarray
+        int of shape ``(m,)``: each sample's sequence number (stored modulo 2**32).
+
+    Returns
+    -------
+    Records
+        ``m * len(channels)`` records, sample-major.
     """
     m = int(log_time.shape[0])
     fields: list[tuple[Any, ...]] = []
@@ -181,11 +239,32 @@ class McapFileWriter:
         return b.end()
 
     def start(self, library: str) -> None:
-        """Magic and header."""
+        """Magic and header.
+
+        Parameters
+        ----------
+        library : str
+            The header's ``library`` field: what wrote the file (name and versions).
+        """
         self._write(MAGIC + self._record(Header(profile=self.profile, library=library)))
 
     def add_schema(self, name: str, data: bytes, encoding: str) -> int:
-        """A schema record; returns its id."""
+        """A schema record; returns its id.
+
+        Parameters
+        ----------
+        name : str
+            The schema's name (the message type, e.g. ``geometry_msgs/msg/PoseStamped``).
+        data : bytes
+            The schema's text (a JSON Schema, a ros2msg definition).
+        encoding : str
+            The schema encoding, ``"jsonschema"`` or ``"ros2msg"``.
+
+        Returns
+        -------
+        int
+            The new schema's id (1, 2, ... in order of addition).
+        """
         self._drain()
         sid = len(self.schemas) + 1
         self.schemas[sid] = Schema(id=sid, name=name, encoding=encoding, data=data)
@@ -193,7 +272,22 @@ class McapFileWriter:
         return sid
 
     def add_channel(self, topic: str, schema_id: int, encoding: str) -> int:
-        """A channel record; returns its id."""
+        """A channel record; returns its id.
+
+        Parameters
+        ----------
+        topic : str
+            The channel's topic, e.g. ``/auv/state``.
+        schema_id : int
+            The id of its messages' schema (from :meth:`add_schema`).
+        encoding : str
+            The message encoding, ``"json"`` or ``"cdr"``.
+
+        Returns
+        -------
+        int
+            The new channel's id (1, 2, ... in order of addition).
+        """
         self._drain()
         cid = len(self.channels) + 1
         self.channels[cid] = Channel(id=cid, topic=topic, message_encoding=encoding, schema_id=schema_id, metadata={})
@@ -201,14 +295,34 @@ class McapFileWriter:
         return cid
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
-        """A metadata record (indexed in the summary)."""
+        """A metadata record (indexed in the summary).
+
+        Parameters
+        ----------
+        name : str
+            The metadata record's name.
+        data : dict of str to str
+            Its key-value pairs.
+        """
         self._drain()
         raw = self._record(Metadata(name=name, metadata=dict(data)))
         self._metadata_indexes.append(MetadataIndex(offset=self._pos, length=len(raw), name=name))
         self._write(raw)
 
     def add_attachment(self, name: str, media_type: str, data: bytes, log_time: int = 0) -> None:
-        """An attachment record (indexed in the summary); times are 0: nothing from the wall clock."""
+        """An attachment record (indexed in the summary); times are 0: nothing from the wall clock.
+
+        Parameters
+        ----------
+        name : str
+            The attachment's file name, e.g. ``scenario.json``.
+        media_type : str
+            Its MIME type, e.g. ``application/json``.
+        data : bytes
+            Its content.
+        log_time : int
+            Its log time [ns] (the creation time is always 0).
+        """
         self._drain()
         raw = self._record(Attachment(create_time=0, log_time=log_time, name=name, media_type=media_type, data=data))
         self._attachment_indexes.append(
@@ -231,6 +345,13 @@ class McapFileWriter:
         caller builds the next chunk (zstd and the file write release the interpreter). An
         error there is raised by the next call; :meth:`flush` and every other record wait for
         the chunks before them. A chunk is built in memory and written with one call.
+
+        Parameters
+        ----------
+        records : Records
+            The chunk's message records (nothing is written when there are none). The caller
+            must not change them afterwards; at most two chunks wait in memory, further calls
+            block until one is written.
         """
         if records.size == 0:
             return

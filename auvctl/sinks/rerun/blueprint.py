@@ -23,14 +23,31 @@ DOFS = CHANNELS["tau"].labels  # surge, sway, heave, yaw
 
 
 def whole_run() -> rrb.VisibleTimeRanges:
-    """The whole recording on ``sim_time`` (a time series otherwise shows a window around the cursor)."""
+    """The whole recording on ``sim_time`` (a time series otherwise shows a window around the cursor).
+
+    Returns
+    -------
+    rerun.blueprint.VisibleTimeRanges
+        An infinite range on both sides.
+    """
     return rrb.VisibleTimeRanges(
         timeline="sim_time", start=rr.TimeRangeBoundary.infinite(), end=rr.TimeRangeBoundary.infinite()
     )
 
 
 def whole_axis(duration: float | None) -> rrb.TimeAxis | None:
-    """A time axis showing 0 .. duration (else the viewer shows a window around the cursor)."""
+    """A time axis showing 0 .. duration (else the viewer shows a window around the cursor).
+
+    Parameters
+    ----------
+    duration : float, optional
+        The run's horizon [s].
+
+    Returns
+    -------
+    rerun.blueprint.TimeAxis or None
+        None when ``duration`` is None, zero or not finite.
+    """
     if not duration or not np.isfinite(duration):
         return None
     return rrb.TimeAxis(
@@ -41,7 +58,18 @@ def whole_axis(duration: float | None) -> rrb.TimeAxis | None:
 
 
 def eye(numbers: tuple[list[float], list[float]] | None) -> rrb.EyeControls3D | None:
-    """The camera of :func:`auvctl.sinks.rerun.framing.eye_numbers`."""
+    """The camera of :func:`auvctl.sinks.rerun.framing.eye_numbers`.
+
+    Parameters
+    ----------
+    numbers : (list of float, list of float), optional
+        Camera position and look target, world ``x, y, z`` [m].
+
+    Returns
+    -------
+    rerun.blueprint.EyeControls3D or None
+        The camera, ``+z`` up; None when ``numbers`` is.
+    """
     if numbers is None:
         return None
     position, target = numbers
@@ -49,19 +77,66 @@ def eye(numbers: tuple[list[float], list[float]] | None) -> rrb.EyeControls3D | 
 
 
 def series(name: str, duration: float | None, **kw: Any) -> rrb.TimeSeriesView:
-    """A time-series view of the whole run."""
+    """A time-series view of the whole run.
+
+    Parameters
+    ----------
+    name : str
+        The view's title.
+    duration : float, optional
+        The run's horizon [s]: the time axes show ``0 .. duration``; None (or not finite): the
+        viewer's default window.
+    **kw
+        Further ``rerun.blueprint.TimeSeriesView`` arguments (``origin``, ``contents``).
+
+    Returns
+    -------
+    rerun.blueprint.TimeSeriesView
+        The view, its data range the whole recording.
+    """
     return rrb.TimeSeriesView(name=name, time_ranges=whole_run(), axis_x=whole_axis(duration), **kw)
 
 
 def spatial_view(paths: list[str], camera: rrb.EyeControls3D | None, name: str = "3D") -> rrb.Spatial3DView:
-    """3D view of ``/world``: ``paths`` shown whole at any time, the rest at the time cursor."""
+    """3D view of ``/world``: ``paths`` shown whole at any time, the rest at the time cursor.
+
+    Parameters
+    ----------
+    paths : list of str
+        Entity paths whose every logged value is shown at once (the path strips add up).
+    camera : rerun.blueprint.EyeControls3D, optional
+        The 3D view's camera (:func:`eye`); None: the viewer's default.
+    name : str
+        The view's title.
+
+    Returns
+    -------
+    rerun.blueprint.Spatial3DView
+        The view.
+    """
     return rrb.Spatial3DView(name=name, origin="/world", overrides={p: whole_run() for p in paths}, eye_controls=camera)
 
 
 def default_blueprint(
     info_labels: dict[str, tuple[str, ...]], camera: rrb.EyeControls3D | None = None, duration: float | None = None
 ) -> rrb.Blueprint:
-    """The blueprint of one run (see the module docstring)."""
+    """The blueprint of one run (see the module docstring).
+
+    Parameters
+    ----------
+    info_labels : dict of str to tuple of str
+        The controller's diagnostics (name -> labels); a "controller info" tab when not empty.
+    camera : rerun.blueprint.EyeControls3D, optional
+        The 3D view's camera (:func:`eye`); None: the viewer's default.
+    duration : float, optional
+        The run's horizon [s]: the time axes show ``0 .. duration``; None (or not finite): the
+        viewer's default window.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+        The default blueprint stored in the run's ``.rrd``.
+    """
     axes = [
         series(f"{a} vs reference", duration, origin="/", contents=[f"/state/{a}", f"/reference/{a}"])
         for a in POSITIONS
@@ -89,7 +164,25 @@ def overlay_blueprint(
     parts: list[str], shared_reference: bool, camera: rrb.EyeControls3D | None = None, duration: float | None = None
 ) -> rrb.Blueprint:
     """Several runs (entity parts ``parts`` under ``/runs``): per axis every run against the
-    reference (one reference when all share it), the errors, the applied forces, the 3D paths."""
+    reference (one reference when all share it), the errors, the applied forces, the 3D paths.
+
+    Parameters
+    ----------
+    parts : list of str
+        The runs' entity path parts (escaped names), in legend order.
+    shared_reference : bool
+        All runs track the same reference: plot only the first run's.
+    camera : rerun.blueprint.EyeControls3D, optional
+        The 3D view's camera (:func:`eye`); None: the viewer's default.
+    duration : float, optional
+        The longest run's horizon [s]: the time axes show ``0 .. duration``; None (or not finite): the
+        viewer's default window.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+        The overlay file's default blueprint.
+    """
     refs = parts[:1] if shared_reference else parts
     position = [
         series(

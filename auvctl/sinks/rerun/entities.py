@@ -36,12 +36,35 @@ TRAVELLED_COLOR = (30, 130, 255)
 
 
 def esc(part: str) -> str:
-    """An entity path part, escaped."""
+    """An entity path part, escaped.
+
+    Parameters
+    ----------
+    part : str
+        A name (a diagnostic, a label); converted with ``str``.
+
+    Returns
+    -------
+    str
+        The name with Rerun's entity-path special characters (``/``, spaces, ...) escaped.
+    """
     return rr.escape_entity_path_part(str(part))
 
 
 def scalar_entities(prefix: str = "") -> dict[str, tuple[str, int]]:
-    """Entity path -> (array, column) of every scalar series of a run."""
+    """Entity path -> (array, column) of every scalar series of a run.
+
+    Parameters
+    ----------
+    prefix : str
+        Prepended to every path: ``""`` for a run's own file, ``/runs/<name>`` in an overlay.
+
+    Returns
+    -------
+    dict of str to (str, int)
+        E.g. ``"/state/x" -> ("eta", 0)``, ``"/control/applied/yaw" -> ("tau", 3)``; the
+        controller's diagnostics are not included.
+    """
     out: dict[str, tuple[str, int]] = {}
     for group, arrays in SERIES.items():
         for array in arrays:
@@ -56,7 +79,20 @@ def scalar_entities(prefix: str = "") -> dict[str, tuple[str, int]]:
 
 
 def time_columns(t: np.ndarray, step: np.ndarray) -> list:
-    """The two index columns of a batch: ``step`` and ``sim_time`` (ns, rounded)."""
+    """The two index columns of a batch: ``step`` and ``sim_time`` (ns, rounded).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sim times [s], shape ``(m,)``.
+    step : numpy.ndarray
+        Sample indices ``k``, shape ``(m,)``.
+
+    Returns
+    -------
+    list of rerun.TimeColumn
+        The ``step`` sequence and the ``sim_time`` duration column.
+    """
     return [
         rr.TimeColumn("step", sequence=np.asarray(step, dtype=np.int64)),
         rr.TimeColumn("sim_time", duration=time_ns(t).astype("timedelta64[ns]")),
@@ -71,7 +107,24 @@ def send_series(
     info_labels: dict[str, tuple[str, ...]],
     index: list,
 ) -> None:
-    """Send the scalar entities of one batch of samples under ``prefix``."""
+    """Send the scalar entities of one batch of samples under ``prefix``.
+
+    Parameters
+    ----------
+    rec : rerun.RecordingStream
+        The stream to log to.
+    prefix : str
+        The entity prefix (see :func:`scalar_entities`).
+    arrays : dict of str to numpy.ndarray
+        The logged arrays (:data:`~auvctl.sinks.base.LOGGED`), each of shape ``(m, k)``.
+    info : dict of str to numpy.ndarray
+        The controller's diagnostics, each ``(m,)`` or ``(m, k)``, sent as
+        ``<prefix>/info/<name>/<label>``.
+    info_labels : dict of str to tuple of str
+        Their column labels; a diagnostic not named here is labelled ``"0", "1", ...``.
+    index : list
+        The batch's time columns, from :func:`time_columns`.
+    """
     for path, (array, j) in scalar_entities(prefix).items():
         rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=arrays[array][:, j]))
     for name, arr in info.items():
@@ -84,7 +137,20 @@ def send_series(
 
 
 def log_series_styles(rec: rr.RecordingStream, prefix: str, label: str = "", color=None) -> None:
-    """Static names and colours of the series (once per run)."""
+    """Static names and colours of the series (once per run).
+
+    Parameters
+    ----------
+    rec : rerun.RecordingStream
+        The stream to log to.
+    prefix : str
+        The entity prefix (see :func:`scalar_entities`).
+    label : str
+        Appended to every series name as `` [label]`` (the run's name in an overlay).
+    color : (int, int, int), optional
+        One RGB colour for all of the run's series but the reference; None: a colour per
+        axis/DOF.
+    """
     tag = f" [{label}]" if label else ""
     for path, (array, j) in scalar_entities(prefix).items():
         name = CHANNELS[array].labels[j]
@@ -103,7 +169,20 @@ def log_series_styles(rec: rr.RecordingStream, prefix: str, label: str = "", col
 
 
 def log_world(rec: rr.RecordingStream, vehicle: str = "/world/vehicle", color=(255, 190, 30), label=None) -> None:
-    """The world's axes and the vehicle's hull (static)."""
+    """The world's axes and the vehicle's hull (static).
+
+    Parameters
+    ----------
+    rec : rerun.RecordingStream
+        The stream to log to.
+    vehicle : str
+        The vehicle's entity path; the hull (a solid box of ``HULL_SIZE``) is logged at
+        ``<vehicle>/hull``.
+    color : (int, int, int)
+        The hull's RGB colour.
+    label : str, optional
+        A label shown at the hull (the run's name in an overlay).
+    """
     rec.log("/world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     half = [0.5 * float(s) for s in HULL_SIZE]
     boxes = rr.Boxes3D(half_sizes=[half], colors=[color], fill_mode="solid", labels=[label] if label else None)
@@ -111,7 +190,19 @@ def log_world(rec: rr.RecordingStream, vehicle: str = "/world/vehicle", color=(2
 
 
 def send_vehicle(rec: rr.RecordingStream, entity: str, eta: np.ndarray, index: list) -> None:
-    """The vehicle's pose per sample (translation x, y, z; quaternion of psi)."""
+    """The vehicle's pose per sample (translation x, y, z; quaternion of psi).
+
+    Parameters
+    ----------
+    rec : rerun.RecordingStream
+        The stream to log to.
+    entity : str
+        The vehicle's entity path (``/world/vehicle``).
+    eta : numpy.ndarray
+        Positions and headings ``(x, y, z, psi)`` [m, rad], shape ``(m, 4)``.
+    index : list
+        The batch's time columns, from :func:`time_columns`.
+    """
     rec.send_columns(
         entity,
         indexes=index,
@@ -120,7 +211,22 @@ def send_vehicle(rec: rr.RecordingStream, entity: str, eta: np.ndarray, index: l
 
 
 def send_current(rec: rr.RecordingStream, eta: np.ndarray, current: np.ndarray, index: list) -> None:
-    """The current as an arrow at the vehicle per sample (world frame, z = 0 component)."""
+    """The current as an arrow at the vehicle per sample (world frame, z = 0 component).
+
+    Logged to ``/world/current``; the arrow is the water's displacement in
+    ``CURRENT_ARROW_SECONDS``.
+
+    Parameters
+    ----------
+    rec : rerun.RecordingStream
+        The stream to log to.
+    eta : numpy.ndarray
+        The vehicle's ``(x, y, z, psi)`` [m, rad], shape ``(m, 4)``: the arrows' origins.
+    current : numpy.ndarray
+        The current's world-frame velocity ``(x, y)`` [m/s], shape ``(m, 2)``.
+    index : list
+        The batch's time columns, from :func:`time_columns`.
+    """
     vectors = np.zeros((current.shape[0], 3))
     vectors[:, :2] = current * CURRENT_ARROW_SECONDS
     rec.send_columns(
@@ -131,7 +237,22 @@ def send_current(rec: rr.RecordingStream, eta: np.ndarray, current: np.ndarray, 
 
 
 def send_strips(rec: rr.RecordingStream, travelled: np.ndarray, reference: np.ndarray, t: float, step: int) -> None:
-    """One new strip of each path, at the time of the block's last sample."""
+    """One new strip of each path, at the time of the block's last sample.
+
+    Sets the stream's ``step`` and ``sim_time`` to that sample, then logs one strip to each of
+    ``/world/travelled_path`` and ``/world/reference_path``.
+
+    Parameters
+    ----------
+    rec : rerun.RecordingStream
+        The stream to log to.
+    travelled, reference : numpy.ndarray
+        The strips' points, world ``x, y, z`` [m], shape ``(n, 3)``.
+    t : float
+        The block's last sample's time [s].
+    step : int
+        Its sample index ``k``.
+    """
     rec.set_time("step", sequence=int(step))
     rec.set_time("sim_time", duration=np.timedelta64(int(time_ns(np.array([t]))[0]), "ns"))
     rec.log("/world/travelled_path", rr.LineStrips3D([travelled], colors=[TRAVELLED_COLOR]))

@@ -11,7 +11,21 @@ import numpy as np
 
 def eye_numbers(points: np.ndarray) -> tuple[list[float], list[float]]:
     """Camera position and target (world frame) framing ``points`` (n, 3): their centre, from
-    above and aside, at least a few hull lengths away."""
+    above and aside, at least a few hull lengths away.
+
+    Parameters
+    ----------
+    points : numpy.ndarray
+        World ``x, y, z`` [m], reshaped to ``(n, 3)``; non-finite rows are ignored, none left:
+        the origin.
+
+    Returns
+    -------
+    position, target : list of float
+        The camera's position and the point it looks at (the points' bounding-box centre) [m];
+        the camera sits ``size * (0.9, -1.3, 0.8)`` from it, ``size`` the box's largest side
+        (at least 4 m).
+    """
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
     pts = pts[np.all(np.isfinite(pts), axis=1)]
     if not len(pts):

@@ -40,7 +40,18 @@ PALETTE = [
 
 
 def run_entity(name: str) -> str:
-    """The entity path part of a run name (escaped)."""
+    """The entity path part of a run name (escaped).
+
+    Parameters
+    ----------
+    name : str
+        The run's name (converted with ``str``).
+
+    Returns
+    -------
+    str
+        ``name`` with Rerun's entity-path special characters escaped.
+    """
     return rr.escape_entity_path_part(str(name))
 
 
@@ -48,6 +59,18 @@ def write_overlay(
     path: Path, runs: list[tuple[str, Trajectory]], *, log_every: int = 1, recording_id: str | None = None
 ) -> None:
     """Write ``runs`` (name, trajectory) into one ``.rrd`` with an overlaying blueprint.
+
+    Parameters
+    ----------
+    path : Path
+        The ``.rrd`` to write (its directory is made; an existing file is replaced).
+    runs : list of (str, Trajectory)
+        The runs, each with a unique name, in legend order (colours cycle through
+        ``PALETTE``). The first run's reference is the one drawn in 3D.
+    log_every : int
+        Keep sample 0 and every ``log_every``-th sample of each run.
+    recording_id : str, optional
+        The recording id; by default ``overlay-<name1>-<name2>...``.
 
     Raises
     ------

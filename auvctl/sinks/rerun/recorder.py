@@ -29,6 +29,19 @@ def reachable(url: str, timeout: float) -> bool:
 
     Checked before the gRPC sink is made: rerun's ``set_sinks`` with a ``GrpcSink`` waits about
     5 s, holding the interpreter, when nothing listens.
+
+    Parameters
+    ----------
+    url : str
+        The viewer's address, e.g. ``rerun+http://127.0.0.1:9876/proxy`` (host default
+        ``127.0.0.1``, port default 9876).
+    timeout : float
+        How long [s] to keep trying (every 0.1 s) before giving up.
+
+    Returns
+    -------
+    bool
+        True as soon as a connection is accepted.
     """
     parts = urlsplit(url)
     host, port = parts.hostname or "127.0.0.1", parts.port or 9876
@@ -109,6 +122,12 @@ class RrdRecorder:
         rerun's gRPC client buffers what a viewer that went away did not take, and its flush
         succeeds for seconds after; so the viewer's port is checked first (refused at once when
         the viewer has exited).
+
+        Parameters
+        ----------
+        doing : str
+            What was being sent, for the warning (``"closing"``, ``"sending samples up to step
+            k"``).
         """
         if self.live is None:
             return
@@ -136,7 +155,17 @@ class RrdRecorder:
 
     def write(self, batch: dict[str, Any]) -> None:
         """One block's logged samples: ``t``, ``step``, the arrays, ``info``, and the new path strip
-        (``strip``: travelled and reference points, or None)."""
+        (``strip``: travelled and reference points, or None).
+
+        Parameters
+        ----------
+        batch : dict
+            As :meth:`~auvctl.sinks.rerun.sink.RerunSink.write` builds it: ``t`` [s] and ``step``
+            of shape ``(m,)``; ``arrays``, name -> ``(m, k)`` for each array of
+            :data:`~auvctl.sinks.base.LOGGED`; ``info``, name -> ``(m, k)``; ``info_labels``,
+            labels of diagnostics new in this block; ``strip``, ``(travelled, reference, t, step)``
+            with the points ``(n, 3)`` [m] and the block's last sample's time [s] and index, or None.
+        """
         for name, labels in batch.get("info_labels", {}).items():
             self.labels.setdefault(name, tuple(labels))
         t, step = batch["t"], batch["step"]
@@ -154,7 +183,16 @@ class RrdRecorder:
         self.flush_live(f"sending samples up to step {int(step[-1]) if np.size(step) else 0}")
 
     def close(self, status: str, message: str) -> None:
-        """The status, then the file flushed and finalised (footer); the live stream let go."""
+        """The status, then the file flushed and finalised (footer); the live stream let go.
+
+        Parameters
+        ----------
+        status : str
+            How the run ended (``ok``, ``diverged``, ``interrupted``, ``error``, ``invalid``):
+            the ``status`` recording property and the ``/run/status`` text.
+        message : str
+            The reason to go with ``status`` (empty when there is none).
+        """
         text = f"**status:** {status}\n\n**steps logged:** {self.steps_logged}\n\n{message}".rstrip() + "\n"
         for rec in self.streams():
             rec.send_property(

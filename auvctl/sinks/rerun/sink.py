@@ -35,7 +35,22 @@ LIVE_TIMEOUT_S = 2.0  # a viewer on this machine answers in milliseconds; 2 s co
 
 
 def opening(sink: RerunSink, meta: RunMeta) -> dict[str, Any]:
-    """The plain data :class:`~auvctl.sinks.rerun.recorder.RrdRecorder` starts from."""
+    """The plain data :class:`~auvctl.sinks.rerun.recorder.RrdRecorder` starts from.
+
+    Parameters
+    ----------
+    sink : RerunSink
+        The sink: its path, ``log_every`` and live-viewer settings.
+    meta : RunMeta
+        The run's identity: the recording id, the ``run`` property, the scenario text, the
+        camera (framing ``frame_points``) and the time axes' ``duration`` [s].
+
+    Returns
+    -------
+    dict
+        JSON-and-arrays data (it crosses :mod:`~auvctl.sinks.rerun.wire` to the worker), with
+        the keys :class:`~auvctl.sinks.rerun.recorder.RrdRecorder` documents.
+    """
     from auvctl.sinks.rerun.framing import eye_numbers
 
     return {
@@ -125,7 +140,22 @@ class RerunSink:
         return self._warnings + list(extra)
 
     def open(self, meta: RunMeta) -> None:
-        """Start the recording (in the worker, or here)."""
+        """Start the recording (in the worker, or here).
+
+        Parameters
+        ----------
+        meta : RunMeta
+            The run's identity (recording id, properties, scenario, camera framing).
+
+        Raises
+        ------
+        RuntimeError
+            Called twice.
+        FileExistsError
+            The file exists already (it is never overwritten).
+        WorkerError
+            The worker failed or is stuck.
+        """
         if self._opened:
             raise RuntimeError("RerunSink.open called twice")
         self._opened = True
@@ -149,7 +179,23 @@ class RerunSink:
         self.worker.send("open", first)
 
     def write(self, block: Block) -> None:
-        """Send the logged samples of ``block`` and the block's new path strip."""
+        """Send the logged samples of ``block`` and the block's new path strip.
+
+        Parameters
+        ----------
+        block : Block
+            The run's next samples: the ones kept by ``log_every`` are copied and sent; every
+            sample feeds the path strip.
+
+        Raises
+        ------
+        RuntimeError
+            Before :meth:`open` or after :meth:`close`.
+        ValueError
+            An array of ``block`` of the wrong shape (nothing of the block is sent).
+        WorkerError
+            The worker failed, died or took no block for its stall timeout.
+        """
         if not self._opened or self.meta is None:
             raise RuntimeError("RerunSink.write before open")
         if self._closed:
@@ -185,6 +231,14 @@ class RerunSink:
 
     def close(self, status: str, message: str = "") -> None:
         """Log the status, flush and finalise the file (waiting for the worker). Idempotent.
+
+        Parameters
+        ----------
+        status : str
+            How the run ended (``ok``, ``diverged``, ``interrupted``, ``error``, ``invalid``):
+            the ``status`` recording property and the ``/run/status`` text.
+        message : str
+            The reason to go with ``status`` (empty when there is none).
 
         Raises
         ------

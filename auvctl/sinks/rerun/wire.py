@@ -19,7 +19,24 @@ _HEAD = struct.Struct("<I")
 
 
 def encode(obj: Any) -> bytes:
-    """One frame holding ``obj``."""
+    """One frame holding ``obj``.
+
+    Parameters
+    ----------
+    obj : object
+        Plain data: None, bools, numbers, strings, lists/tuples (sent as lists), dicts (keys
+        sent as strings), numpy scalars and arrays of bool, integer or float dtype.
+
+    Returns
+    -------
+    bytes
+        The frame, its length prefix included.
+
+    Raises
+    ------
+    TypeError
+        An array of another dtype (objects, strings, ...), or a value JSON cannot hold.
+    """
     buffers: list[bytes] = []
     at = [0]
 
@@ -47,7 +64,18 @@ def encode(obj: Any) -> bytes:
 
 
 def decode(body: bytes) -> Any:
-    """The object of a frame's body (the frame without its length)."""
+    """The object of a frame's body (the frame without its length).
+
+    Parameters
+    ----------
+    body : bytes
+        The frame after its u64 length: header length, JSON header, buffers.
+
+    Returns
+    -------
+    object
+        The data sent, tuples as lists, each array a fresh copy (writable).
+    """
     (n,) = _HEAD.unpack_from(body)
     data = memoryview(body)[_HEAD.size + n :]
 
@@ -65,13 +93,32 @@ def decode(body: bytes) -> Any:
 
 
 def send(stream: IO[bytes], obj: Any) -> None:
-    """Write one frame."""
+    """Write one frame.
+
+    Parameters
+    ----------
+    stream : binary file
+        Where to write (a pipe); flushed after the frame.
+    obj : object
+        The data (see :func:`encode`).
+    """
     stream.write(encode(obj))
     stream.flush()
 
 
 def receive(stream: IO[bytes]) -> Any | None:
-    """Read one frame; None at the end of the stream (or a frame cut short)."""
+    """Read one frame; None at the end of the stream (or a frame cut short).
+
+    Parameters
+    ----------
+    stream : binary file
+        Where to read (a pipe); blocks until a whole frame or the end arrives.
+
+    Returns
+    -------
+    object or None
+        The decoded data (see :func:`decode`).
+    """
     head = stream.read(_LEN.size)
     if len(head) < _LEN.size:
         return None

@@ -43,7 +43,23 @@ CLOSE_TIMEOUT_S = 120.0  # closing: the worker has at most QUEUE_BLOCKS blocks l
 
 
 def serve(inp: IO[bytes], out: IO[bytes]) -> int:
-    """The worker's loop (see the module docstring); returns the exit code."""
+    """The worker's loop (see the module docstring); returns the exit code.
+
+    After an error (sent as ``("error", traceback)``) every message but ``close`` is ignored.
+
+    Parameters
+    ----------
+    inp : binary file
+        Where the run's frames arrive (the worker's standard input).
+    out : binary file
+        Where the answers go (the worker's standard output).
+
+    Returns
+    -------
+    int
+        0: the loop ends on ``close`` or at the end of ``inp`` (then the file is finalised with
+        status ``interrupted``).
+    """
     rec = None
     failed = False
     said = 0
@@ -104,7 +120,16 @@ class WorkerError(RuntimeError):
 
 
 class RerunWorker:
-    """The run's side of a worker process: started at once, fed blocks, closed once."""
+    """The run's side of a worker process: started at once, fed blocks, closed once.
+
+    Parameters
+    ----------
+    stall_timeout_s : float
+        The worker is stuck, and killed, when it takes no block for this long [s] while the
+        queue is full.
+    close_timeout_s : float
+        At most this long [s] for the worker to finalise the file at :meth:`close`.
+    """
 
     def __init__(self, stall_timeout_s: float = STALL_TIMEOUT_S, close_timeout_s: float = CLOSE_TIMEOUT_S):
         self.stall_timeout_s = stall_timeout_s
@@ -172,7 +197,21 @@ class RerunWorker:
         return f"the Rerun worker ({state}) went away {doing}" + (f": {tail}" if tail else "")
 
     def send(self, *msg: Any) -> None:
-        """Queue one message for the worker; raises :class:`WorkerError` if it failed or is stuck."""
+        """Queue one message for the worker; raises :class:`WorkerError` if it failed or is stuck.
+
+        Blocks while ``QUEUE_BLOCKS`` frames wait, at most ``stall_timeout_s``.
+
+        Parameters
+        ----------
+        *msg
+            The message: its kind (``"open"``, ``"write"``, ``"sync"``, ``"close"``) and its
+            data, encoded with :func:`~auvctl.sinks.rerun.wire.encode`.
+
+        Raises
+        ------
+        WorkerError
+            The worker failed, died, or took no frame for ``stall_timeout_s`` (it is killed).
+        """
         if self._failure:
             raise WorkerError(self._failure)
         frame = wire.encode(list(msg))
@@ -192,6 +231,11 @@ class RerunWorker:
 
     def sync(self, timeout_s: float = CLOSE_TIMEOUT_S) -> None:
         """Wait until the worker has handled everything sent so far.
+
+        Parameters
+        ----------
+        timeout_s : float
+            At most this long [s] for the worker's answer.
 
         Raises
         ------
@@ -215,6 +259,14 @@ class RerunWorker:
 
     def close(self, status: str, message: str) -> None:
         """Have the worker finalise the file, wait for it (bounded) and reap it. Idempotent.
+
+        Parameters
+        ----------
+        status : str
+            How the run ended (``ok``, ``diverged``, ``interrupted``, ``error``, ``invalid``):
+            recorded in the file.
+        message : str
+            The reason to go with ``status`` (empty when there is none).
 
         Raises
         ------
