@@ -67,6 +67,15 @@ class ModelChoice(StrEnum):
     DRAWN = "drawn"
 
 
+class McapProfile(StrEnum):
+    """How run.mcap encodes its messages (docs/logs.md): ``json`` (JSON with jsonschema schemas:
+    Foxglove's panels read it as it is) or ``ros2`` (CDR with ros2msg schemas: ``ros2 bag
+    info/play`` and ROS 2 tools read it)."""
+
+    JSON = "json"
+    ROS2 = "ros2"
+
+
 class SamplerKind(StrEnum):
     """The Optuna samplers ``auvctl tune --sampler`` offers: TPE (one objective, the default),
     CMA-ES (one objective, continuous spaces) and NSGA-II (the default for two objectives)."""
@@ -84,4 +93,14 @@ class SweepMetrics(StrEnum):
     LIGHT = "light"
 
 
-__all__ = ["EXIT_CODES", "Distribution", "Engine", "ModelChoice", "SamplerKind", "Status", "SweepMetrics", "Switching"]
+__all__ = [
+    "EXIT_CODES",
+    "Distribution",
+    "Engine",
+    "McapProfile",
+    "ModelChoice",
+    "SamplerKind",
+    "Status",
+    "SweepMetrics",
+    "Switching",
+]

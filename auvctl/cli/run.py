@@ -10,8 +10,7 @@ import typer
 
 from auvctl.cli.common import user_errors
 from auvctl.metrics.defaults import DEFAULT_BAND
-from auvctl.sinks.base import McapProfile
-from auvctl.vocab import Engine
+from auvctl.vocab import Engine, McapProfile
 
 
 def register(app: typer.Typer) -> None:

@@ -15,8 +15,9 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-from auvctl.sinks.base import McapProfile, RunMeta, Sink
+from auvctl.sinks.base import RunMeta, Sink
 from auvctl.sinks.options import SinkOptions, make_sinks, prestart
+from auvctl.vocab import McapProfile
 
 if TYPE_CHECKING:
     from auvctl.sinks.mcap.reader import read_mcap

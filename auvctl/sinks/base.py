@@ -15,7 +15,6 @@ at ``(x, y, z)`` rotated by ``psi`` about ``z``: quaternion ``(0, 0, sin(psi/2),
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
@@ -47,13 +46,6 @@ CONTROL_KINDS: dict[str, str] = {
 }
 # The arrays every sink writes (names, labels and units in auvctl.sim.trajectory.CHANNELS).
 LOGGED = ("eta", "nu", "ref", "error", *CONTROL_KINDS.values(), "current")
-
-
-class McapProfile(StrEnum):
-    """How the MCAP file encodes its messages (docs/logs.md)."""
-
-    JSON = "json"  # JSON with jsonschema schemas: Foxglove's panels read it as it is
-    ROS2 = "ros2"  # CDR with ros2msg schemas: `ros2 bag info/play` and ROS 2 tools read it
 
 
 WORLD_FRAME = "world"

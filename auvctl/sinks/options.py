@@ -12,7 +12,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from auvctl.sinks.base import McapProfile, Sink
+from auvctl.sinks.base import Sink
+from auvctl.vocab import McapProfile
 
 if TYPE_CHECKING:
     from auvctl.sinks.rerun.worker import RerunWorker

@@ -21,11 +21,12 @@ from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
 from auvctl.safeio import create_new
-from auvctl.sinks.base import McapProfile, RunMeta, check_block, decimation, info_columns, time_ns
+from auvctl.sinks.base import RunMeta, check_block, decimation, info_columns, time_ns
 from auvctl.sinks.columns import InfoKeys, sample_columns
 from auvctl.sinks.mcap.jsonenc import compact
 from auvctl.sinks.mcap.writer import McapFileWriter, Records
 from auvctl.sinks.paths import PathTrace
+from auvctl.vocab import McapProfile
 
 if TYPE_CHECKING:
     from auvctl.sim.trajectory import Block
