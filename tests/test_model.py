@@ -170,3 +170,22 @@ def test_non_dissipative_damping_is_refused():
     p["Y_r"] = -10.0  # Y_r^2 > 4 |Y_v| |N_r|
     with pytest.raises(ModelError, match="not dissipative"):
         Vehicle.from_params(p)
+
+
+def test_model_objects_are_frozen_so_runs_can_share_them(paper_vehicle):
+    """A sweep builds each distinct vehicle and split once (auvctl.app.plan) and shares them
+    between runs: nothing in them can be changed after construction."""
+    from auvctl.app.plan import vehicle_and_split
+    from auvctl.scenario import load
+
+    split = Split.of(paper_vehicle, ("surge", "sway"))
+    for a in (paper_vehicle.M, paper_vehicle.M_inv, split.g1, split.g2, split.Mbar, split.M22_inv, split.B):
+        with pytest.raises(ValueError, match="read-only"):
+            a[0, 0] = 1.0
+    with pytest.raises(TypeError):
+        paper_vehicle.params["m"] = 1.0  # type: ignore[index]
+    sc = load("case1").scenario
+    (v1, s1), (v2, s2) = vehicle_and_split(sc), vehicle_and_split(sc)
+    assert v1 is v2 and s1 is s2  # built once
+    v3, _ = vehicle_and_split(load("case1", ["vehicle.m=20"]).scenario)
+    assert v3 is not v1 and v3.params["m"] == 20.0 and v1.params["m"] == 18.5

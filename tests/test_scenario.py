@@ -296,3 +296,32 @@ def test_union_and_tag_names_never_reach_the_message():
         from_document(scenario_doc(reference={"x": inner}))
     text = str(info.value)
     assert "`reference.x.terms[0].terms[0].omega`" in text and ".sine." not in text and ".sum." not in text, text
+
+
+def test_copy_document_copies_every_table_and_array_and_agrees_with_the_depth_check():
+    import copy
+
+    from auvctl.scenario.files import MAX_DEPTH, copy_document, too_deep
+
+    doc = scenario_doc(reference={"x": {"kind": "sum", "terms": [1.0, {"kind": "constant", "value": 2.0}]}})
+    copied = copy_document(doc, None)
+    assert copied == copy.deepcopy(doc)
+    stack = [(doc, copied)]
+    while stack:  # no dict or list is shared with the original: changing the copy cannot change it
+        a, b = stack.pop()
+        if isinstance(a, (dict, list)):
+            assert a is not b
+            stack.extend(zip(a.values(), b.values()) if isinstance(a, dict) else zip(a, b))
+    before = copy.deepcopy(doc)
+    from_document(doc, overrides=["reference.x.terms=[3.0]", "vehicle.m=20"])
+    assert doc == before  # the caller's document is never changed
+    for depth in (MAX_DEPTH - 1, MAX_DEPTH, MAX_DEPTH + 1):
+        nested: object = 1.0
+        for _ in range(depth):
+            nested = [nested]
+        refused = too_deep(nested)
+        try:
+            copy_document(nested, None)
+            assert not refused, depth
+        except ScenarioError:
+            assert refused, depth

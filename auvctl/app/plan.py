@@ -7,6 +7,7 @@ controller's preconditions are wrong (a :class:`~auvctl.scenario.ScenarioError`,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -336,20 +337,35 @@ def vehicle_and_split(scenario: Scenario, file: Path | None = None) -> tuple[Veh
         A vehicle whose M or D is unusable (field ``vehicle`` or ``model``), or a split refused.
     """
     try:
-        vehicle = Vehicle.from_params(scenario.vehicle.coefficients())
+        vehicle = _vehicle(tuple(scenario.vehicle.coefficients().items()))
     except ModelError as exc:
         raise ScenarioError(str(exc), file=file, field="vehicle") from None
-    model = vehicle
+    model = tuple(scenario.vehicle.coefficients().items())
     if scenario.model is not None:
+        model = tuple(scenario.model.coefficients().items())
         try:
-            model = Vehicle.from_params(scenario.model.coefficients())
+            _vehicle(model)
         except ModelError as exc:
             raise ScenarioError(str(exc), file=file, field="model") from None
     try:
-        split = Split.of(model, scenario.actuated)
+        split = _split(model, tuple(scenario.actuated))
     except ModelError as exc:
         raise ScenarioError(str(exc), file=file, field="actuated") from None
     return vehicle, split
+
+
+# A sweep or a tuning study builds thousands of runs of a handful of vehicles (the nominal model
+# of every run, the same plant on every grid point): each distinct vehicle and split is built
+# once per process. Both are frozen, their arrays read-only, so sharing them is safe; a
+# ModelError is not cached (it is raised again for the next run that asks).
+@functools.lru_cache(maxsize=256)
+def _vehicle(coefficients: tuple[tuple[str, float], ...]) -> Vehicle:
+    return Vehicle.from_params(dict(coefficients))
+
+
+@functools.lru_cache(maxsize=256)
+def _split(model: tuple[tuple[str, float], ...], actuated: tuple[str, ...]) -> Split:
+    return Split.of(_vehicle(model), actuated)
 
 
 def build(scenario: Scenario, controller_name: str, file: Path | None = None, text: str | None = None) -> Plan:

@@ -161,7 +161,10 @@ class Split:
         g2 = -M22_inv @ M21 @ g1  # Eq. (11)
         B = np.zeros((4, len(a)))
         B[ia, np.arange(len(a))] = 1.0
-        return cls(vehicle, a, b, M11, M12, M21, M22, M22_inv, Mbar, g1, g2, B)
+        blocks = (M11, M12, M21, M22, M22_inv, Mbar, g1, g2, B)
+        for block in blocks:
+            block.setflags(write=False)  # a frozen model object: shared between runs, never changed
+        return cls(vehicle, a, b, *blocks)
 
     @property
     def actuated(self) -> tuple[str, ...]:

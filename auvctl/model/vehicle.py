@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -138,7 +139,9 @@ class Vehicle:
             d_quad=vec4(d_quad),
             d_sway_yaw=d_sway_yaw,
         )
-        return cls(params=p, M=M, M_inv=M_inv, plant=compiled)
+        M.setflags(write=False)  # a frozen model object: shared between runs (auvctl.app.plan), never changed
+        M_inv.setflags(write=False)
+        return cls(params=MappingProxyType(p), M=M, M_inv=M_inv, plant=compiled)
 
     # -- Eqs. (1)-(5), numpy in and out (the compiled functions of auvctl.model.plant) ---------------
     def C(self, nu: np.ndarray) -> np.ndarray:

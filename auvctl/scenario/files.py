@@ -200,6 +200,55 @@ def too_deep(value: Any, limit: int = MAX_DEPTH) -> bool:
     return any(isinstance(child, (dict, list)) and too_deep(child, limit - 1) for child in children)
 
 
+class _TooDeep(Exception):
+    pass
+
+
+def _copy(value: Any, limit: int) -> Any:
+    if isinstance(value, dict):
+        if limit <= 0:
+            raise _TooDeep
+        return {k: _copy(v, limit - 1) if isinstance(v, (dict, list)) else v for k, v in value.items()}
+    if isinstance(value, list):
+        if limit <= 0:
+            raise _TooDeep
+        return [_copy(v, limit - 1) if isinstance(v, (dict, list)) else v for v in value]
+    return value
+
+
+def copy_document(doc: Any, file: Path | str | None, where: str = "the document") -> Any:
+    """A copy of a parsed document's tables and arrays, refused if it nests deeper than :data:`MAX_DEPTH`.
+
+    One pass does what ``copy.deepcopy`` and :func:`check_depth` did in two (a sweep builds a
+    scenario per run from one document: this is most of what building a run cost). The scalars
+    (str, int, float, bool, TOML dates) are immutable and shared.
+
+    Parameters
+    ----------
+    doc : Any
+        The parsed document (dicts, lists and scalars, as read from TOML or JSON).
+    file : Path or str or None
+        The file it came from, named in the error.
+    where : str
+        What the document is, for the message.
+
+    Returns
+    -------
+    Any
+        The copy: new dicts and lists all the way down, the same scalars.
+
+    Raises
+    ------
+    ScenarioError
+        ``doc`` nests too deep (the same refusal as :func:`check_depth`).
+    """
+    try:
+        return _copy(doc, MAX_DEPTH)
+    except _TooDeep:
+        check_depth(doc, file, where)  # raises the one message for this refusal
+        raise  # not reached: check_depth agrees that it is too deep
+
+
 def check_depth(doc: Any, file: Path | str | None, where: str = "the document") -> None:
     """Refuse a document nested deeper than :data:`MAX_DEPTH`.
 
@@ -297,6 +346,7 @@ __all__ = [
     "MAX_DEPTH",
     "check_depth",
     "check_regular",
+    "copy_document",
     "parse_toml",
     "read_text",
     "read_toml",

@@ -9,7 +9,6 @@ to the scenario file) -> apply ``--set dotted.path=value`` overrides -> validate
 
 from __future__ import annotations
 
-import copy
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +17,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from auvctl.scenario.errors import ScenarioError, describe
-from auvctl.scenario.files import MAX_DEPTH, check_depth, read_text, read_toml, too_deep
+from auvctl.scenario.files import MAX_DEPTH, check_depth, copy_document, read_text, read_toml, too_deep
 from auvctl.scenario.library import available, find, find_vehicle, package_dir, scenario_dirs, vehicle_dirs
 from auvctl.scenario.models import Scenario
 
@@ -212,8 +211,7 @@ def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), t
     where = file or "<document>"
     if not isinstance(doc, dict):
         raise ScenarioError(f"a scenario is a table of fields, got {type(doc).__name__}", file=file)
-    check_depth(doc, file, "the scenario")
-    doc = copy.deepcopy(doc)
+    doc = copy_document(doc, file, "the scenario")  # the caller's document is never changed
     base = file.resolve().parent if file else Path.cwd()
     vehicle = _resolve_vehicle(doc, base, where)
     _resolve_vehicle(doc, base, where, "model")
