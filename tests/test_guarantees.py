@@ -147,6 +147,40 @@ def test_create_new_refuses_a_planted_link(tmp_path):
     assert not (tmp_path / "elsewhere").exists()
 
 
+def _writers():
+    """Every writer of a claimed directory's files that is not a sink: (name, write(path))."""
+    from matplotlib.figure import Figure
+
+    from auvctl.app.sweep import files as sweep_files
+    from auvctl.safeio import save_figure, write_new
+
+    rows = [{"run": 0, "grid_point": 0, "draw": 0, "seed": 1, "samples": 3, "status": "ok", "x_final": 0.5}]
+    return [
+        ("write_new (report.md, summary.json, best.toml, schema)", lambda p: write_new(p, "text\n")),
+        ("save_figure (report figures, hist.png, tune plots)", lambda p: save_figure(Figure(), p)),
+        ("runs.csv", lambda p: sweep_files.write_csv(p, rows, (), ())),
+        ("runs.parquet", lambda p: sweep_files.write_parquet(p, rows, (), ())),
+    ]
+
+
+@pytest.mark.parametrize("index", range(4))
+def test_no_writer_follows_a_planted_link_or_replaces_a_file(tmp_path, index):
+    name, write = _writers()[index]
+    link, target = tmp_path / "out", tmp_path / "elsewhere"
+    link.symlink_to(target)  # dangling: a plain open(..., "w") would create `target` through it
+    with pytest.raises(FileExistsError):
+        write(link)
+    assert not target.exists(), name
+    existing = tmp_path / "existing"
+    existing.write_text("the user's")
+    with pytest.raises(FileExistsError):
+        write(existing)
+    assert existing.read_text() == "the user's", name
+    fresh = tmp_path / "fresh"
+    write(fresh)  # and a new path is written
+    assert fresh.stat().st_size > 0, name
+
+
 # -- a truthful final status ----------------------------------------------------------------------
 
 

@@ -325,3 +325,18 @@ def test_copy_document_copies_every_table_and_array_and_agrees_with_the_depth_ch
             assert not refused, depth
         except ScenarioError:
             assert refused, depth
+
+
+def test_an_override_path_and_its_value_together_stay_within_the_depth_limit():
+    from auvctl.scenario.files import MAX_DEPTH
+
+    half = MAX_DEPTH // 2
+    path = "limits." + ".".join(["t"] * (half - 1))  # `half` keys: each within the limit alone
+    value = "[" * (MAX_DEPTH - half + 1) + "1" + "]" * (MAX_DEPTH - half + 1)
+    with pytest.raises(ScenarioError, match=f"nest more than {MAX_DEPTH} levels") as exc:
+        load("case1", [f"{path}={value}"])
+    assert exc.value.field == path
+    fits = "[" * (MAX_DEPTH - half) + "1" + "]" * (MAX_DEPTH - half)  # one level less: within the limit
+    with pytest.raises(ScenarioError, match="limits") as ok:  # refused by the schema, not by the depth
+        load("case1", [f"{path}={fits}"])
+    assert "levels" not in str(ok.value)

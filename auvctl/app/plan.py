@@ -7,7 +7,9 @@ controller's preconditions are wrong (a :class:`~auvctl.scenario.ScenarioError`,
 
 from __future__ import annotations
 
+import contextlib
 import functools
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -176,6 +178,9 @@ def check_gains(scenario: Scenario, file: Path | None = None, text: str | None =
     }
 
 
+_CONTROLLERS: dict[tuple[Any, ...], Controller] = {}
+
+
 def build_controller(
     scenario: Scenario, controller_name: str, split: Split, file: Path | None = None, text: str | None = None
 ) -> Controller:
@@ -205,12 +210,30 @@ def build_controller(
         fails (field ``actuated``).
     """
     params = controller_params(scenario, controller_name, file, text, cli=True)
+    cls = controllers.get(controller_name)
+    # Controllers are stateless (gains computed once, from the parameters and the split): runs
+    # with equal gains on an equal split share one, as a sweep of drawn plants on the nominal model does.
+    key = (
+        cls,
+        json.dumps(params.model_dump(mode="json"), sort_keys=True),
+        split.a,
+        tuple(split.vehicle.params.items()),
+    )
     try:
-        return controllers.get(controller_name)(params, split)
+        return _CONTROLLERS[key]
+    except KeyError:
+        pass
+    try:
+        controller = cls(params, split)
     except PreconditionError as exc:
         raise ScenarioError(
             f"controller `{controller_name}` cannot run this scenario: {exc}", file=file, field="actuated"
         ) from None
+    if len(_CONTROLLERS) >= 256:  # a grid over gains builds many: keep the latest few hundred
+        with contextlib.suppress(KeyError, StopIteration, RuntimeError):  # another thread got there first
+            _CONTROLLERS.pop(next(iter(_CONTROLLERS)))
+    _CONTROLLERS[key] = controller
+    return controller
 
 
 def actuators(scenario: Scenario, split: Split) -> Actuators:

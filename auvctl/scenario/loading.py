@@ -17,7 +17,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from auvctl.scenario.errors import ScenarioError, describe
-from auvctl.scenario.files import MAX_DEPTH, check_depth, copy_document, read_text, read_toml, too_deep
+from auvctl.scenario.files import MAX_DEPTH, copy_document, read_text, read_toml, too_deep
 from auvctl.scenario.library import available, find, find_vehicle, package_dir, scenario_dirs, vehicle_dirs
 from auvctl.scenario.models import Scenario
 
@@ -113,6 +113,13 @@ def apply_override(doc: dict[str, Any], assignment: str) -> None:
             node[key] = {}
         node = node[key]
     value = parse_value(raw.strip())
+    # the value sits len(keys) levels down: together they must stay within the limit (the rest of
+    # the document was checked when it was copied, so this keeps the whole within it)
+    if too_deep(value, MAX_DEPTH - len(keys)):
+        raise ScenarioError(
+            f"--set {assignment[:60]!r}...: the path and its value nest more than {MAX_DEPTH} levels deep (the limit)",
+            field=path,
+        )
     last = keys[-1]
     if isinstance(node, list):
         idx = int(last) if last.isdigit() else None
@@ -217,8 +224,6 @@ def from_document(doc: dict[str, Any], file: Path | None = None, overrides=(), t
     _resolve_vehicle(doc, base, where, "model")
     for assignment in overrides:
         apply_override(doc, assignment)
-    if overrides:
-        check_depth(doc, file, "the scenario after the overrides")
     vehicle = _resolve_vehicle(doc, Path.cwd(), where) or vehicle  # --set vehicle=name-or-path
     _resolve_vehicle(doc, Path.cwd(), where, "model")  # --set model=name-or-path
     try:

@@ -47,7 +47,7 @@ def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpe
     Parameters
     ----------
     path : Path
-        The file to write (overwritten if it exists).
+        The file to create (nothing may be there yet, a link included).
     rows : sequence of dict
         The sweep's rows, in the order to write.
     grid : sequence of GridSpec
@@ -73,7 +73,7 @@ def write_parquet(
     Parameters
     ----------
     path : Path
-        The file to write (overwritten if it exists).
+        The file to create (nothing may be there yet, a link included).
     rows : sequence of dict
         The sweep's rows, in the order to write.
     grid : sequence of GridSpec
@@ -88,7 +88,8 @@ def write_parquet(
     from auvctl.app.export import sweep_frame
 
     df = sweep_frame(rows, row_columns(rows, grid, vary), [g.path for g in grid])
-    pq.write_table(pa.Table.from_pandas(df, preserve_index=False), path)
+    with create_new(path) as fh:  # never over a file, never through a link
+        pq.write_table(pa.Table.from_pandas(df, preserve_index=False), fh)
 
 
 def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
@@ -100,7 +101,7 @@ def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
     Parameters
     ----------
     path : Path
-        The PNG file to write (hist.png; overwritten if it exists).
+        The PNG file to create (hist.png; nothing may be there yet, a link included).
     rows : sequence of dict
         The sweep's rows; those with status ``ok`` and a ``<pos>_final`` value are counted.
     title : str
