@@ -1,6 +1,6 @@
 """The bad-input table: each case, the command, and what its one-paragraph error must name.
 
-Used by ``tests/test_bad_inputs.py`` (every case exits 2 with a clear message, writes nothing)
+Used by ``tests/scenario/test_bad_inputs.py`` (every case exits 2 with a clear message, writes nothing)
 and by ``python -m tests.bad_inputs`` which prints the table of ``docs/errors.md`` with the
 messages the tool really gives (a test checks that the doc is current).
 """

@@ -1,4 +1,5 @@
-"""Smooth synthetic trajectories, cut into blocks, for testing the sinks without a simulation.
+"""Synthetic test material: smooth trajectories cut into blocks, for testing the sinks without a
+simulation, and ``Boom``, a controller that fails mid-run.
 
 The actuator output differs from the command (the command clipped to +-8 N, as a saturating
 actuator would) and the current is not zero, so that every force channel and the current are
@@ -9,6 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from auvctl.controllers.base import NoInfo
+from auvctl.controllers.openloop import OpenLoop
+from auvctl.jit import law
 from auvctl.sim.trajectory import Block
 from auvctl.sinks.base import RunMeta
 
@@ -64,3 +68,19 @@ def make_meta(info: bool = True) -> RunMeta:
         software={"auvctl": "0.1.0", "numpy": np.__version__},
         info_labels={"S": ("s1", "s2")} if info else {},
     )
+
+
+@law
+def boom_law(t, eta, nu, ref, model, gains):
+    """The open loop, but it raises at t >= 0.5 s, as a buggy user controller would."""
+    if t >= 0.5:
+        raise RuntimeError("controller bug")
+    return ref.tau_ff, NoInfo()
+
+
+class Boom(OpenLoop):
+    """A controller that fails mid-run (registered as ``boom`` by the tests that need it:
+    ``tests.synthetic:Boom``)."""
+
+    name = "boom"
+    law = staticmethod(boom_law)

@@ -145,3 +145,43 @@ def test_the_simulation_never_sees_the_scenario_models():
     for mod, deps in graph().items():
         if layer_of(mod) == "sim":
             assert not [d for d in deps if layer_of(d) == "scenario"], mod
+
+
+MAX_CODE_LINES = 400  # issue "Layers": no module over about 400 lines without a reason at its top
+REASON = "Why this module is long:"
+
+
+def _code_lines(path: Path) -> int:
+    """Lines of a module that are not docstrings (the prose a long docstring adds is no reason to split)."""
+    src = path.read_text(encoding="utf-8")
+    docs = 0
+    for node in ast.walk(ast.parse(src)):
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and node.body:
+            first = node.body[0]
+            if (
+                isinstance(first, ast.Expr)
+                and isinstance(first.value, ast.Constant)
+                and isinstance(first.value.value, str)
+            ):
+                docs += (first.end_lineno or first.lineno) - first.lineno + 1
+    return src.count("\n") - docs
+
+
+def test_no_module_is_long_without_a_reason_at_its_top():
+    long = {}
+    for path in sorted(ROOT.rglob("*.py")):
+        n = _code_lines(path)
+        doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+        if n > MAX_CODE_LINES and REASON not in doc:
+            long[str(path.relative_to(ROOT.parent))] = n
+    assert not long, f"over {MAX_CODE_LINES} lines of code without {REASON!r} in the module docstring: {long}"
+    assert _code_lines(ROOT / "model" / "vec.py") > MAX_CODE_LINES  # the check sees a long module
+
+
+def test_tests_mirror_the_package():
+    tests = Path(__file__).resolve().parent
+    layers = {p.name for p in ROOT.iterdir() if p.is_dir() and (p / "__init__.py").exists()} - {"scenarios"}
+    for folder in sorted(p for p in tests.iterdir() if p.is_dir() and any(p.glob("test_*.py"))):
+        assert folder.name in layers, f"tests/{folder.name}/ mirrors no package of auvctl"
+    top = {p.name for p in tests.glob("test_*.py")}
+    assert top <= {"test_layers.py", "test_docstrings.py"}, f"only the whole-package rules live at the top: {top}"

@@ -21,6 +21,11 @@ status          exit code   when
 
 The manifest's first write reserves room for the last one, so even on a full disk the final
 status is recorded (in place, when the atomic rename has no room).
+
+Why this module is long: it is the one place where a run's failure modes meet (budget, claimed
+directory, sinks, signals, metrics, the manifest's two writes); each ``try`` here guards the
+next step's files, and reading them in one file is what shows that every path ends in a
+truthful manifest.
 """
 
 from __future__ import annotations

@@ -7,7 +7,7 @@ Sources
   ``yinit`` and ``yfinal``; overshoot and undershoot in percent).
 - python-control 0.10.2, ``control.step_info`` (``control/timeresp.py``). With ``y_init = 0``
   this function reproduces python-control's sample-level definitions exactly (same sample
-  indices, no interpolation); ``tests/test_metrics_stepinfo.py`` checks that.
+  indices, no interpolation); ``tests/metrics/test_metrics_stepinfo.py`` checks that.
 
 Where this function differs from python-control (all documented in ``docs/metrics.md``):
 

@@ -16,7 +16,7 @@ Every definition, with its formula and source, is in ``docs/metrics.md``. Source
   "error in 3D space", which the paper does not define; the definitions here are ours.
 
 Every figure is computed for all DOFs at once on contiguous rows (:mod:`auvctl.metrics.rows`):
-one pass over the data per figure. ``tests/test_metrics_fast.py`` checks the result against a
+one pass over the data per figure. ``tests/metrics/test_metrics_fast.py`` checks the result against a
 plain per-DOF evaluation of the formulas of ``docs/metrics.md``.
 """
 

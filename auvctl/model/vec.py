@@ -23,6 +23,11 @@ debugging path, ``NUMBA_DISABLE_JIT=1``, run the very same functions):
 Only :class:`Vec4` and :class:`Mat4` get these operators: a plain tuple keeps Python's meaning
 (``+`` concatenates). Conversions from and to numpy: :func:`vec4`, :func:`mat4`,
 :func:`as_array`.
+
+Why this module is long: every operator exists twice by nature, for Python (the named tuples'
+methods) and for numba (an ``@overload`` of the same operator), and the structural zero ``O``
+needs its own numba type, data model and lowering; split, the two halves of one operator would
+sit in different files.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ Plain text is escaped so that it reads as written under any CommonMark renderer:
 that could open emphasis, code, links or HTML are backslash-escaped, ``_`` only where it could
 delimit emphasis (not inside a word such as ``psi_d``), ``|`` inside table cells, and a leading
 ``#``, ``-``, ``+``, ``>`` or ``1.`` that would start another block. A better table cell is
-``**bold**`` (CommonMark's strong emphasis). tests/test_report.py renders the output with
+``**bold**`` (CommonMark's strong emphasis). tests/report/test_report.py renders the output with
 markdown-it-py and checks the tags that come out.
 """
 

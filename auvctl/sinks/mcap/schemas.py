@@ -5,7 +5,7 @@ Our messages (``auvctl.State``, ``auvctl.Reference``, ``auvctl.Error``, ``auvctl
 :data:`auvctl.sim.trajectory.CHANNELS` (field names, units, descriptions), so the schema and the
 messages cannot disagree. Foxglove's message types (``foxglove.FrameTransform``,
 ``foxglove.PoseInFrame``, ``foxglove.SceneUpdate``) are files under ``schemas/`` written to
-Foxglove's layout (tests/test_foxglove.py checks them against ``foxglove-schemas-protobuf``).
+Foxglove's layout (tests/sinks/test_foxglove.py checks them against ``foxglove-schemas-protobuf``).
 Every number may be ``null``: a non-finite value (a diverged run).
 """
 

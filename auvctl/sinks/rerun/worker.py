@@ -7,7 +7,7 @@ frames (:mod:`auvctl.sinks.rerun.wire`: JSON and raw arrays) on its standard inp
 worker answers on its standard output:
 ``("warning", text)``, ``("error", text)``, ``("synced",)``, ``("closed", steps_logged)``.
 
-Robustness (each point is tested in tests/test_sinks_rerun_worker.py):
+Robustness (each point is tested in tests/sinks/test_sinks_rerun_worker.py):
 
 - the worker runs in its own session, so a Ctrl-C at the terminal reaches the run only (which
   then closes the file properly); it also ignores SIGINT;

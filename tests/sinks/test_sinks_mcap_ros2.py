@@ -14,8 +14,8 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from auvctl.sim.trajectory import CHANNELS, Trajectory
 from auvctl.sinks import McapSink, read_mcap
 from auvctl.sinks.mcap.ros2 import SEPARATOR, definition, schema_text
+from tests.readers import mcap_check
 from tests.synthetic import make_blocks, make_meta
-from tests.test_sinks_mcap import mcap_check
 
 STANDARD = (
     "builtin_interfaces/msg/Time",

@@ -9,29 +9,13 @@ from typer.testing import CliRunner
 
 from auvctl import controllers
 from auvctl.cli import app
-from auvctl.controllers.base import NoInfo
-from auvctl.controllers.openloop import OpenLoop
-from auvctl.jit import law
 
 runner = CliRunner()
 
 
-@law
-def boom_law(t, eta, nu, ref, model, gains):
-    """The open loop, but it raises at t >= 0.5 s, as a buggy user controller would."""
-    if t >= 0.5:
-        raise RuntimeError("controller bug")
-    return ref.tau_ff, NoInfo()
-
-
-class Boom(OpenLoop):
-    name = "boom"
-    law = staticmethod(boom_law)
-
-
 @pytest.mark.parametrize("engine", ["compiled", "python"])
 def test_a_controller_that_raises_leaves_a_truthful_manifest(tmp_path, monkeypatch, engine):
-    monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.test_faults:Boom")
+    monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.synthetic:Boom")
     out = tmp_path / "run"
     result = runner.invoke(
         app,

@@ -5,9 +5,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import os
-import shutil
-import subprocess
 from pathlib import Path
 
 import jsonschema
@@ -18,9 +15,9 @@ from mcap.reader import make_reader
 from auvctl.sim.trajectory import CHANNELS, Trajectory
 from auvctl.sinks import McapSink, read_mcap
 from auvctl.sinks.base import RunMeta
+from tests.readers import mcap_check
 from tests.synthetic import make_blocks, make_meta
 
-RERUN = shutil.which("rerun") or str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "rerun")
 PER_STEP = (
     "/auv/state",
     "/auv/reference",
@@ -53,13 +50,6 @@ def read_raw(path: Path):
         meta = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
         att = {a.name: bytes(a.data) for a in reader.iter_attachments()}
     return summary, msgs, meta, att
-
-
-def mcap_check(path: Path) -> str:
-    env = dict(os.environ, CI="1")  # rerun's analytics are off when CI is set
-    out = subprocess.run([RERUN, "mcap", "check", str(path)], capture_output=True, text=True, env=env, timeout=120)
-    assert out.returncode == 0, out.stdout + out.stderr
-    return out.stdout
 
 
 def decoded(msgs, topic: str) -> list[dict]:

@@ -17,8 +17,8 @@ import pytest
 
 from auvctl.sinks import RerunSink, read_rrd
 from auvctl.sinks.rerun.worker import WorkerError
+from tests.readers import free_port, start_server, verify, wait_for_port
 from tests.synthetic import make_blocks, make_meta
-from tests.test_sinks_rerun import free_port, start_server, verify, wait_for_port
 
 GUARD_S = 120  # a hang fails the test instead of the suite (not a timing assertion)
 
@@ -167,7 +167,7 @@ def _gone(pid: int) -> bool:
 def test_a_run_killed_with_sigkill_still_leaves_a_finalised_rrd(tmp_path):
     """The worker sees its input end, finalises the file with status interrupted, and exits."""
     path = tmp_path / "run.rrd"
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     proc = subprocess.Popen(
         [sys.executable, "-c", SCRIPT, str(path)], stdout=subprocess.PIPE, cwd=root, env=dict(os.environ, CI="1")
     )

@@ -213,7 +213,7 @@ def test_sweep_options_as_lists_and_bad_specs():
 def test_a_law_that_raises_is_a_result_in_memory_as_on_disk(tmp_path, monkeypatch, engine):
     from auvctl import controllers
 
-    monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.test_faults:Boom")  # raises at t >= 0.5 s
+    monkeypatch.setitem(controllers._BUILTIN, "boom", "tests.synthetic:Boom")  # raises at t >= 0.5 s
     mem = auvctl.run("case1", "boom", overrides=SHORT, engine=engine)
     disk = auvctl.run("case1", "boom", overrides=SHORT, engine=engine, out=tmp_path / "r", rerun=False)
     assert mem.status == disk.status == "error" and "controller bug" in mem.message

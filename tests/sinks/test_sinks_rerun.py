@@ -7,8 +7,6 @@ import os
 
 os.environ.setdefault("CI", "1")  # Rerun's analytics are disabled whenever CI is set (no RERUN_ANALYTICS var)
 
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -17,19 +15,10 @@ from rerun.chunk import RrdReader
 
 from auvctl.sim.trajectory import CHANNELS, Trajectory
 from auvctl.sinks import RerunSink, read_rrd, write_overlay
+from tests.readers import free_port, start_server, verify, wait_for_port
 from tests.synthetic import make_blocks, make_meta
 
 FORCES = {"commanded": "tau_cmd", "actuator": "tau_act", "disturbance": "tau_dist", "applied": "tau"}
-
-RERUN = shutil.which("rerun") or str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "rerun")
-
-
-def verify(path: Path) -> None:
-    env = dict(os.environ, CI="1")
-    out = subprocess.run([RERUN, "rrd", "verify", str(path)], capture_output=True, text=True, env=env, timeout=120)
-    text = out.stdout + out.stderr
-    assert out.returncode == 0, text
-    assert "1 file verified without error." in text, text  # rerun 0.41 prints this on stderr
 
 
 def scalars(path: Path) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
@@ -194,45 +183,6 @@ def test_overlay(tmp_path, traj):
     assert {"x: runs vs reference", "psi: runs vs reference", "error x"} <= names
     ents = set(RrdReader(str(path)).store().summary().split())
     assert "/world/runs/hsmc/path" in ents and "/world/runs/pid/path" in ents
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for_port(port: int, proc: subprocess.Popen, deadline_s: float = 60.0) -> None:
-    """Until something accepts connections on ``port`` (the server ``proc`` started)."""
-    import socket
-    import time
-
-    end = time.monotonic() + deadline_s
-    while time.monotonic() < end:
-        assert proc.poll() is None, "the viewer server exited"
-        try:
-            with socket.create_connection(("127.0.0.1", port), timeout=0.5):
-                return
-        except OSError:
-            time.sleep(0.1)
-    raise AssertionError(f"nothing listens on port {port} after {deadline_s} s")
-
-
-def start_server(port: int) -> subprocess.Popen:
-    """A headless Rerun gRPC server: rerun's binary itself, not the ``rerun`` entry point (a Python
-    wrapper whose child would outlive a kill of the wrapper)."""
-    import rerun_cli
-
-    binary = Path(rerun_cli.__file__).resolve().parent / "rerun"
-    env = dict(os.environ, CI="1")
-    return subprocess.Popen(
-        [str(binary), "--serve-grpc", "--port", str(port), "--headless"],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
 
 
 def test_live_streams_to_a_viewer_server(tmp_path, blocks):

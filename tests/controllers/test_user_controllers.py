@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-EXAMPLE = Path(__file__).resolve().parent / "example_controller"
+EXAMPLE = Path(__file__).resolve().parents[1] / "example_controller"
 CLI = [sys.executable, "-c", "from auvctl.cli import main; main()"]
 
 

@@ -22,8 +22,7 @@ from typer.testing import CliRunner
 
 from auvctl.cli import app
 from auvctl.sinks import read_mcap, read_rrd
-from tests.test_sinks_mcap import mcap_check
-from tests.test_sinks_rerun import verify
+from tests.readers import mcap_check, verify
 
 runner = CliRunner()
 
