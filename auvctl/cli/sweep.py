@@ -117,7 +117,7 @@ def sweep(
             "--workers",
             min=1,
             metavar="N",
-            help="start a local Dask cluster with N worker processes; it costs 2-3 s to start and gains nothing on "
+            help="start a local Dask cluster with N worker processes; it costs 1.5-3 s to start and gains nothing on "
             "one machine over the default (threads of one batch, no start-up): use it to test a --dask setup",
         ),
     ] = None,

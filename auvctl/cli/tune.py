@@ -110,7 +110,7 @@ def tune(
             "--workers",
             min=1,
             metavar="N",
-            help="score batches on a local Dask cluster of N processes (start-up 2-3 s; on one machine the "
+            help="score batches on a local Dask cluster of N processes (start-up 1.5-3 s; on one machine the "
             "default threads are as fast: use it to test a --dask setup)",
         ),
     ] = None,
