@@ -223,7 +223,7 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
         Not a run directory, no ``run.mcap``, an unreadable file, no sample (exit 2).
     """
     from auvctl.app.manifest import ManifestError, read_manifest
-    from auvctl.app.recorded import CompareError, trajectory_from_mcap
+    from auvctl.app.recorded import CompareError, read_status, trajectory_from_mcap
     from auvctl.report.comparison import make_record
     from auvctl.sinks import read_mcap
 
@@ -250,7 +250,8 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
     sc = manifest.get("scenario") or {}
     ctrl = (manifest.get("controller") or {}).get("name", "?")
     actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or ()
-    rec = make_record(ctrl, ctrl, sc.get("name", "?"), manifest.get("status", "unknown"), manifest.get("message", ""),
+    status = read_status(manifest.get("status")).value
+    rec = make_record(ctrl, ctrl, sc.get("name", "?"), status, manifest.get("message", ""),
                       run_dir, traj, band, actuated, sc.get("duration"), "run.mcap", sc or None)  # fmt: skip
     return RecordedRun(run_dir, manifest, traj, rec.metrics, notices)
 

@@ -71,11 +71,11 @@ def trajectory_from_mcap(data: dict[str, Any]):
             return np.full((n, 4), np.nan)
         return np.asarray(a, dtype=float).reshape(n, 4)
 
-    status = data.get("status")
-    if isinstance(status, dict):
-        status, message = status.get("status", "unknown"), status.get("message", "")
+    record = data.get("status")
+    if isinstance(record, dict):
+        status, message = record.get("status"), record.get("message", "")  # missing: error (read_status)
     else:
-        message = data.get("message", "")
+        status, message = record, data.get("message", "")
     info = data.get("info") or {}
     info = {k: np.asarray(v, dtype=float).reshape(n, -1) for k, v in info.items() if np.size(v) and np.shape(v)[0] == n}
     tau_cmd = arr("tau_cmd")
@@ -98,15 +98,26 @@ def trajectory_from_mcap(data: dict[str, Any]):
         tau=arr("tau"),
         current=current,
         info=info,
-        status=_status(status),
+        status=read_status(status),
         t_end=float(t[-1]) if n else 0.0,
         message=str(message or ""),
     )
 
 
-def _status(value: Any) -> Status:
+def read_status(value: Any) -> Status:
     """A status word read from a file as a :class:`Status`; a word that is none (a file without
-    its status record: a killed run) is ``error``, as for a manifest of another version: never ``ok``."""
+    its status record: a killed run) is ``error``, as for a manifest of another version: never ``ok``.
+
+    Parameters
+    ----------
+    value : Any
+        What the file holds where the status belongs (a string, or None when it is missing).
+
+    Returns
+    -------
+    Status
+        The status it names, else ``Status.ERROR``.
+    """
     try:
         return Status(str(value))
     except ValueError:
@@ -165,7 +176,7 @@ def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None
         label or ctrl,
         ctrl,
         sc.get("name", "?"),
-        manifest.get("status", "unknown"),
+        read_status(manifest.get("status")).value,  # a manifest without one: error, never ok
         manifest.get("message", ""),
         run_dir,
         traj,
@@ -231,4 +242,4 @@ def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Compa
     return comp
 
 
-__all__ = ["CompareError", "is_run_dir", "load_recorded", "load_run", "trajectory_from_mcap"]
+__all__ = ["CompareError", "is_run_dir", "load_recorded", "load_run", "read_status", "trajectory_from_mcap"]

@@ -237,3 +237,23 @@ def test_a_file_of_the_earlier_layout_reads_back_with_the_command_as_actuator_ou
     np.testing.assert_array_equal(d["tau_act"], traj.tau_cmd[:n])
     np.testing.assert_array_equal(d["current"], np.zeros((n, 2)))
     assert any("tau_act = tau_cmd" in w for w in d["warnings"]) and any("current = 0" in w for w in d["warnings"])
+
+
+def test_overlay_with_a_run_that_has_no_sample(tmp_path, traj):
+    """A run killed before its first sample is recorded still overlays (it used to raise IndexError)."""
+    import dataclasses
+
+    empty = dataclasses.replace(
+        traj,
+        **{
+            f.name: getattr(traj, f.name)[:0]
+            for f in dataclasses.fields(traj)
+            if isinstance(getattr(traj, f.name), np.ndarray)
+        },
+        info={k: np.asarray(v)[:0] for k, v in traj.info.items()},
+    )
+    assert len(empty.t) == 0
+    path = tmp_path / "overlay.rrd"
+    write_overlay(path, [("hsmc", traj), ("killed", empty)])
+    verify(path)
+    np.testing.assert_array_equal(scalars(path)["/runs/hsmc/state/x"][2], traj.eta[:, 0])

@@ -90,7 +90,7 @@ def write_overlay(
         APPLICATION_ID, recording_id=recording_id or "overlay-" + "-".join(names), make_default=False
     )
     points = np.vstack([np.vstack([tr.eta[:, :3], tr.ref[:, :3]]) for _, tr in runs])
-    duration = max(float(tr.t[-1]) for _, tr in runs)
+    duration = max((float(tr.t[-1]) for _, tr in runs if len(tr.t)), default=0.0)  # a run may have no sample
     blueprint = overlay_blueprint([run_entity(n) for n in names], shared, eye(eye_numbers(points)), duration)
     rec.set_sinks(rr.FileSink(str(path)), default_blueprint=blueprint)
     try:
