@@ -222,29 +222,11 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
     CompareError
         Not a run directory, no ``run.mcap``, an unreadable file, no sample (exit 2).
     """
-    from auvctl.app.manifest import ManifestError, read_manifest
-    from auvctl.app.recorded import CompareError, read_status, trajectory_from_mcap
+    from auvctl.app.recorded import read_run_files, read_status
     from auvctl.report.comparison import make_record
-    from auvctl.sinks import read_mcap
 
     run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
-    try:
-        manifest = read_manifest(run_dir)
-    except ManifestError as exc:
-        raise CompareError(str(exc)) from None
-    path = run_dir / "run.mcap"
-    if not path.is_file():
-        raise CompareError(f"{run_dir}: no run.mcap (the samples are read from it; was the run made with --no-mcap?)")
-    try:
-        data = read_mcap(path)
-    except Exception as exc:
-        raise CompareError(f"{path}: cannot read it ({type(exc).__name__}: {exc})") from None
-    traj = trajectory_from_mcap(data)
-    if len(traj.t) == 0:
-        raise CompareError(f"{path}: holds no samples")
-    traj.info_labels = {k: tuple(v) for k, v in (data.get("info_labels") or {}).items() if k in traj.info}
+    manifest, data, traj = read_run_files(run_dir, "the samples are read from it")
     traj, notices = _blank_unrecorded(traj, data, manifest.get("scenario") or {})
     notices = [*map(str, data.get("warnings") or ()), *notices]
     sc = manifest.get("scenario") or {}

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from auvctl.app.manifest import ManifestError, read_manifest
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.report.comparison import Comparison, RunRecord, add_warnings, make_record, unique_labels
 from auvctl.vocab import Status
+
+if TYPE_CHECKING:
+    from auvctl.sim.trajectory import Trajectory
 
 
 class CompareError(ValueError):
@@ -124,6 +127,54 @@ def read_status(value: Any) -> Status:
         return Status.ERROR
 
 
+def read_run_files(run_dir: Path, why: str) -> tuple[dict[str, Any], dict[str, Any], Trajectory]:
+    """A run directory's ``run.json`` and ``run.mcap``, read and checked (compare, report, export).
+
+    Parameters
+    ----------
+    run_dir : Path
+        A run directory.
+    why : str
+        What the samples are needed for, said when ``run.mcap`` is missing
+        (``metrics are recomputed from it``).
+
+    Returns
+    -------
+    manifest : dict
+        ``run.json``.
+    data : dict
+        What :func:`auvctl.sinks.read_mcap` read from ``run.mcap``.
+    trajectory : Trajectory
+        The samples (:func:`trajectory_from_mcap`), with the controller's diagnostics' labels.
+
+    Raises
+    ------
+    CompareError
+        Not a directory, ``run.json`` missing or unreadable, ``run.mcap`` missing, unreadable
+        or without samples.
+    """
+    if not run_dir.is_dir():
+        raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
+    try:
+        manifest = read_manifest(run_dir)
+    except ManifestError as exc:
+        raise CompareError(str(exc)) from None
+    mcap_path = run_dir / "run.mcap"
+    if not mcap_path.is_file():
+        raise CompareError(f"{run_dir}: no run.mcap ({why}; was the run made with --no-mcap?)")
+    from auvctl.sinks import read_mcap
+
+    try:
+        data = read_mcap(mcap_path)
+    except Exception as exc:
+        raise CompareError(f"{mcap_path}: cannot read it ({type(exc).__name__}: {exc})") from None
+    traj = trajectory_from_mcap(data)
+    if len(traj.t) == 0:
+        raise CompareError(f"{mcap_path}: holds no samples")
+    traj.info_labels = {k: tuple(v) for k, v in (data.get("info_labels") or {}).items() if k in traj.info}
+    return manifest, data, traj
+
+
 def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None) -> RunRecord:
     """One recorded run: status from run.json, arrays and metrics from run.mcap.
 
@@ -150,24 +201,7 @@ def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None
         or without samples.
     """
     run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
-    try:
-        manifest = read_manifest(run_dir)
-    except ManifestError as exc:
-        raise CompareError(str(exc)) from None
-    mcap_path = run_dir / "run.mcap"
-    if not mcap_path.is_file():
-        raise CompareError(f"{run_dir}: no run.mcap (metrics are recomputed from it; was the run made with --no-mcap?)")
-    from auvctl.sinks import read_mcap
-
-    try:
-        data = read_mcap(mcap_path)
-    except Exception as exc:
-        raise CompareError(f"{mcap_path}: cannot read it ({type(exc).__name__}: {exc})") from None
-    traj = trajectory_from_mcap(data)
-    if len(traj.t) == 0:
-        raise CompareError(f"{mcap_path}: holds no samples")
+    manifest, data, traj = read_run_files(run_dir, "metrics are recomputed from it")
     sc = manifest.get("scenario") or {}
     ctrl = (manifest.get("controller") or {}).get("name", "?")
     actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or _meta_actuated(data)
@@ -242,4 +276,12 @@ def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Compa
     return comp
 
 
-__all__ = ["CompareError", "is_run_dir", "load_recorded", "load_run", "read_status", "trajectory_from_mcap"]
+__all__ = [
+    "CompareError",
+    "is_run_dir",
+    "load_recorded",
+    "load_run",
+    "read_run_files",
+    "read_status",
+    "trajectory_from_mcap",
+]

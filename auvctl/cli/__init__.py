@@ -6,6 +6,8 @@ so that ``auvctl --help`` stays fast.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import typer
 
 from auvctl.cli import analyze as _analyze
@@ -45,8 +47,22 @@ def _main(
     """Experiments with the underactuated 4-DOF AUV of Vu et al. (2024): run, analyse, compare, report."""
 
 
-for _module in (_run, _scenarios, _controllers, _analyze, _compare, _sweep, _tune, _report, _export):
-    _module.register(app)
+# The commands, in the order `auvctl --help` lists them (one module each; scenarios holds three).
+COMMANDS: dict[str, Callable[..., None]] = {
+    "run": _run.run,
+    "scenarios": _scenarios.scenarios,
+    "validate": _scenarios.validate,
+    "schema": _scenarios.schema,
+    "controllers": _controllers.controllers,
+    "analyze": _analyze.analyze,
+    "compare": _compare.compare,
+    "sweep": _sweep.sweep,
+    "tune": _tune.tune,
+    "report": _report.report,
+    "export": _export.export,
+}
+for _name, _command in COMMANDS.items():
+    app.command(_name)(_command)
 
 
 def main() -> None:

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from auvctl.cli.common import user_errors
+from auvctl.cli.common import OverridesOpt, ScenarioArg, user_errors
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -15,26 +15,9 @@ if TYPE_CHECKING:
     from auvctl.analysis import Analysis
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl analyze`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("analyze")(analyze)
-
-
 def analyze(
-    scenario: Annotated[
-        str,
-        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
-    ],
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field: dotted.path=value (repeatable)"),
-    ] = None,
+    scenario: ScenarioArg,
+    set_: OverridesOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the report as JSON")] = False,
     quiet: Annotated[
         bool,

@@ -3,8 +3,33 @@
 from __future__ import annotations
 
 from contextlib import contextmanager
+from typing import Annotated
 
 import typer
+
+# The options several commands share, declared once (the same name, metavar and help everywhere).
+ScenarioArg = Annotated[
+    str, typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file")
+]
+ControllerOpt = Annotated[
+    str | None,
+    typer.Option(
+        "--controller",
+        "-c",
+        metavar="NAME",
+        help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
+    ),
+]
+OverridesOpt = Annotated[
+    list[str] | None,
+    typer.Option(
+        "--set",
+        "-s",
+        metavar="PATH=VALUE",
+        help="override a field of the scenario as its file would set it, e.g. --set duration=20 (repeatable)",
+    ),
+]
+ForceOpt = Annotated[bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")]
 
 
 def fail(message: str, code: int = 2) -> None:

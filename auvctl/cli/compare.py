@@ -7,19 +7,8 @@ from typing import Annotated
 
 import typer
 
-from auvctl.cli.common import fail, user_errors
+from auvctl.cli.common import ForceOpt, OverridesOpt, fail, user_errors
 from auvctl.metrics.defaults import DEFAULT_BAND
-
-
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl compare`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("compare")(compare)
 
 
 def _fmt(v: float | None) -> str:
@@ -123,18 +112,8 @@ def compare(
             "--out", "-o", metavar="DIR", help="comparison directory (default logs/compare-<scenario>-<UTC time>/)"
         ),
     ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--set",
-            "-s",
-            metavar="PATH=VALUE",
-            help="scenario override dotted.path=value (repeatable), e.g. --set duration=20",
-        ),
-    ] = None,
-    force: Annotated[
-        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
-    ] = False,
+    set_: OverridesOpt = None,
+    force: ForceOpt = False,
     no_rerun: Annotated[
         bool, typer.Option("--no-rerun", help="write no .rrd files (no run.rrd, no compare.rrd)")
     ] = False,

@@ -9,17 +9,6 @@ import typer
 from auvctl.cli.common import fail
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl controllers`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("controllers")(controllers)
-
-
 def controllers(
     name: Annotated[
         str | None, typer.Argument(metavar="[NAME]", help="a controller: list its gains, defaults and meaning")

@@ -12,17 +12,6 @@ from auvctl.cli.common import fail, user_errors
 _SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl export`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("export")(export)
-
-
 def export(
     run_dir: Annotated[Path, typer.Argument(metavar="RUN_DIR", help="a run directory (with run.json and run.mcap)")],
     fmt: Annotated[

@@ -11,17 +11,6 @@ from auvctl.cli.common import user_errors
 from auvctl.report.bands import DEFAULT_BAND
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl report`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("report")(report)
-
-
 def report(
     inputs: Annotated[
         list[Path],

@@ -8,49 +8,22 @@ from typing import Annotated
 
 import typer
 
-from auvctl.cli.common import user_errors
+from auvctl.cli.common import ControllerOpt, ForceOpt, OverridesOpt, ScenarioArg, user_errors
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.vocab import Engine, McapProfile
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl run`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("run")(run)
-
-
 def run(
-    scenario: Annotated[
-        str,
-        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
-    ],
-    controller: Annotated[
-        str | None,
-        typer.Option(
-            "--controller",
-            "-c",
-            metavar="NAME",
-            help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
-        ),
-    ] = None,
+    scenario: ScenarioArg,
+    controller: ControllerOpt = None,
     out: Annotated[
         Path | None,
         typer.Option(
             "--out", "-o", metavar="DIR", help="run directory (default logs/<scenario>-<controller>-<UTC time>/)"
         ),
     ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field: dotted.path=value (repeatable)"),
-    ] = None,
-    force: Annotated[
-        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
-    ] = False,
+    set_: OverridesOpt = None,
+    force: ForceOpt = False,
     no_rerun: Annotated[bool, typer.Option("--no-rerun", help="do not write run.rrd")] = False,
     no_mcap: Annotated[bool, typer.Option("--no-mcap", help="do not write run.mcap")] = False,
     log_every: Annotated[int, typer.Option("--log-every", min=1, help="log every N-th step")] = 1,

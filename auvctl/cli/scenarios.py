@@ -8,20 +8,7 @@ from typing import Annotated
 
 import typer
 
-from auvctl.cli.common import fail, user_errors
-
-
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl scenarios``, ``auvctl validate`` and ``auvctl schema`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("scenarios")(scenarios)
-    app.command("validate")(validate)
-    app.command("schema")(schema)
+from auvctl.cli.common import OverridesOpt, fail, user_errors
 
 
 def scenarios(
@@ -53,10 +40,7 @@ def scenarios(
 
 def validate(
     files: Annotated[list[str], typer.Argument(metavar="SCENARIO...", help="scenario files or names")],
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field: dotted.path=value (repeatable)"),
-    ] = None,
+    set_: OverridesOpt = None,
     as_json: Annotated[bool, typer.Option("--json", help="print the resolved scenario as JSON")] = False,
     quiet: Annotated[
         bool, typer.Option("--quiet", "-q", help="print nothing for a valid file (the exit code says it)")

@@ -7,36 +7,14 @@ from typing import Annotated
 
 import typer
 
-from auvctl.cli.common import fail, user_errors
+from auvctl.cli.common import ControllerOpt, ForceOpt, OverridesOpt, ScenarioArg, fail, user_errors
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.vocab import Distribution, ModelChoice, SweepMetrics
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl sweep`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("sweep")(sweep)
-
-
 def sweep(
-    scenario: Annotated[
-        str,
-        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
-    ],
-    controller: Annotated[
-        str | None,
-        typer.Option(
-            "--controller",
-            "-c",
-            metavar="NAME",
-            help="openloop, backstepping, hsmc, ... (default: the scenario's `controller`, else openloop)",
-        ),
-    ] = None,
+    scenario: ScenarioArg,
+    controller: ControllerOpt = None,
     runs: Annotated[int, typer.Option("--runs", "-n", min=1, help="draws per grid point")] = 100,
     seed: Annotated[int, typer.Option("--seed", min=0, help="seed of the generator every draw comes from")] = 0,
     vary: Annotated[
@@ -55,15 +33,7 @@ def sweep(
             help="PATH=v1,v2,... e.g. controllers.hsmc.k=1,2,5; several make a cartesian product (repeatable)",
         ),
     ] = None,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option(
-            "--set",
-            "-s",
-            metavar="PATH=VALUE",
-            help="override a field of the nominal scenario: dotted.path=value (repeatable)",
-        ),
-    ] = None,
+    set_: OverridesOpt = None,
     distribution: Annotated[
         Distribution,
         typer.Option("--distribution", help="uniform: within +-spread; normal: spread is one standard deviation"),
@@ -93,9 +63,7 @@ def sweep(
             help="sweep directory (default logs/sweep-<scenario>-<controller>-<UTC time>/)",
         ),
     ] = None,
-    force: Annotated[
-        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
-    ] = False,
+    force: ForceOpt = False,
     chunk_size: Annotated[
         int | None, typer.Option("--chunk-size", min=1, help="runs per batch and per Dask task (default: automatic)")
     ] = None,

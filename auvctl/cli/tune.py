@@ -9,26 +9,12 @@ from typing import Annotated, Any
 
 import typer
 
-from auvctl.cli.common import fail, user_errors
+from auvctl.cli.common import ForceOpt, OverridesOpt, ScenarioArg, fail, user_errors
 from auvctl.vocab import Distribution, ModelChoice, SamplerKind
 
 
-def register(app: typer.Typer) -> None:
-    """Add ``auvctl tune`` to ``app``.
-
-    Parameters
-    ----------
-    app : typer.Typer
-        The ``auvctl`` application.
-    """
-    app.command("tune")(tune)
-
-
 def tune(
-    scenario: Annotated[
-        str,
-        typer.Argument(metavar="SCENARIO", help="a scenario name (see `auvctl scenarios`) or a path to a .toml file"),
-    ],
+    scenario: ScenarioArg,
     controller: Annotated[
         str, typer.Option("--controller", "-c", metavar="NAME", help="the controller to tune: hsmc, backstepping")
     ],
@@ -97,10 +83,7 @@ def tune(
     penalty: Annotated[
         float, typer.Option("--penalty", help="added per failed (diverged) draw to every objective")
     ] = 1e6,
-    set_: Annotated[
-        list[str] | None,
-        typer.Option("--set", "-s", metavar="PATH=VALUE", help="override a field of the scenario: dotted.path=value"),
-    ] = None,
+    set_: OverridesOpt = None,
     threads: Annotated[
         int | None, typer.Option("--threads", min=1, help="threads of a local batch (default: all CPUs)")
     ] = None,
@@ -123,9 +106,7 @@ def tune(
             "--out", "-o", metavar="DIR", help="tune directory (default logs/tune-<scenario>-<controller>-<UTC time>/)"
         ),
     ] = None,
-    force: Annotated[
-        bool, typer.Option("--force", help="replace auvctl's files in an existing --out directory")
-    ] = False,
+    force: ForceOpt = False,
     no_plot: Annotated[bool, typer.Option("--no-plot", help="do not write history.png, pareto.png")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar; print only the directory")] = False,
 ) -> None:
