@@ -325,7 +325,13 @@ def add_warnings(comp: Comparison) -> None:
     for r in comp.runs:
         if r.status != COMPLETED:
             upto = f" (metrics over t <= {r.metrics_t_end:.6g} s)" if r.metrics_t_end is not None else " (no metrics)"
-            comp.warnings.append(f"{r.label}: {r.status}{upto}" + (f": {r.message}" if r.message else ""))
+            why = f": {r.message}" if r.message else ""
+            if r.status == Status.RUNNING:  # its manifest was never finalised: killed (SIGKILL, power), or not done yet
+                why = (
+                    ": its run.json still says running, so the run was killed (or is still going); "
+                    "the figures are over the samples its files hold"
+                )
+            comp.warnings.append(f"{r.label}: {r.status}{upto}{why}")
 
 
 def comparison_from_trajectories(

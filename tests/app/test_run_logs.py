@@ -213,3 +213,11 @@ def test_a_run_killed_with_sigkill_leaves_readable_files(tmp_path):
     m = min(n, rrd["step"].size)
     assert rrd["step"].tolist() == list(range(rrd["step"].size)) and m > 0
     np.testing.assert_allclose(rrd["eta"][:m], data["eta"][:m], rtol=1e-15)
+    # what report and compare recover from it: every sample the file holds, and a warning that says why
+    from auvctl.app.recorded import load_recorded
+
+    comp = load_recorded([out])
+    (rec,) = comp.runs
+    assert rec.status == "running" and len(rec.trajectory.t) == n
+    assert rec.metrics_t_end == pytest.approx(data["t"][-1])
+    assert any("was killed" in w for w in comp.warnings), comp.warnings
