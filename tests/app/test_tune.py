@@ -547,3 +547,26 @@ def test_problem_digest_tells_every_field_apart():
     digests = {p.digest() for p in [base, *variants]}
     assert len(digests) == 1 + len(variants)
     assert replace(base).digest() == base.digest()  # and equal problems agree
+
+
+def test_default_ranges_never_include_a_value_the_gain_refuses():
+    """A Field's open bounds (gt/lt) are not values it may take: the default range stops inside
+    them, and a per-axis gain reads the field's own constraints as well as its scalar type's."""
+    from typing import Annotated
+
+    from pydantic import BaseModel, Field
+
+    from auvctl.app.tune.ranges import gain_kind, generic_range
+
+    class P(BaseModel):
+        open_: float = Field(0.5, gt=0.0, lt=1.0)
+        closed: float = Field(0.5, ge=0.0, le=1.0)
+        per_axis: Annotated[float, Field(gt=0.0)] | list[Annotated[float, Field(gt=0.0)]] = Field(1.0, lt=2.0)
+
+    lo, hi, log, _ = generic_range(gain_kind(P.model_fields["open_"]), 0.5)
+    assert 0.0 < lo < 1e-300 and 1.0 - 1e-15 < hi < 1.0 and not log
+    P(open_=lo)
+    P(open_=hi)  # both ends are valid gains
+    assert generic_range(gain_kind(P.model_fields["closed"]), 0.5)[:2] == (0.0, 1.0)
+    kind = gain_kind(P.model_fields["per_axis"])
+    assert kind.per_axis and kind.bounds.low == 0.0 and kind.bounds.high == 2.0 and kind.bounds.high_open

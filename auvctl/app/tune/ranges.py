@@ -8,6 +8,7 @@ sensible range and scale with its reason (repeated in docs/tune.md, section "The
 
 from __future__ import annotations
 
+import math
 import typing
 from dataclasses import dataclass
 from enum import Enum, StrEnum
@@ -280,7 +281,8 @@ def gain_kind(info: FieldInfo) -> GainKind:
     if typing.get_origin(ann) is typing.Annotated and typing.get_args(ann)[0] in (float, int):
         return GainKind(Kind.FLOAT, bounds=_bounds_of(list(typing.get_args(ann)[1:]) + list(info.metadata)))
     if scalars:
-        return GainKind(Kind.FLOAT, per_axis=bool(lists), bounds=_bounds_of(list(typing.get_args(scalars[0])[1:])))
+        scalar_bounds = list(typing.get_args(scalars[0])[1:]) + list(info.metadata)  # the field's own too
+        return GainKind(Kind.FLOAT, per_axis=bool(lists), bounds=_bounds_of(scalar_bounds))
     return GainKind(Kind.OTHER)
 
 
@@ -303,13 +305,17 @@ def generic_range(kind: GainKind, start: Any) -> tuple[float, float, bool, str] 
     """
     b = kind.bounds
     if b.low is not None and b.high is not None:
-        return b.low, b.high, False, "the Field's own bounds, linear"
+        # an open bound (gt/lt) is not a value the gain may take: the range stops one float inside it
+        # (a sampler that clips to its range, CMA-ES say, would otherwise propose a refused gain)
+        low = math.nextafter(b.low, math.inf) if b.low_open else b.low
+        high = math.nextafter(b.high, -math.inf) if b.high_open else b.high
+        return low, high, False, "the Field's own bounds, linear"
     v = start[0] if isinstance(start, list) and start else start
     if b.low is not None and b.low >= 0 and isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0:
         f = 10.0**GENERIC_DECADES
         lo, hi = v / f, v * f
         if b.high is not None:
-            hi = min(hi, b.high)
+            hi = min(hi, math.nextafter(b.high, -math.inf) if b.high_open else b.high)
         return lo, hi, True, f"two decades either side of the scenario's value {v:g}, log"
     return None
 
