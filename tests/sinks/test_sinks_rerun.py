@@ -257,3 +257,23 @@ def test_overlay_with_a_run_that_has_no_sample(tmp_path, traj):
     write_overlay(path, [("hsmc", traj), ("killed", empty)])
     verify(path)
     np.testing.assert_array_equal(scalars(path)["/runs/hsmc/state/x"][2], traj.eta[:, 0])
+
+
+def test_diagnostics_with_special_characters_read_back_by_their_own_names(tmp_path):
+    """A user's controller may name a diagnostic or its labels with spaces, slashes or brackets:
+    the entity path escapes them, and read_rrd gives the names back as written."""
+    import dataclasses
+
+    name, labels = "tau eq/x", ("a b", "S[1]")
+    blocks = [dataclasses.replace(b, info={name: b.info["S"]}) for b in make_blocks(n=300, size=100)]
+    meta = dataclasses.replace(make_meta(), info_labels={name: labels})
+    path = tmp_path / "run.rrd"
+    sink = RerunSink(path, worker=False)
+    sink.open(meta)
+    for b in blocks:
+        sink.write(b)
+    sink.close("ok")
+    verify(path)
+    back = read_rrd(path)
+    assert back["info_labels"] == {name: labels}
+    np.testing.assert_array_equal(back["info"][name], np.concatenate([b.info[name] for b in blocks]))

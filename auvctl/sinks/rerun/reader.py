@@ -11,6 +11,38 @@ import numpy as np
 from auvctl.sim.trajectory import CHANNELS
 
 
+def split_entity_path(path: str) -> list[str]:
+    """An entity path's parts, unescaped: the inverse of joining ``esc(part)`` with ``/``.
+
+    Rerun escapes the special characters of a part with a backslash (``tau\\ eq\\/x`` for
+    ``tau eq/x``); a diagnostic's name or label may hold any of them.
+
+    Parameters
+    ----------
+    path : str
+        An entity path as the store prints it, e.g. ``/info/S/s1``.
+
+    Returns
+    -------
+    list of str
+        Its parts, the leading empty one included (``["", "info", "S", "s1"]``).
+    """
+    parts, cur, escaped = [], [], False
+    for ch in path:
+        if escaped:
+            cur.append(ch)
+            escaped = False
+        elif ch == "\\":
+            escaped = True
+        elif ch == "/":
+            parts.append("".join(cur))
+            cur = []
+        else:
+            cur.append(ch)
+    parts.append("".join(cur))
+    return parts
+
+
 def read_rrd(path: str | Path) -> dict[str, Any]:
     """Arrays of one of our ``.rrd`` files (its first recording).
 
@@ -90,7 +122,7 @@ def read_rrd(path: str | Path) -> dict[str, Any]:
             out[array] = np.zeros((step.size, len(CHANNELS[array].labels)))
     info: dict[str, dict[str, np.ndarray]] = defaultdict(dict)
     for ent in series:
-        p = ent.split("/")
+        p = split_entity_path(ent)
         if len(p) == 4 and p[1] == "info":
             info[p[2]][p[3]] = column(ent)[2]
     out["info"] = {name: np.stack(list(d.values()), axis=1) for name, d in info.items()}
