@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from auvctl.sim.trajectory import CHANNELS, Trajectory
+from auvctl.sim.trajectory import CHANNELS
 from auvctl.sinks import McapSink, read_mcap
 from auvctl.sinks.base import RunMeta
 from tests.readers import mcap_check
@@ -54,16 +54,6 @@ def read_raw(path: Path):
 
 def decoded(msgs, topic: str) -> list[dict]:
     return [json.loads(m.data) for tp, _, m in msgs if tp == topic]
-
-
-@pytest.fixture(scope="module")
-def blocks():
-    return make_blocks()
-
-
-@pytest.fixture(scope="module")
-def traj(blocks):
-    return Trajectory.concat(blocks)
 
 
 @pytest.mark.parametrize("log_every", [1, 3, 1000])

@@ -11,7 +11,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from auvctl.sim.trajectory import CHANNELS, Trajectory
+from auvctl.sim.trajectory import CHANNELS
 from auvctl.sinks import McapSink, read_mcap
 from auvctl.sinks.mcap.ros2 import SEPARATOR, definition, schema_text
 from tests.readers import mcap_check
@@ -39,11 +39,6 @@ FORCES = {"commanded": "tau_cmd", "actuator": "tau_act", "disturbance": "tau_dis
 @pytest.fixture(scope="module")
 def blocks():
     return make_blocks(n=2500, size=1000)
-
-
-@pytest.fixture(scope="module")
-def traj(blocks):
-    return Trajectory.concat(blocks)
 
 
 @pytest.fixture(scope="module")

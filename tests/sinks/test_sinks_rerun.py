@@ -69,16 +69,6 @@ def write_run(path: Path, blocks, log_every: int = 1, worker: bool = True) -> Re
     return sink
 
 
-@pytest.fixture(scope="module")
-def blocks():
-    return make_blocks()
-
-
-@pytest.fixture(scope="module")
-def traj(blocks):
-    return Trajectory.concat(blocks)
-
-
 @pytest.mark.parametrize("log_every,worker", [(1, True), (4, True), (1, False)])
 def test_values_and_counts(tmp_path, blocks, traj, log_every, worker):
     path = tmp_path / "run.rrd"
