@@ -4,6 +4,7 @@ robust scoring, and best.toml read back and run as is."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -390,6 +391,18 @@ def test_stopping_keeps_every_finished_trial(tmp_path):
     assert states == ["COMPLETE"] * 4  # told before stopping; nothing left RUNNING
 
 
+def _complete_trials(db) -> int:
+    """Trials told COMPLETE, read from the SQLite file read-only: optuna.load_study would create
+    the schema if it is not there yet, racing the tune process that is creating it."""
+    import sqlite3
+
+    try:
+        with contextlib.closing(sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=1)) as con:
+            return con.execute("SELECT count(*) FROM trials WHERE state = 'COMPLETE'").fetchone()[0]
+    except sqlite3.Error:  # not created yet, or locked by the writer: ask again
+        return 0
+
+
 def test_ctrl_c_stops_after_the_batch_and_writes_the_outputs(tmp_path):
     import optuna
 
@@ -404,13 +417,8 @@ def test_ctrl_c_stops_after_the_batch_and_writes_the_outputs(tmp_path):
         deadline = 300  # polls of 0.2 s: a condition to wait for, not a measured time
         while deadline:
             deadline -= 1
-            if db.exists() and proc.poll() is None:
-                try:
-                    done = optuna.load_study(study_name="sig", storage=url).get_trials(deepcopy=False)
-                except Exception:
-                    done = []
-                if sum(t.state.name == "COMPLETE" for t in done) >= 4:
-                    break
+            if db.exists() and proc.poll() is None and _complete_trials(db) >= 4:
+                break
             import time
 
             time.sleep(0.2)
