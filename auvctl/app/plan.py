@@ -7,7 +7,6 @@ controller's preconditions are wrong (a :class:`~auvctl.scenario.ScenarioError`,
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import math
@@ -219,20 +218,17 @@ def build_controller(
         split.a,
         tuple(split.vehicle.params.items()),
     )
-    try:
-        return _CONTROLLERS[key]
-    except KeyError:
-        pass
-    try:
-        controller = cls(params, split)
-    except PreconditionError as exc:
-        raise ScenarioError(
-            f"controller `{controller_name}` cannot run this scenario: {exc}", file=file, field="actuated"
-        ) from None
-    if len(_CONTROLLERS) >= 256:  # a grid over gains builds many: keep the latest few hundred
-        with contextlib.suppress(KeyError, StopIteration, RuntimeError):  # another thread got there first
-            _CONTROLLERS.pop(next(iter(_CONTROLLERS)))
-    _CONTROLLERS[key] = controller
+    controller = _CONTROLLERS.get(key)
+    if controller is None:
+        try:
+            controller = cls(params, split)
+        except PreconditionError as exc:
+            raise ScenarioError(
+                f"controller `{controller_name}` cannot run this scenario: {exc}", file=file, field="actuated"
+            ) from None
+        if len(_CONTROLLERS) >= 256:  # a grid over gains builds many: start again (one atomic call)
+            _CONTROLLERS.clear()
+        _CONTROLLERS[key] = controller
     return controller
 
 

@@ -153,16 +153,15 @@ def sweep(
             transient=False,
             disable=quiet,
         ) as bar:
-            total = len(plan_sweep(loaded, controller, options).runs)  # runs x grid points (a few ms to plan)
-            task = bar.add_task(f"{loaded.scenario.name} x {controller}", total=total)
-            outcome = run_sweep(loaded, controller, options, progress=lambda k: bar.advance(task, k))
+            plan = plan_sweep(loaded, controller, options)  # planned once: the bar's total is runs x grid points
+            task = bar.add_task(f"{loaded.scenario.name} x {controller}", total=len(plan.runs))
+            outcome = run_sweep(loaded, controller, options, progress=lambda k: bar.advance(task, k), plan=plan)
     if quiet:
         typer.echo(str(outcome.out_dir))
     elif as_json:
         typer.echo(dumps(outcome.summary))
     else:
-        files = outcome.manifest.get("files") or outcome.files
-        _print_summary(console, outcome.summary, outcome.out_dir, outcome.wall_time_s, len(outcome.rows), files)
+        _print_summary(console, outcome.summary, outcome.out_dir, outcome.wall_time_s, len(outcome.rows), outcome.files)
     if outcome.status != "ok":
         typer.echo(f"sweep {outcome.status}: {outcome.manifest.get('message', '')}", err=True)
     raise typer.Exit(outcome.exit_code)

@@ -302,7 +302,11 @@ def plan_sweep(loaded: Loaded, controller: str | None, options: SweepOptions) ->
 
 
 def run_sweep(
-    loaded: Loaded, controller: str | None, options: SweepOptions, progress: Callable[[int], None] | None = None
+    loaded: Loaded,
+    controller: str | None,
+    options: SweepOptions,
+    progress: Callable[[int], None] | None = None,
+    plan: SweepPlan | None = None,
 ) -> SweepOutcome:
     """Plan, run and summarise a sweep (see the module docstring).
 
@@ -316,6 +320,9 @@ def run_sweep(
         What to sweep, where to write and where to execute.
     progress : callable, optional
         Called with the number of runs of each chunk as it completes (a progress bar).
+    plan : SweepPlan, optional
+        What :func:`plan_sweep` returned for these ``loaded``, ``controller`` and ``options``
+        (a caller that needs the run count first plans once); None: planned here.
 
     Returns
     -------
@@ -329,7 +336,7 @@ def run_sweep(
         Bad input (a malformed --vary/--grid, a nominal scenario the controller cannot run, an
         unreachable scheduler) or an unusable output directory: exit 2, nothing written.
     """
-    plan = plan_sweep(loaded, controller, options)
+    plan = plan or plan_sweep(loaded, controller, options)
     controller, nominal, vary, grid, specs = plan.controller, plan.nominal, plan.vary, plan.grid, plan.runs
     name = loaded.scenario.name
     t0 = time.perf_counter()
@@ -411,6 +418,7 @@ def _finish(
         files.plot(out_dir / "hist.png", rows, f"{name} x {controller}: final |error|, {len(rows)} runs")
         written.append("hist.png")
     wall = time.perf_counter() - t0
+    written.append("sweep.json")  # written last, below
     manifest.data.update(
         status=status.value,
         message=message,
@@ -419,10 +427,10 @@ def _finish(
         counts={s: sum(1 for r in rows if r["status"] == s) for s in stats.STATUSES},
         finished_utc=utc_iso(),
         wall_time_s=round(wall, 4),
-        files=[*written, "sweep.json"],
+        files=list(written),
     )
     write_json_atomic(manifest.path, files.json_safe(manifest.data))
-    return SweepOutcome(out_dir, rows, summary, manifest.data, status, wall, total, [*written, "sweep.json"])
+    return SweepOutcome(out_dir, rows, summary, manifest.data, status, wall, total, written)
 
 
 __all__ = [
