@@ -245,8 +245,7 @@ def copy_document(doc: Any, file: Path | str | None, where: str = "the document"
     try:
         return _copy(doc, MAX_DEPTH)
     except _TooDeep:
-        check_depth(doc, file, where)  # raises the one message for this refusal
-        raise  # not reached: check_depth agrees that it is too deep
+        raise _too_deep(file, where) from None
 
 
 def check_depth(doc: Any, file: Path | str | None, where: str = "the document") -> None:
@@ -267,11 +266,15 @@ def check_depth(doc: Any, file: Path | str | None, where: str = "the document") 
         ``doc`` nests too deep (:func:`too_deep`).
     """
     if too_deep(doc):
-        raise ScenarioError(
-            f"{where} nests tables and arrays more than {MAX_DEPTH} levels deep (the limit; a scenario needs "
-            "at most a dozen even with sums of sums)",
-            file=file,
-        )
+        raise _too_deep(file, where)
+
+
+def _too_deep(file: Path | str | None, where: str) -> ScenarioError:
+    return ScenarioError(
+        f"{where} nests tables and arrays more than {MAX_DEPTH} levels deep (the limit; a scenario needs "
+        "at most a dozen even with sums of sums)",
+        file=file,
+    )
 
 
 def parse_toml(text: str, path: Path | str | None, what: str = "scenario file") -> dict[str, Any]:
