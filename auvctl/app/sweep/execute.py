@@ -85,38 +85,13 @@ def run_chunk(
 ) -> list[dict[str, Any]]:
     """Build, simulate and measure a chunk of runs; one result row per spec (the Dask task).
 
-    ``specs`` are :class:`~auvctl.app.sweep.plan.SweepRun` as dicts (plain data, cheap to ship). Rows hold the run's
-    identification, status, t_end, message and metrics; never wall times, so they are the same
-    wherever they were computed.
-
-    Parameters
-    ----------
-    nominal_doc : dict
-        The scenario document each run's overrides apply to (the validated nominal scenario,
-        with the controller's ``model`` pinned for ``--model nominal``).
-    controller : str
-        The registered controller every run uses.
-    specs : sequence of dict
-        The chunk's runs, each ``dataclasses.asdict`` of a :class:`~auvctl.app.sweep.plan.SweepRun`.
-    metrics : {"full", "light"}
-        ``"full"``: the tracking metrics of every run (``<pos>_iae``, ``<pos>_settling_time``,
-        ``<pos>_overshoot``, ``e3d_rms``, ``e3d_final``, ``<dof>_int_tau_sq``, ``<dof>_max_abs_tau``
-        and the actuator figures); ``"light"``: only the per-position final, max and RMS error
-        that every row has.
-    band : float
-        Relative settling band for the settling times (0.02: 2 % of the initial error).
-    threads : int, optional
-        Threads of the batch (:func:`~auvctl.sim.batch.simulate_batch`); None: its default.
-
-    Returns
-    -------
-    list of dict
-        One row per spec, in the order of ``specs``: ``run``, ``grid_point``, ``draw``, ``seed``,
-        ``noise_seed``, the grid and drawn values by path, ``status``, ``t_end`` [s], ``samples``,
-        ``message``, ``<pos>_final``/``_max``/``_rms`` (|error| [m], psi [rad]) and the metrics. A
-        draw whose scenario does not validate or build has status ``invalid``, ``t_end`` None,
-        0 samples and the reason as its ``message``; a metric that fails leaves its reason in
-        ``message`` and the run's status as simulated.
+    ``specs`` are :class:`~auvctl.app.sweep.plan.SweepRun` as dicts (plain data, cheap to ship).
+    ``metrics="light"`` keeps only the per-position final, max and RMS error every row has. Rows,
+    in the order of ``specs``, hold the run's identification, grid and drawn values, ``status``,
+    ``t_end`` [s], ``samples``, ``message``, ``<pos>_final``/``_max``/``_rms`` (|error| [m], psi
+    [rad]) and the metrics; never wall times, so they are the same wherever they were computed.
+    A draw that does not validate or build is ``invalid`` (``t_end`` None, 0 samples, the reason
+    as ``message``); a metric that fails leaves its reason in ``message``.
     """
     from auvctl.app.plan import actuator_limits, build
     from auvctl.scenario.loading import from_document

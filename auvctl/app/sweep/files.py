@@ -18,42 +18,17 @@ from auvctl.safeio import create_new, save_figure
 def row_columns(rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> list[str]:
     """The columns of runs.csv and runs.parquet, in order: identification, grid, drawn values, state, metrics.
 
-    Parameters
-    ----------
-    rows : sequence of dict
-        The sweep's rows (:func:`~auvctl.app.sweep.execute.run_chunk`); the metric columns are
-        every other key they hold, in the order first met.
-    grid : sequence of GridSpec
-        The ``--grid`` specs: one column per path.
-    vary : sequence of VarySpec
-        The ``--vary`` specs: one column per path.
-
-    Returns
-    -------
-    list of str
-        ``run, grid_point, draw, seed, noise_seed``, the grid paths, the drawn paths,
-        ``status, t_end, samples, message``, then the metrics.
+    The metric columns are every other key of the rows, in the order first met.
     """
     gcols, vcols = [g.path for g in grid], [v.path for v in vary]
     return list(ID_COLUMNS) + gcols + vcols + list(STATE_COLUMNS) + metric_columns(rows, gcols + vcols)
 
 
 def write_csv(path: Path, rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> None:
-    """runs.csv: a header of :func:`row_columns`, then one line per row.
+    """runs.csv (created new, never through a link): a header of :func:`row_columns`, then one line per row.
 
     Floats are written as ``repr`` (read back exactly, ``nan``/``inf`` as such), a missing value
     (None, or a column the row lacks) as an empty field.
-
-    Parameters
-    ----------
-    path : Path
-        The file to create (nothing may be there yet, a link included).
-    rows : sequence of dict
-        The sweep's rows, in the order to write.
-    grid : sequence of GridSpec
-        The ``--grid`` specs, for the columns (:func:`row_columns`).
-    vary : sequence of VarySpec
-        The ``--vary`` specs, for the columns.
     """
     cols = row_columns(rows, grid, vary)
     with create_new(path, "w") as fh:  # never over a file, never through a link
@@ -70,17 +45,8 @@ def write_parquet(
 ) -> None:
     """runs.parquet: the rows of runs.csv with their types (:func:`auvctl.app.export.sweep_frame`).
 
-    Parameters
-    ----------
-    path : Path
-        The file to create (nothing may be there yet, a link included).
-    rows : sequence of dict
-        The sweep's rows, in the order to write.
-    grid : sequence of GridSpec
-        The ``--grid`` specs, for the columns (:func:`row_columns`); a grid column is stored as
-        float64 when every one of its values is a number, else as text.
-    vary : sequence of VarySpec
-        The ``--vary`` specs, for the columns.
+    A grid column is float64 when every one of its values is a number, else text; the file is
+    created new, never through a link.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -93,19 +59,10 @@ def write_parquet(
 
 
 def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
-    """Histograms of the final |error| per position DOF, one colour per grid point (ok runs).
+    """Histograms (hist.png) of the final |error| per position DOF, one colour per grid point (ok runs).
 
     One panel per position (x, y, z [m], psi [rad]), 30 bins; at most the first 8 grid points
     are drawn.
-
-    Parameters
-    ----------
-    path : Path
-        The PNG file to create (hist.png; nothing may be there yet, a link included).
-    rows : sequence of dict
-        The sweep's rows; those with status ``ok`` and a ``<pos>_final`` value are counted.
-    title : str
-        The figure's title.
     """
     import matplotlib
 
@@ -134,19 +91,7 @@ def plot(path: Path, rows: Sequence[dict[str, Any]], title: str) -> None:
 
 
 def json_safe(obj: Any) -> Any:
-    """Replace non-finite floats by None, recursively (JSON has no nan/inf).
-
-    Parameters
-    ----------
-    obj : Any
-        A JSON-like value: dicts, lists and tuples are walked, floats checked, anything else
-        returned as it is.
-
-    Returns
-    -------
-    Any
-        A copy with every NaN and +-inf float replaced by None (tuples become lists).
-    """
+    """A copy with NaN and +-inf floats replaced by None, recursively (JSON has no nan/inf; tuples become lists)."""
     if isinstance(obj, float):
         return obj if math.isfinite(obj) else None
     if isinstance(obj, dict):
@@ -157,18 +102,7 @@ def json_safe(obj: Any) -> Any:
 
 
 def dumps(obj: Any) -> str:
-    """``obj`` as indented JSON text, non-finite floats written as ``null`` (:func:`json_safe`).
-
-    Parameters
-    ----------
-    obj : Any
-        A JSON-serialisable value (summary.json's).
-
-    Returns
-    -------
-    str
-        The JSON text, indented by 2, without a trailing newline.
-    """
+    """``obj`` as JSON text indented by 2, non-finite floats written as ``null``, no trailing newline."""
     return json.dumps(json_safe(obj), indent=2)
 
 

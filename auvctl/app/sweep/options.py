@@ -16,22 +16,7 @@ from auvctl.vocab import Distribution, ModelChoice, SweepMetrics
 
 
 def parse_noise_seed(text: str) -> str | int:
-    """``--noise-seed``'s value: ``scenario``, ``random`` or an integer.
-
-    Parameters
-    ----------
-    text : str
-        What was typed.
-
-    Returns
-    -------
-    str or int
-
-    Raises
-    ------
-    ValueError
-        Neither word nor an integer.
-    """
+    """``--noise-seed``'s value: ``scenario``, ``random`` or an integer (else ValueError)."""
     if text in ("scenario", "random"):
         return text
     try:
@@ -42,46 +27,10 @@ def parse_noise_seed(text: str) -> str | int:
 
 @dataclass(frozen=True)
 class SweepOptions:
-    """What to sweep and how (the options of ``auvctl sweep``).
+    """What to sweep and how (the options of ``auvctl sweep``; each field's help says what it means).
 
-    Attributes
-    ----------
-    runs : int
-        Draws per grid point (>= 1); the sweep has ``runs`` times the number of grid points runs.
-    seed : int
-        The master seed every draw derives from (:func:`~auvctl.app.sweep.plan.plan_runs`).
-    vary : tuple of str
-        ``--vary`` options, ``PATH=SPREAD`` or ``PATH=SPREAD%`` (:class:`~auvctl.app.sweep.specs.VarySpec`).
-    grid : tuple of str
-        ``--grid`` options, ``PATH=V1,V2,...`` (:class:`~auvctl.app.sweep.specs.GridSpec`).
-    distribution : Distribution
-        Uniform within +-spread, or normal with the spread as one standard deviation.
-    noise_seed : {"scenario", "random"} or int
-        The runs' ``noise.seed``: the scenario's, one drawn per draw, or ``S + draw``.
-    metrics : {"full", "light"}
-        ``full``: every run's tracking metrics; ``light``: only the final, max and RMS error per
-        position (faster).
-    band : float
-        Relative settling band of the settling times (0.02: 2 % of the initial error).
-    model : ModelChoice
-        The vehicle the controller is built on when ``vehicle.*`` is drawn: the nominal one
-        (robustness to model error) or each drawn one.
-    chunk_size : int, optional
-        Runs per chunk; None: :func:`~auvctl.app.executor.chunk_size` chooses.
-    threads : int, optional
-        Threads of a local batch; None: the batch's default. A Dask task uses one.
-    workers : int, optional
-        A local Dask cluster of this many worker processes (not with ``dask``).
-    dask : str, optional
-        The address of an existing Dask scheduler (not with ``workers``).
-    plot : bool
-        Also write ``hist.png`` (when any row exists).
-    out : Path, optional
-        The sweep directory; None: a new ``sweep-<scenario>-<controller>-<UTC stamp>`` under ``root``.
-    force : bool
-        Clear an existing ``out`` of the files a sweep writes instead of refusing it.
-    root : Path, optional
-        Where sweep directories go without ``out`` (default ``./logs``).
+    ``chunk_size`` None lets :func:`~auvctl.app.executor.chunk_size` choose; ``root`` is where sweep
+    directories go without ``out`` (default ``./logs``).
     """
 
     runs: Annotated[

@@ -53,26 +53,11 @@ from auvctl.vocab import Distribution, ModelChoice
 class SweepRun:
     """One run of the sweep, fully determined before anything is simulated.
 
-    Attributes
-    ----------
-    run : int
-        The run's index over the whole sweep, ``grid_point * runs + draw`` (the row order of
-        ``runs.csv``).
-    grid_point : int
-        Index of the grid point in the cartesian product of the ``--grid`` values (the last
-        ``--grid`` varying fastest); 0 without a grid.
-    draw : int
-        Index of the draw within its grid point, ``0 .. runs - 1``: the same draw index has the
-        same drawn values, ``seed`` and ``noise_seed`` at every grid point (common random numbers).
-    seed : int
-        The 63-bit seed of the draw's generator, ``default_rng(seed)``: the drawn values reproduce
-        from it alone.
-    noise_seed : int or None
-        The run's ``noise.seed`` override; None keeps the scenario's own.
-    grid : dict of str to str
-        Path -> the TOML text of this grid point's value.
-    drawn : dict of str to float
-        Path -> the value drawn for it, in the field's unit.
+    ``run`` is ``grid_point * runs + draw`` (the row order of ``runs.csv``); the last ``--grid``
+    varies fastest. A draw index has the same drawn values, ``seed`` and ``noise_seed`` at every
+    grid point (common random numbers); the drawn values reproduce from ``seed`` alone.
+    ``noise_seed`` None keeps the scenario's own; ``grid`` maps a path to its value's TOML text,
+    ``drawn`` to the value drawn, in the field's unit.
     """
 
     run: int
@@ -84,13 +69,8 @@ class SweepRun:
     drawn: dict[str, float]
 
     def overrides(self) -> list[str]:
-        """The run's ``--set``-style assignments to the nominal scenario document.
-
-        Returns
-        -------
-        list of str
-            ``path=value``: the grid values first, then the drawn values (``repr``: the float
-            read back exactly), then ``noise.seed=N`` when the run sets one.
+        """The run's ``--set``-style ``path=value`` assignments: grid values, drawn values (``repr``, so
+        the float reads back exactly), then ``noise.seed=N`` when the run sets one.
         """
         out = [f"{p}={v}" for p, v in self.grid.items()]
         out += [f"{p}={v!r}" for p, v in self.drawn.items()]
@@ -110,36 +90,9 @@ def plan_runs(
 ) -> list[SweepRun]:
     """Every run of the sweep, drawn up front from ``default_rng(seed)`` (see the module doc).
 
-    Parameters
-    ----------
-    nominal_doc : dict
-        The validated nominal scenario as a document; the ``vary`` nominals are read from it.
-    runs : int
-        Draws per grid point (>= 1).
-    seed : int
-        The master seed: it draws one 63-bit seed per draw index.
-    vary : sequence of VarySpec
-        The ``--vary`` specs, resolved here (:func:`resolve_vary`); each draw's values are drawn
-        in this order.
-    grid : sequence of GridSpec
-        The ``--grid`` specs; several make a cartesian product.
-    distribution : {"uniform", "normal"}
-        Uniform in ``[nominal - s, nominal + s)``, or ``nominal + s N(0, 1)``; ``s`` is
-        :attr:`VarySpec.half_width`.
-    noise_seed : {"scenario", "random"} or int
-        ``"scenario"``: keep the scenario's ``noise.seed``; ``"random"``: draw one in
-        ``[0, 2**32)`` per draw, from the draw's generator after its ``vary`` values (so adding
-        a ``--vary`` changes these seeds); an integer ``S``: draw ``d`` gets ``S + d``.
-
-    Returns
-    -------
-    list of SweepRun
-        ``len(grid points) * runs`` runs, ordered by :attr:`SweepRun.run`.
-
-    Raises
-    ------
-    SweepError
-        An unknown ``distribution``, ``runs < 1``, or a ``vary`` spec :func:`resolve_vary` refuses.
+    ``noise_seed="random"`` draws from the draw's generator after its ``vary`` values, so adding
+    a ``--vary`` changes these seeds. Raises SweepError for an unknown ``distribution``,
+    ``runs < 1``, or a ``vary`` spec :func:`resolve_vary` refuses.
     """
     try:
         distribution = Distribution(distribution)
@@ -185,26 +138,7 @@ def plan_runs(
 
 @dataclass(frozen=True)
 class SweepPlan:
-    """A sweep planned and checked, nothing run yet (see :func:`plan_sweep`).
-
-    Attributes
-    ----------
-    controller : str
-        The controller every run uses (resolved: the command line's, the scenario's, or ``openloop``).
-    nominal : dict
-        The nominal scenario, validated, as a document (``model_dump(mode="json")``).
-    runs_doc : dict
-        What each run's overrides apply to: ``nominal``, with the controller's ``model`` pinned
-        to the nominal vehicle for :attr:`ModelChoice.NOMINAL` (:func:`pin_model`).
-    model : ModelChoice
-        Which vehicle the controller is built on when ``vehicle.*`` is drawn.
-    vary : list of VarySpec
-        The ``--vary`` specs, with their nominal values.
-    grid : list of GridSpec
-        The ``--grid`` specs.
-    runs : list of SweepRun
-        Every run, ordered by its index.
-    """
+    """A sweep planned and checked, nothing run yet (see :func:`plan_sweep`)."""
 
     controller: str
     nominal: dict[str, Any]  # the nominal scenario, validated, as a document
@@ -249,18 +183,7 @@ def _stochastic(doc: dict[str, Any]) -> bool:
 
 def pin_model(doc: dict[str, Any]) -> dict[str, Any]:
     """The scenario document with the controller's model fixed to its vehicle as it stands, so
-    that drawing ``vehicle.*`` changes the plant only (:attr:`ModelChoice.NOMINAL`).
-
-    Parameters
-    ----------
-    doc : dict
-        A scenario document (``model_dump(mode="json")``); not modified.
-
-    Returns
-    -------
-    dict
-        ``doc`` itself when it already sets a ``model``; else a shallow copy whose ``model`` is
-        a deep copy of its ``vehicle``.
+    that drawing ``vehicle.*`` changes the plant only (:attr:`ModelChoice.NOMINAL`); ``doc`` is kept.
     """
     if doc.get("model") is not None:
         return doc
@@ -270,24 +193,8 @@ def pin_model(doc: dict[str, Any]) -> dict[str, Any]:
 def plan_sweep(loaded: Loaded, controller: str | None, options: SweepOptions) -> SweepPlan:
     """Every run of a sweep drawn up front and the nominal scenario checked, before anything runs.
 
-    Parameters
-    ----------
-    loaded : Loaded
-        The validated nominal scenario, with its file and overrides.
-    controller : str, optional
-        The controller to run; None: the scenario's ``controller``, else ``openloop``.
-    options : SweepOptions
-        What to sweep (``runs``, ``seed``, ``vary``, ``grid``, ``distribution``,
-        ``noise_seed``, ``metrics``, ``model`` are used here).
-
-    Returns
-    -------
-    SweepPlan
-
-    Raises
-    ------
-    ScenarioError
-        A malformed --vary/--grid or --metrics, or a nominal scenario the controller cannot run.
+    Raises ScenarioError for a malformed --vary/--grid or --metrics, or a nominal scenario the
+    controller cannot run.
     """
     if options.metrics not in ("full", "light"):
         raise SweepError(f"--metrics must be full or light, got {options.metrics!r}", field="--metrics")

@@ -35,26 +35,12 @@ SWEEP_FILES = ("sweep.json", "runs.csv", "runs.parquet", "summary.json", "hist.p
 class SweepOutcome:
     """A finished sweep: its directory, rows, summary and how it ended.
 
-    Attributes
-    ----------
-    out_dir : Path
-        The sweep directory.
-    rows : list of dict
-        One row per finished run, sorted by ``run`` (the rows of ``runs.csv``); fewer than
-        ``runs_total`` when the sweep was interrupted or failed.
-    summary : dict
-        ``summary.json``'s content (:func:`~auvctl.app.sweep.stats.summarize`).
-    manifest : dict
-        ``sweep.json``'s content as last written (non-finite floats are ``null`` in the file only).
-    status : Status
-        ``ok`` (every run done, one at least ok: the others counted in ``sweep.json``),
-        ``failed`` (no run ok), ``interrupted`` or ``error`` (a full disk, a failing cluster).
-    wall_time_s : float
-        Wall time [s] from the end of planning (a Dask cluster's start-up included) to the files written.
-    runs_total : int
-        The runs planned.
-    files : list of str
-        The names of the files written into ``out_dir``, ``sweep.json`` last.
+    ``rows`` (sorted by ``run``) are fewer than ``runs_total`` when the sweep was interrupted or
+    failed; ``manifest`` is ``sweep.json``'s content as last written (non-finite floats are ``null``
+    in the file only); ``status`` is ``ok`` (every run done, one at least ok), ``failed`` (no run ok),
+    ``interrupted`` or ``error`` (a full disk, a failing cluster). ``wall_time_s`` [s] runs from the
+    end of planning (a Dask cluster's start-up included) to the files written; ``files`` lists the
+    files written into ``out_dir``, ``sweep.json`` last.
     """
 
     out_dir: Path
@@ -93,38 +79,9 @@ def execute_runs(
     """Every run of ``specs`` on ``ex``, in chunks of ``size``; rows sorted by run index.
 
     ``rows`` (a list of the caller's) receives the rows as chunks complete, so a caller whose
-    ``check`` raised (an interrupt) still holds every finished chunk.
-
-    Parameters
-    ----------
-    nominal : dict
-        The scenario document the runs' overrides apply to (:attr:`SweepPlan.runs_doc`).
-    controller : str
-        The registered controller every run uses.
-    specs : list of SweepRun
-        The runs to execute.
-    ex : Executor
-        Where the chunks run (:func:`~auvctl.app.executor.executor`).
-    size : int
-        Runs per chunk.
-    metrics : {"full", "light"}
-        What each run is measured by (:func:`~auvctl.app.sweep.execute.run_chunk`).
-    band : float
-        Relative settling band of the settling times.
-    threads : int, optional
-        Threads of a local batch (a Dask task uses one whatever this is).
-    check : callable, optional
-        Called between chunks (e.g. :meth:`auvctl.app.signals.Signals.check`); what it raises
-        cancels the chunks not yet done and propagates.
-    progress : callable, optional
-        Called with the number of runs of each chunk as it completes.
-    rows : list of dict, optional
-        The list the rows are appended to (and returned); None: a new one.
-
-    Returns
-    -------
-    list of dict
-        ``rows``, with every chunk's rows, sorted by ``run``.
+    ``check`` raised (an interrupt) still holds every finished chunk. What ``check`` (called between
+    chunks) raises cancels the chunks not yet done and propagates; ``progress`` is called with the
+    number of runs of each chunk as it completes. A Dask task uses one thread whatever ``threads`` is.
     """
     rows = [] if rows is None else rows
     chunks = _chunks(specs, size)
@@ -152,33 +109,11 @@ def run_sweep(
     progress: Callable[[int], None] | None = None,
     plan: SweepPlan | None = None,
 ) -> SweepOutcome:
-    """Plan, run and summarise a sweep (see the module docstring).
+    """Plan, run and summarise a sweep (see the module docstring); ``plan``: one planned already.
 
-    Parameters
-    ----------
-    loaded : Loaded
-        The validated nominal scenario, with its file and overrides.
-    controller : str, optional
-        The controller to run; None: the scenario's ``controller``, else ``openloop``.
-    options : SweepOptions
-        What to sweep, where to write and where to execute.
-    progress : callable, optional
-        Called with the number of runs of each chunk as it completes (a progress bar).
-    plan : SweepPlan, optional
-        What :func:`plan_sweep` returned for these ``loaded``, ``controller`` and ``options``
-        (a caller that needs the run count first plans once); None: planned here.
-
-    Returns
-    -------
-    SweepOutcome
-        Also when the sweep was interrupted or failed while running (its ``status`` says so);
-        the files hold every chunk finished.
-
-    Raises
-    ------
-    ScenarioError, OutputError
-        Bad input (a malformed --vary/--grid, a nominal scenario the controller cannot run, an
-        unreachable scheduler) or an unusable output directory: exit 2, nothing written.
+    The outcome is returned also when the sweep was interrupted or failed while running (its
+    ``status`` says so); the files hold every chunk finished. Bad input or an unusable output
+    directory raises ScenarioError or OutputError: exit 2, nothing written.
     """
     plan = plan or plan_sweep(loaded, controller, options)
     controller, nominal, vary, grid, specs = plan.controller, plan.nominal, plan.vary, plan.grid, plan.runs

@@ -29,19 +29,9 @@ class SweepError(ScenarioError):
 class VarySpec:
     """``path=spread`` (absolute) or ``path=spread%`` (relative to the nominal value).
 
-    Attributes
-    ----------
-    path : str
-        The dotted scenario path drawn (as for ``--set``), e.g. ``vehicle.m``, ``initial.x``,
-        ``controllers.hsmc.k1``; a list item by its index (``PATH.0`` for the first).
-    spread : float
-        Half-width of the uniform draw, or one standard deviation of the normal draw (>= 0):
-        in percent of ``|nominal|`` when ``relative``, else in the field's own unit.
-    relative : bool
-        Whether ``spread`` is a percentage (the option ended in ``%``).
-    nominal : float
-        The field's value in the validated nominal scenario, set by :func:`resolve_vary`
-        (0 until then, so :attr:`half_width` of a relative spec is 0 before it is resolved).
+    ``spread`` is the half-width of the uniform draw, or one standard deviation of the normal draw
+    (>= 0), in percent of ``|nominal|`` when ``relative``, else in the field's unit. ``nominal`` is
+    set by :func:`resolve_vary` (0 until then, so a relative spec's :attr:`half_width` is 0).
     """
 
     path: str
@@ -56,24 +46,9 @@ class VarySpec:
 
     @classmethod
     def parse(cls, text: str) -> VarySpec:
-        """Read one ``--vary`` option.
+        """Read one ``--vary`` option, ``PATH=SPREAD`` or ``PATH=SPREAD%`` (``nominal`` not yet resolved).
 
-        Parameters
-        ----------
-        text : str
-            ``PATH=SPREAD`` (absolute, in the field's unit) or ``PATH=SPREAD%`` (relative), e.g.
-            ``vehicle.m=10%`` or ``initial.x=0.5``.
-
-        Returns
-        -------
-        VarySpec
-            Not yet resolved: ``nominal`` is 0 (see :func:`resolve_vary`).
-
-        Raises
-        ------
-        SweepError
-            No ``=``, an empty path or spread, a spread that is not a number, or one that is
-            negative or not finite.
+        Raises SweepError for no ``=``, an empty path or spread, or a spread that is not a finite number >= 0.
         """
         path, sep, raw = text.partition("=")
         path, raw = path.strip(), raw.strip()
@@ -96,20 +71,10 @@ class VarySpec:
 
 
 def split_values(raw: str) -> list[str]:
-    """Split ``1,2,[3, 4],{a = 1, b = 2}`` at top-level commas.
+    """Split ``1,2,[3, 4],{a = 1, b = 2}`` at top-level commas; empty values are dropped.
 
     Commas inside brackets, braces or quotes do not split; brackets are not checked for balance
     (the TOML parser reports a malformed value when it is applied).
-
-    Parameters
-    ----------
-    raw : str
-        The values of a ``--grid`` option, after its ``=``.
-
-    Returns
-    -------
-    list of str
-        Each value's TOML text, stripped; empty values (``1,,2``, a trailing comma) are dropped.
     """
     out: list[str] = []
     cur: list[str] = []
@@ -138,39 +103,16 @@ def split_values(raw: str) -> list[str]:
 
 @dataclass(frozen=True)
 class GridSpec:
-    """``path=v1,v2,...`` (each value a TOML value, as for ``--set``).
-
-    Attributes
-    ----------
-    path : str
-        The dotted scenario path gridded, e.g. ``controllers.hsmc.k`` or ``dt``.
-    values : tuple of str
-        The TOML text of each value, in the order given (:func:`split_values`); parsed and
-        validated only when a run's scenario is built from it.
-    """
+    """``path=v1,v2,...`` (each value's TOML text, as for ``--set``, parsed only when a run is built)."""
 
     path: str
     values: tuple[str, ...]
 
     @classmethod
     def parse(cls, text: str) -> GridSpec:
-        """Read one ``--grid`` option.
+        """Read one ``--grid`` option, ``PATH=V1,V2,...`` (a list value is kept whole, see :func:`split_values`).
 
-        Parameters
-        ----------
-        text : str
-            ``PATH=V1,V2,...``, e.g. ``controllers.hsmc.k=1,2,5``, or
-            ``actuated=["surge", "sway"],["surge", "yaw"]`` (a list value is kept whole, see
-            :func:`split_values`).
-
-        Returns
-        -------
-        GridSpec
-
-        Raises
-        ------
-        SweepError
-            No ``=``, an empty path, or no value.
+        Raises SweepError for no ``=``, an empty path, or no value.
         """
         path, sep, raw = text.partition("=")
         path = path.strip()
@@ -185,24 +127,9 @@ class GridSpec:
 
 
 def lookup(doc: Any, path: str) -> Any:
-    """The value at a dotted path of a scenario document (list items by index).
+    """The value at a dotted path of a scenario document (an all-digit part indexes a list).
 
-    Parameters
-    ----------
-    doc : dict
-        A scenario document: nested dicts and lists, as ``Scenario.model_dump(mode="json")``.
-    path : str
-        Dotted keys, e.g. ``vehicle.m``; an all-digit part indexes a list (``PATH.0``).
-
-    Returns
-    -------
-    Any
-        The value there (a number, a string, a list, a table...).
-
-    Raises
-    ------
-    KeyError
-        ``path`` (whole) when a part of it is not in the document.
+    Raises KeyError(path) when a part of it is not in the document.
     """
     node = doc
     for key in path.split("."):
@@ -220,26 +147,11 @@ TIME_GRID = ("dt", "duration")
 
 
 def resolve_vary(specs: Sequence[VarySpec], nominal_doc: dict[str, Any]) -> list[VarySpec]:
-    """Attach each spec's nominal value, read from the validated nominal scenario.
+    """The specs, in order, with ``nominal`` read from the validated nominal scenario document.
 
-    Parameters
-    ----------
-    specs : sequence of VarySpec
-        The parsed ``--vary`` options (:meth:`VarySpec.parse`), in order.
-    nominal_doc : dict
-        The validated nominal scenario as a document (``model_dump(mode="json")``).
-
-    Returns
-    -------
-    list of VarySpec
-        The same specs, in the same order, with ``nominal`` set (as a float).
-
-    Raises
-    ------
-    SweepError
-        A path that sets the time grid (``dt``, ``duration``: grid those instead), a path not in
-        the scenario, a field that is not a number (a boolean, a list, a string...), or a
-        relative spread on a field whose nominal value is 0.
+    Raises SweepError for a path that sets the time grid (``dt``, ``duration``: grid those instead),
+    a path not in the scenario, a field that is not a number, or a relative spread on a field whose
+    nominal value is 0.
     """
     out = []
     for s in specs:

@@ -20,20 +20,7 @@ STATE_COLUMNS = ("status", "t_end", "samples", "message")
 
 
 def metric_columns(rows: Sequence[dict[str, Any]], specs_columns: Sequence[str]) -> list[str]:
-    """The metric columns of a sweep's rows: every key not an identification, state or spec column.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        The sweep's rows.
-    specs_columns : sequence of str
-        The ``--grid`` and ``--vary`` paths (columns of their own, not metrics).
-
-    Returns
-    -------
-    list of str
-        The keys, in the order first met over the rows (a row of an invalid draw has none).
-    """
+    """The keys of the rows not an identification, state or ``--grid``/``--vary`` column, in the order first met."""
     skip = set(ID_COLUMNS) | set(STATE_COLUMNS) | set(specs_columns)
     cols: list[str] = []
     for r in rows:
@@ -59,29 +46,14 @@ def _stats(values: list[float]) -> dict[str, float | None]:
 
 
 def summarize(rows: Sequence[dict[str, Any]], grid: Sequence[GridSpec], vary: Sequence[VarySpec]) -> dict[str, Any]:
-    """Per grid point: run counts by status, divergence rate, and statistics of every metric.
+    """summary.json: per grid point, run counts by status, divergence rate, statistics of every metric.
 
     Statistics are over the runs that reached the horizon (status ok); the divergence rate is
-    diverged / (ok + diverged) (invalid draws are counted apart).
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        The sweep's rows (:func:`~auvctl.app.sweep.execute.run_chunk`).
-    grid : sequence of GridSpec
-        The ``--grid`` specs: each group records its grid values by path.
-    vary : sequence of VarySpec
-        The ``--vary`` specs (their columns are not metrics).
-
-    Returns
-    -------
-    dict
-        summary.json: ``statistics_over`` (what the statistics are over) and ``groups``, one per
-        grid point in ascending order, each with ``grid_point``, ``grid`` (path -> TOML text),
-        ``runs``, ``counts`` (per status of :data:`STATUSES`), ``divergence_rate`` (None when no
-        run was simulated), ``divergence_time`` (statistics of ``t_end`` [s] of the diverged runs)
-        and ``metrics``: per metric ``n``, ``mean``, ``std`` (ddof = 1; 0 for one value), ``p5``,
-        ``p50``, ``p95`` over its finite values (``n`` 0 and the rest None when there are none).
+    diverged / (ok + diverged) (invalid draws are counted apart; None when no run was simulated).
+    ``groups``, one per grid point in ascending order, hold ``grid_point``, ``grid`` (path -> TOML
+    text), ``runs``, ``counts``, ``divergence_rate``, ``divergence_time`` (statistics of ``t_end``
+    [s] of the diverged runs) and ``metrics``: per metric ``n``, ``mean``, ``std`` (ddof = 1; 0 for
+    one value), ``p5``, ``p50``, ``p95`` over its finite values (``n`` 0, the rest None, for none).
     """
     cols = metric_columns(rows, [g.path for g in grid] + [v.path for v in vary])
     groups: dict[int, list[dict[str, Any]]] = {}
