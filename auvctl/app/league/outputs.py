@@ -43,19 +43,7 @@ def _values(league: League) -> tuple[dict[str, dict[str, dict[str, np.ndarray]]]
 
 
 def league_document(league: League, started: str, finished: str) -> dict[str, Any]:
-    """The content of league.json.
-
-    Parameters
-    ----------
-    league : League
-        The league, run (or stopped).
-    started, finished : str
-        ISO 8601 UTC times of the call.
-
-    Returns
-    -------
-    dict
-    """
+    """The content of league.json (``started``, ``finished``: the call's ISO 8601 UTC times)."""
     from auvctl.app.manifest import software
 
     s = league.suite
@@ -100,20 +88,10 @@ def league_document(league: League, started: str, finished: str) -> dict[str, An
 
 
 def write_parquet(path: Path, league: League) -> int:
-    """Write league.parquet: one row per controller x scenario x evaluation seed of the finished cells.
+    """Write league.parquet: a row per controller x scenario x evaluation seed of the finished cells.
 
-    Parameters
-    ----------
-    path : Path
-        The new file.
-    league : League
-        The league.
-
-    Returns
-    -------
-    int
-        The rows written. The units are in the schema's metadata (``auvctl.units``, JSON) and in each
-        figure's field metadata (``unit``).
+    Returns the rows written. The units are in the schema's metadata (``auvctl.units``, JSON) and in
+    each figure's field metadata (``unit``).
     """
     import json
 
@@ -154,18 +132,8 @@ def _ci(c: list[Any] | None) -> str:
 
 
 def tables(doc: dict[str, Any]) -> list[tuple[str, list[str], list[list[str]]]]:
-    """The leaderboard's tables.
-
-    Parameters
-    ----------
-    doc : dict
-        league.json's content.
-
-    Returns
-    -------
-    list of (str, list of str, list of list of str)
-        (title, header, rows) per scenario (best first, then the cells not entered) with its paired
-        differences, then overall.
+    """The leaderboard's (title, header, rows) from league.json's content: per scenario (best first, then
+    the cells not entered) with its paired differences, then overall.
     """
     out = []
     cannot = {(c["scenario"], c["controller"]): c["reason"] for c in doc["cells"] if c["status"] == "cannot enter"}
@@ -305,19 +273,8 @@ def _html(doc: dict[str, Any], plots: dict[str, str], out: Path) -> str:
 
 
 def write_all(league: League, started: str) -> dict[str, Any]:
-    """Write every league file into ``league.out`` (replacing the league's own from an earlier call).
-
-    Parameters
-    ----------
-    league : League
-        The league, run (or stopped).
-    started : str
-        The call's start, ISO 8601 UTC.
-
-    Returns
-    -------
-    dict
-        league.json's content.
+    """Write every league file into ``league.out`` (replacing the league's own from an earlier call);
+    returns league.json's content.
     """
     from auvctl.app.files import write_json_atomic
     from auvctl.app.manifest import utc_iso

@@ -42,19 +42,6 @@ FIGURES = tuple(UNITS)
 def seed_draws(nominal_doc: dict[str, Any], seeds: Sequence[int], vary_options: Sequence[str]) -> list[Any]:
     """One tune Draw per seed (see the module docstring): ``default_rng(seed)`` draws the ``[vary]``
     fields in order, uniformly within the spread; ``noise.seed = seed``.
-
-    Parameters
-    ----------
-    nominal_doc : dict
-        The validated scenario's document; the nominal values are read from it.
-    seeds : sequence of int
-        The suite's seeds (train or eval).
-    vary_options : sequence of str
-        ``PATH=SPREAD`` options (:meth:`~auvctl.app.league.suite.Suite.vary_options`).
-
-    Returns
-    -------
-    list of Draw
     """
     from auvctl.app.sweep.specs import VarySpec, resolve_vary
     from auvctl.app.tune.evaluate import Draw
@@ -72,30 +59,11 @@ def seed_draws(nominal_doc: dict[str, Any], seeds: Sequence[int], vary_options: 
 class Cell:
     """One (controller, scenario) cell.
 
-    Attributes
-    ----------
-    controller : str
-        The controller's name.
-    scenario : str
-        The scenario as the suite names it (a name or a path).
-    name : str
-        The scenario's own name (``name`` in its file).
-    setup : auvctl.app.tune.tuner.Setup or None
-        Tune's checked call with the training draws; None when the controller cannot enter.
-    eval_problem : auvctl.app.tune.evaluate.Problem or None
-        The same problem with the evaluation draws.
-    reason : str
-        Why the controller cannot enter ("" when it can).
-    storage : str
-        The study's SQLite URL.
-    steps : int
-        Steps of one run (duration / dt).
-    parts : int
-        Thrusters (parts) of the plant: each step then solves the allocation QP.
-    fixed : dict or None
-        The scenario's gains of a controller with nothing to tune (it enters untuned, 0 trials).
-    note : str
-        Why the cell is untuned ("" when tuned).
+    ``setup`` is tune's checked call with the training draws and ``eval_problem`` the same problem
+    with the evaluation draws (both None when the controller cannot enter: ``reason`` says why).
+    ``parts``: thrusters of the plant (each step then solves the allocation QP); ``fixed``: the
+    scenario's gains of a controller with nothing to tune (it enters untuned, 0 trials, ``note``
+    says so).
     """
 
     controller: str
@@ -133,25 +101,9 @@ def _crash(exc: Exception) -> str:
 
 
 def prepare_cell(suite: Suite, controller: str, scenario: str, seed: int, out: Path, dask: str | None) -> Cell:
-    """Check a cell and build its tune Setup (training draws, SQLite study under ``out``) and its
-    evaluation Problem; a cell the controller cannot enter keeps the reason instead.
-
-    Parameters
-    ----------
-    suite : Suite
-        The suite.
-    controller, scenario : str
-        The cell.
-    seed : int
-        The league's seed: the sampler's seed of every cell's study.
-    out : Path
-        The league directory (the study goes to ``out/cells/<key>/study.db``).
-    dask : str, optional
-        A Dask scheduler address: tune scores each batch there.
-
-    Returns
-    -------
-    Cell
+    """Check a cell and build its tune Setup (training draws, study in ``out/cells/<key>/study.db``,
+    sampler seeded by ``seed``) and its evaluation Problem; a cell the controller cannot enter keeps
+    the reason instead.
     """
     from auvctl.app.plan import build_controller
     from auvctl.app.tune import study as st
@@ -254,19 +206,7 @@ def told(study) -> int:
 
 @dataclass
 class Tuned:
-    """A cell's study done (or stopped).
-
-    Attributes
-    ----------
-    result : auvctl.app.tune.tuner.TuneResult
-        Tune's last call (its study holds every trial of the cell).
-    trials : int
-        Trials told COMPLETE or PRUNED.
-    interrupted : bool
-        Stopped before the budget was spent.
-    batches : list of float
-        Wall time of each tune call [s].
-    """
+    """A cell's study done (or stopped before the budget was spent); ``trials``: told COMPLETE or PRUNED."""
 
     result: Any
     trials: int
@@ -276,20 +216,7 @@ class Tuned:
 
 def tune_cell(cell: Cell, should_stop: Callable[[], bool], scoring: Callable[[bool], None]) -> Tuned:
     """Run the cell's study to ``suite.trials`` told trials, one batch per tune call (see the module
-    docstring).
-
-    Parameters
-    ----------
-    cell : Cell
-        An entered cell (:func:`prepare_cell`).
-    should_stop : callable
-        Polled before each batch: stop there when it returns True.
-    scoring : callable
-        Tune's ``scoring`` hook (``scoring(True)`` while a batch is scored).
-
-    Returns
-    -------
-    Tuned
+    docstring); ``should_stop`` is polled before each batch, ``scoring`` is tune's hook.
     """
     from auvctl.app.tune import study as st
     from auvctl.app.tune.tuner import run
@@ -331,24 +258,10 @@ def _told_in(cell: Cell) -> int:
 
 
 def evaluate_gains(problem, gains: dict[str, Any], objective: Any, client: Any = None) -> list[dict[str, Any]]:
-    """Run ``gains`` on every evaluation draw of ``problem``; one row of figures per draw (``objective``
-    tune's Objective; a run that did not finish has NaN figures and its status).
+    """Run ``gains`` on every evaluation draw of ``problem`` (on ``client``, one task, if given).
 
-    Parameters
-    ----------
-    problem : Problem
-        The cell's evaluation problem.
-    gains : dict
-        The controller's whole gain table.
-    objective : Objective
-        The suite's objective.
-    client : dask.distributed.Client, optional
-        Run on the cluster (one task) instead of here.
-
-    Returns
-    -------
-    list of dict
-        ``seed``, ``draws`` (the drawn values), ``finished``, ``status`` and each of :data:`FIGURES`.
+    One row per draw: ``seed``, ``draws`` (the drawn values), ``finished``, ``status`` and each of
+    :data:`FIGURES`; a run that did not finish has NaN figures and its status.
     """
     from auvctl.app.tune.evaluate import evaluate as evaluate_chunk
 

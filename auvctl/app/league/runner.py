@@ -38,28 +38,10 @@ class LeagueError(ScenarioError):
 
 @dataclass
 class League:
-    """A league run.
+    """A league run: the cells (scenarios outer, controllers inner) and what is finished.
 
-    Attributes
-    ----------
-    suite : Suite
-        The suite.
-    suite_file : Path
-        Its file.
-    seed : int
-        The league's seed (every cell's sampler, the bootstrap).
-    out : Path
-        The league directory.
-    cells : list of Cell
-        Every cell, scenarios outer, controllers inner.
-    finished : dict of str to dict
-        Cell key -> its cell.json, for the cells finished.
-    interrupted : bool
-        Stopped before every cell was finished.
-    resumed : int
-        Cells found finished in ``out``.
-    timing : dict
-        Wall times (not part of the result).
+    ``seed`` seeds every cell's sampler and the bootstrap; ``interrupted``: stopped before every
+    cell was finished; ``timing`` holds wall times (not part of the result).
     """
 
     suite: Suite
@@ -74,19 +56,7 @@ class League:
 
 
 def plan_document(suite: Suite, seed: int) -> dict[str, Any]:
-    """What plan.json holds.
-
-    Parameters
-    ----------
-    suite : Suite
-        The suite (every field is recorded).
-    seed : int
-        The league's seed.
-
-    Returns
-    -------
-    dict
-    """
+    """What plan.json holds: every field of the suite, and the league's seed."""
     return {"suite": suite.model_dump(mode="json"), "seed": int(seed)}
 
 
@@ -133,26 +103,8 @@ def prepare_league(
 ) -> League:  # fmt: skip
     """Check every cell (a cell the controller cannot enter keeps the reason) and claim ``out``.
 
-    Parameters
-    ----------
-    suite : Suite
-        The suite.
-    suite_file : Path
-        Its file.
-    out : Path
-        The league directory.
-    seed : int
-        The league's seed (samplers, bootstrap).
-    dask : str, optional
-        A Dask scheduler's address.
-    claim_dir : bool
-        Create or check ``out`` (False: a dry run, nothing written).
-    resume : bool
-        ``out`` may hold this league already.
-
-    Returns
-    -------
-    League
+    ``claim_dir`` False is a dry run (nothing written); with ``resume``, ``out`` may hold this league
+    already.
     """
     if claim_dir:
         claim(out, suite, seed, resume, write=False)  # refused before any study is opened
@@ -171,18 +123,9 @@ def prepare_league(
 
 
 def estimate(league: League) -> dict[str, Any]:
-    """The plan of a dry run.
-
-    Parameters
-    ----------
-    league : League
-        From :func:`prepare_league` (nothing run).
-
-    Returns
-    -------
-    dict
-        ``cells`` (each entered or why not, its runs and steps, an estimate [s]), ``runs``, ``estimate_s``:
-        steps x :data:`STEP_COST_S` per run plus the study's writes; numba compiling is not counted.
+    """The plan of a dry run: ``cells`` (each entered or why not, its runs and steps, an estimate [s]),
+    ``runs``, ``estimate_s``: steps x :data:`STEP_COST_S` per run plus the study's writes; numba
+    compiling is not counted.
     """
     s = league.suite
     per_cell = s.trials * len(s.train_seeds) + len(s.eval_seeds)
@@ -283,25 +226,9 @@ def run_league(
 ) -> League:
     """Tune and evaluate every entered cell not yet finished, in order; stop between batches when asked.
 
-    Parameters
-    ----------
-    league : League
-        From :func:`prepare_league`.
-    should_stop : callable
-        Polled before each batch (a signal).
-    scoring : callable
-        Tune's ``scoring`` hook (a second signal may interrupt a batch only while it is scored).
-    on_cell : callable, optional
-        ``on_cell(cell, cell_json)`` after each cell (None for a cell it found finished... or skipped).
-    dask : str, optional
-        A Dask scheduler: the evaluation runs there (tune's batches already do, through the cell's setup).
-    command : list of str, optional
-        The command line, recorded in tune.json.
-
-    Returns
-    -------
-    League
-        ``finished`` and ``interrupted`` filled in.
+    ``should_stop`` is polled before each batch (a signal); ``scoring`` is tune's hook (a second
+    signal may interrupt a batch only while it is scored); ``on_cell(cell, cell_json)`` is called
+    after each cell run; with ``dask`` the evaluation runs there too; ``command`` goes to tune.json.
     """
     from auvctl.app.executor import executor
 

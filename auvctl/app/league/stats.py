@@ -43,24 +43,13 @@ def _f(x: float) -> float | None:
 def scenario_table(
     values: Mapping[str, Mapping[str, np.ndarray]], figures: Sequence[str], idx: np.ndarray
 ) -> dict[str, Any]:
-    """One scenario's standings.
+    """One scenario's standings from controller -> figure -> per-seed values (NaN: not finished).
 
-    Parameters
-    ----------
-    values : mapping
-        Controller -> figure -> per-seed values (NaN where a run did not finish), the seeds in the suite's
-        order; only controllers that entered.
-    figures : sequence of str
-        The figures to summarise (the first, ``objective``, ranks).
-    idx : ndarray of int, shape (B, n_seeds)
-        The bootstrap resamples of the seed indices (shared by every scenario).
-
-    Returns
-    -------
-    dict
-        ``controllers`` (each with ``figures`` {name: {mean, ci}}, ``rank``, ``rank_ci``, ``failed``),
-        ``order`` (best first), ``pairs`` (each pair's mean difference, its CI, ``distinguishable``), and the
-        resampled ranks ``_ranks`` (B, n) for the overall table.
+    ``idx`` (B, n_seeds) are the bootstrap resamples of the seed indices (shared by every scenario);
+    the first figure ranks. Returns ``controllers`` (each with ``figures`` {name: {mean, ci}},
+    ``rank``, ``rank_ci``, ``failed``), ``order`` (best first), ``pairs`` (each pair's mean
+    difference, its CI, ``distinguishable``) and the resampled ranks ``_ranks`` (B, n) for the
+    overall table.
     """
     names = list(values)
     out: dict[str, Any] = {"controllers": {}, "order": [], "pairs": []}
@@ -114,26 +103,9 @@ def standings(
 ) -> dict[str, Any]:
     """Every scenario's table and the overall one (see the module docstring).
 
-    Parameters
-    ----------
-    per_scenario : mapping
-        Scenario -> :func:`scenario_table`'s ``values``.
-    controllers : sequence of str
-        Every controller of the suite (the overall table's rows).
-    figures : sequence of str
-        The figures; the first ranks.
-    n_seeds : int
-        Evaluation seeds.
-    seed : int
-        Seed of the bootstrap's generator (``numpy.random.default_rng([seed, 22])``).
-    b : int
-        Resamples.
-
-    Returns
-    -------
-    dict
-        ``scenarios`` (name -> table) and ``overall`` (controller -> mean rank, its CI, scenarios entered;
-        ``order`` best first), ``bootstrap`` (resamples, seed, level).
+    The bootstrap's generator is ``numpy.random.default_rng([seed, 22])``, ``b`` resamples. Returns
+    ``scenarios`` (name -> table), ``overall`` (controller -> mean rank, its CI, scenarios entered;
+    ``order`` best first) and ``bootstrap`` (resamples, seed, level).
     """
     rng = np.random.default_rng([int(seed), 22])
     idx = rng.integers(0, n_seeds, size=(b, n_seeds))

@@ -21,31 +21,7 @@ from auvctl.scenario.errors import ScenarioError, describe
 
 
 class Suite(BaseModel):
-    """A league's suite (see the module docstring).
-
-    Attributes
-    ----------
-    name : str
-        The suite's name (leaderboard titles, the default output directory).
-    description : str
-        One line on what the suite compares.
-    controllers : list of str
-        Registered controller names (``auvctl controllers``), each once.
-    scenarios : list of str
-        Scenario names or paths, each once.
-    trials : int
-        Tuning trials per cell (>= 1), the same for every controller.
-    train_seeds, eval_seeds : list of int
-        The seeds of the draws the tuner scores on, and those the best gains are judged on; disjoint.
-    vary : dict of str to str
-        Scenario path -> spread (``"10%"`` relative, ``"0.5"`` absolute), drawn per seed.
-    objective : str
-        ``auvctl tune --objective``'s weighted sum (one objective).
-    batch : int
-        Trials asked and scored together in a cell's study (tune's ``--batch``).
-    overrides : list of str
-        ``--set`` assignments applied to every scenario (e.g. ``duration=20``).
-    """
+    """A league's suite (see the module docstring; each field's ``description`` says what it holds)."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
@@ -112,22 +88,7 @@ def available() -> dict[str, Path]:
 
 
 def find(name_or_path: str) -> Path:
-    """The suite file of a shipped name or a path.
-
-    Parameters
-    ----------
-    name_or_path : str
-        A shipped suite's name or a path to a ``.toml`` file.
-
-    Returns
-    -------
-    Path
-
-    Raises
-    ------
-    SuiteError
-        No such suite (with the nearest name) or file.
-    """
+    """The suite file of a shipped name or a path; SuiteError for no such suite (with the nearest name) or file."""
     known = available()
     if name_or_path in known:
         return known[name_or_path]
@@ -145,25 +106,11 @@ def find(name_or_path: str) -> Path:
 
 
 def load_suite(name_or_path: str, overrides: dict[str, Any] | None = None) -> tuple[Suite, Path]:
-    """Read and validate a suite.
+    """Read and validate a suite (a shipped name or a path); returns it and its file.
 
-    Parameters
-    ----------
-    name_or_path : str
-        A shipped suite's name (``small``, ``standard``) or a path to a suite file.
-    overrides : dict, optional
-        Top-level fields replaced before validation (the tests' shorter suites).
-
-    Returns
-    -------
-    tuple of (Suite, Path)
-        The suite and its file.
-
-    Raises
-    ------
-    SuiteError
-        No such suite, a file that is not TOML, or a field that does not validate (the field, its line,
-        what is allowed, the nearest key for an unknown one).
+    ``overrides`` replace top-level fields before validation (the tests' shorter suites). SuiteError
+    for no such suite, a file that is not TOML, or a field that does not validate (the field, its
+    line, what is allowed, the nearest key for an unknown one).
     """
     path = find(name_or_path)
     text = path.read_text(encoding="utf-8")
