@@ -20,13 +20,7 @@ import numpy as np
 from auvctl.dofs import DOF_INDEX, DOFS
 from auvctl.metrics.defaults import SATURATION_RTOL
 from auvctl.metrics.inputs import check_limits, check_names, read_arrays
-from auvctl.metrics.rows import (
-    as_rows,
-    finite_or_none,
-    held_figures,
-    scratch,
-    weighted_sums,
-)
+from auvctl.metrics.rows import Held, as_rows, finite_or_none, weighted_sums
 
 ACTUATOR_KEYS: tuple[str, ...] = ("max", "saturated_fraction", "clipped_fraction", "chattering", "energy")
 
@@ -34,60 +28,47 @@ ACTUATOR_KEYS: tuple[str, ...] = ("max", "saturated_fraction", "clipped_fraction
 ACTUATOR_ARRAYS: tuple[str, ...] = ("tau_cmd", "tau_act", "tau", "nu")
 
 
-def actuator_rows(
-    t: np.ndarray,
-    dt: np.ndarray,
-    cmd_held: Mapping[str, np.ndarray],
-    act_held: Mapping[str, np.ndarray],
-    applied: np.ndarray,
-    vel: np.ndarray,
-    maxes: Sequence[float | None],
-) -> list[dict[str, float | None]]:
-    """The actuator figures of ``k`` inputs given as rows.
+class ActuatorStream:
+    """The actuator figures of ``k`` inputs, fed a block at a time (see :class:`~auvctl.metrics.rows.Held`).
 
     Parameters
     ----------
-    t, dt : numpy.ndarray
-        Sample times (n,) and steps (n - 1,).
-    cmd_held, act_held : mapping
-        :func:`~auvctl.metrics.rows.held_figures` of the rows (k, n) of the command ``tau_cmd``
-        and of the actuator output ``tau_act`` (their ``abs``, ``max_abs``, ``total_variation``
-        are read).
-    applied, vel : numpy.ndarray
-        Rows (k, n) of the applied force ``tau`` and of the body velocity ``nu`` of each input's DOF.
     maxes : sequence of float or None
         Each input's saturation limit (> 0), or None.
-
-    Returns
-    -------
-    list of dict
-        Per input, the keys of :data:`ACTUATOR_KEYS` (``max`` is the limit as given).
     """
-    T = float(t[-1] - t[0])
-    k, n = applied.shape
-    lim = np.array([np.inf if m is None else m for m in maxes], dtype=float)
-    sat = np.full(k, np.nan)
-    clip = np.full(k, np.nan)
-    idx = np.flatnonzero(np.isfinite(lim))
-    if idx.size:
-        mask = scratch("act.mask", (idx.size, n - 1), bool)
+
+    def __init__(self, maxes: Sequence[float | None]):
+        self.maxes = list(maxes)
+        k = len(self.maxes)
+        self.lim = np.array([np.inf if m is None else m for m in self.maxes], dtype=float)
+        self.act = Held(k)
+        self.sat_time, self.clip_time, self.energy = np.zeros(k), np.zeros(k), np.zeros(k)
+
+    def add(self, dt: np.ndarray, cmd: Held, act: np.ndarray, applied: np.ndarray, vel: np.ndarray) -> None:
+        """Take a block's rows (k, m + 1), the held sample before it first: the actuator output
+        ``tau_act``, the applied force ``tau`` and the velocity ``nu`` of each input's DOF; ``cmd``
+        holds the command's :class:`~auvctl.metrics.rows.Held` after this block."""
+        self.act.add(dt, act)
+        lim = self.lim[:, None]
         # share of the held intervals at the limit (within SATURATION_RTOL) ...
-        at_limit = np.greater_equal(act_held["abs"][idx], ((1.0 - SATURATION_RTOL) * lim[idx])[:, None], out=mask)
-        sat[idx] = weighted_sums(at_limit, dt) / T
+        self.sat_time += weighted_sums(self.act.abs >= (1.0 - SATURATION_RTOL) * lim, dt)
         # ... and beyond it: the command the saturation clips
-        clip[idx] = weighted_sums(np.greater(cmd_held["abs"][idx], lim[idx][:, None], out=mask), dt) / T
-        # a share of time over a non-finite run is undefined (the max propagates nan)
-        sat[idx[np.isnan(act_held["max_abs"][idx])]] = np.nan
-        clip[idx[np.isnan(cmd_held["max_abs"][idx])]] = np.nan
-    chattering = act_held["total_variation"] / T
-    power = np.multiply(applied[:, :-1], vel[:, :-1], out=scratch("act.power", (k, n - 1)))  # tau_i nu_i [W]
-    np.abs(power, out=power)
-    energy = weighted_sums(power, dt)
-    rows = zip(finite_or_none(sat), finite_or_none(clip), finite_or_none(chattering), finite_or_none(energy))
-    return [
-        {"max": m, "saturated_fraction": s, "clipped_fraction": c, "chattering": ch, "energy": e}
-        for m, (s, c, ch, e) in zip(maxes, rows)
-    ]
+        self.clip_time += weighted_sums(cmd.abs > lim, dt)
+        power = np.multiply(applied[:, :-1], vel[:, :-1])  # tau_i nu_i [W]
+        self.energy += weighted_sums(np.abs(power, out=power), dt)
+
+    def result(self, T: float, cmd: Held) -> list[dict[str, float | None]]:
+        """Per input the keys of :data:`ACTUATOR_KEYS` (``max`` as given) over the horizon ``T`` [s]."""
+        bounded = np.isfinite(self.lim)  # a share of time over a non-finite run is undefined
+        sat = np.where(bounded & ~np.isnan(self.act.max_abs), self.sat_time / T, np.nan)
+        clip = np.where(bounded & ~np.isnan(cmd.max_abs), self.clip_time / T, np.nan)
+        rows = zip(
+            finite_or_none(sat), finite_or_none(clip), finite_or_none(self.act.tv / T), finite_or_none(self.energy)
+        )
+        return [
+            {"max": m, "saturated_fraction": s, "clipped_fraction": c, "chattering": ch, "energy": e}
+            for m, (s, c, ch, e) in zip(self.maxes, rows)
+        ]
 
 
 def actuator_metrics(
@@ -132,65 +113,11 @@ def actuator_metrics(
     maxes = check_limits(limits or {}, names)
     t, dt, a = read_arrays(traj, ACTUATOR_ARRAYS)
     cols = [DOF_INDEX[d] for d in names]
-    cmd_held = held_figures(dt, as_rows(a["tau_cmd"], cols, name="act.cmd"), name="held.cmd")
-    act_held = held_figures(dt, as_rows(a["tau_act"], cols, name="act.act"), name="held.act")
-    applied, vel = as_rows(a["tau"], cols, name="act.tau"), as_rows(a["nu"], cols, name="act.nu")
-    return dict(zip(names, actuator_rows(t, dt, cmd_held, act_held, applied, vel, [maxes[d] for d in names])))
+    cmd = Held(len(names))
+    cmd.add(dt, as_rows(a["tau_cmd"], cols))
+    stream = ActuatorStream([maxes[d] for d in names])
+    stream.add(dt, cmd, *(as_rows(a[name], cols) for name in ("tau_act", "tau", "nu")))
+    return dict(zip(names, stream.result(float(t[-1] - t[0]), cmd)))
 
 
-def actuator_section(
-    t, dt, a: Mapping[str, np.ndarray], names: Sequence[str], maxes: Mapping[str, float | None], cmd_held
-) -> dict[str, dict[str, float | None]]:
-    """The ``actuator`` entries of :func:`auvctl.metrics.tracking_metrics`' control section.
-
-    Parameters
-    ----------
-    t, dt : numpy.ndarray
-        Sample times (n,) and steps (n - 1,).
-    a : mapping
-        The arrays of :data:`ACTUATOR_ARRAYS`, each (n, 4), checked.
-    names : sequence of str
-        The actuated DOFs, checked and ordered.
-    maxes : mapping
-        DOF -> limit or None, checked.
-    cmd_held : mapping
-        :func:`~auvctl.metrics.rows.held_figures` of the command rows of ``names``.
-
-    Returns
-    -------
-    dict
-        ``{dof: {"int_tau_sq", "int_abs_tau", "max_abs_tau", "total_variation", *ACTUATOR_KEYS}}``:
-        the command's effort figures of the actuator output ``tau_act`` and the figures of
-        :func:`actuator_metrics`.
-    """
-    cols = [DOF_INDEX[d] for d in names]
-    act_held = held_figures(dt, as_rows(a["tau_act"], cols, name="act.act"), name="held.act")
-    applied, vel = as_rows(a["tau"], cols, name="act.tau"), as_rows(a["nu"], cols, name="act.nu")
-    figures = actuator_rows(t, dt, cmd_held, act_held, applied, vel, [maxes[d] for d in names])
-    effort = effort_dicts(act_held)
-    return {d: {**effort[i], **figures[i]} for i, d in enumerate(names)}
-
-
-def effort_dicts(held: Mapping[str, np.ndarray]) -> list[dict[str, float | None]]:
-    """The effort figures of :func:`auvctl.metrics.rows.held_figures` as one dict per row.
-
-    Parameters
-    ----------
-    held : mapping
-        The arrays :func:`~auvctl.metrics.rows.held_figures` returns.
-
-    Returns
-    -------
-    list of dict
-        Per row ``{"int_tau_sq", "int_abs_tau", "max_abs_tau", "total_variation"}``.
-    """
-    cols = zip(
-        finite_or_none(held["int_sq"]),
-        finite_or_none(held["int_abs"]),
-        finite_or_none(held["max_abs"]),
-        finite_or_none(held["total_variation"]),
-    )
-    return [{"int_tau_sq": a, "int_abs_tau": b, "max_abs_tau": c, "total_variation": d} for a, b, c, d in cols]
-
-
-__all__ = ["ACTUATOR_ARRAYS", "ACTUATOR_KEYS", "actuator_metrics", "actuator_rows", "actuator_section", "effort_dicts"]
+__all__ = ["ACTUATOR_ARRAYS", "ACTUATOR_KEYS", "ActuatorStream", "actuator_metrics"]

@@ -1,8 +1,9 @@
 """Figures of the position DOFs: error-based figures and, for constant references, step figures.
 
 The figures of section 2.1 of ``docs/metrics.md``, computed for several DOFs at once, each a
-row of an error array (see :mod:`auvctl.metrics.rows`). :func:`auvctl.metrics.tracking_metrics`
-calls :func:`position_rows` for the four position DOFs; :func:`dof_metrics` is the same for one.
+row of an error array, a block at a time (:class:`PositionStream`; see :mod:`auvctl.metrics.stream`
+for how the blocks merge). :class:`auvctl.metrics.stream.TrackingStream` holds one for the four
+position DOFs; :func:`dof_metrics` is the same for one.
 """
 
 from __future__ import annotations
@@ -11,8 +12,8 @@ import math
 
 import numpy as np
 
-from auvctl.metrics.rows import as_rows, finite, scratch, settling_times, trapezoid_weights, weighted_sums
-from auvctl.metrics.stepinfo import STEP_INFO_KEYS, step_info_rows
+from auvctl.metrics.rows import finite, trapezoid_weights, weighted_sums
+from auvctl.metrics.stepstream import ExitTime, StepStream
 
 DOF_METRIC_KEYS: tuple[str, ...] = (
     "constant_reference",
@@ -31,131 +32,89 @@ DOF_METRIC_KEYS: tuple[str, ...] = (
 )
 
 
-def reference_extremes(ref: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """First, largest and smallest value of each reference column.
+class PositionStream:
+    """The error figures of ``k`` position DOFs given as rows, with their step figures.
 
     Parameters
     ----------
-    ref : numpy.ndarray
-        References, shape (n, k).
-
-    Returns
-    -------
-    first, r_max, r_min : numpy.ndarray
-        Each of shape (k,).
-    """
-    R = as_rows(ref, name="rows.a")
-    return R[:, 0].copy(), R.max(axis=1), R.min(axis=1)
-
-
-def position_rows(t, dt, E, ref_extremes, eta, band: float, floors) -> tuple[list[dict], np.ndarray, np.ndarray]:
-    """Error-based figures of ``k`` position DOFs given as rows, plus their step figures.
-
-    Parameters
-    ----------
-    t, dt : numpy.ndarray
-        Sample times (n,) and steps (n - 1,).
-    E : numpy.ndarray
-        Rows (k, n) of the error ``eta - ref``; **overwritten** with ``E^2``.
-    ref_extremes : tuple of numpy.ndarray
-        First, largest and smallest value of each row's reference (:func:`reference_extremes`).
-    eta : numpy.ndarray
-        The positions as columns, shape (n, k): column ``i`` belongs to row ``i`` (only the
-        columns of constant references are read).
+    e0, r0, y0 : numpy.ndarray
+        At the first sample: each row's error ``eta - ref``, reference and position, shape (k,).
     band : float
         Relative band, in (0, 1).
-    floors : array_like
-        Absolute floor of each row's band, shape (k,), > 0.
-
-    Returns
-    -------
-    figures : list of dict
-        Per row, the keys of :data:`DOF_METRIC_KEYS` (see :func:`dof_metrics`).
-    A, E2 : numpy.ndarray
-        ``|E|`` (a scratch buffer, valid until the next call) and ``E^2`` (``E`` itself), for
-        the figures over several axes.
+    floors : sequence of float
+        Absolute floor of each row's band, > 0.
+    t0 : float
+        The first sample's time [s].
     """
-    k, n = E.shape
-    w = trapezoid_weights(dt)
-    floors = [float(f) for f in floors]
-    e0 = E[:, 0].tolist()
-    band_abs = [max(band * abs(e), f) for e, f in zip(e0, floors)]
-    e_max, e_min = E.max(axis=1).tolist(), E.min(axis=1).tolist()  # nan if any sample is nan
 
-    A = np.abs(E, out=scratch("rows.a", (k, n)))
-    settling = settling_times(t, A, np.array(band_abs))  # nan counts as outside
-    iae = weighted_sums(A, w).tolist()  # trapezoidal, as every integral of the error
-    itae = weighted_sums(A, w * (t - t[0])).tolist()
-    final = A[:, -1].tolist()
-    E2 = np.square(E, out=E)
-    ise = weighted_sums(E2, w).tolist()
-    ssq = E2.sum(axis=1).tolist()
+    def __init__(self, e0: np.ndarray, r0: np.ndarray, y0: np.ndarray, band: float, floors, t0: float):
+        k = len(e0)
+        self.e0, self.r0, self.t0, self.n = [float(v) for v in e0], [float(v) for v in r0], t0, 0
+        self.floors = [float(f) for f in floors]
+        self.band_abs = np.array([max(band * abs(e), f) for e, f in zip(self.e0, self.floors)])
+        self.e_max, self.e_min = np.full(k, -np.inf), np.full(k, np.inf)
+        self.r_max, self.r_min = self.e_max.copy(), self.e_min.copy()
+        self.iae, self.ise, self.itae, self.ssq = (np.zeros(k) for _ in range(4))
+        self.settling = ExitTime(k)
+        self.steps = StepStream(np.asarray(r0, dtype=float), np.asarray(y0, dtype=float), band)
 
-    r0, r_max, r_min = (np.asarray(v, dtype=float).tolist() for v in ref_extremes)
-    constant = []
-    for hi, lo in zip(r_max, r_min):
+    def add(self, T: np.ndarray, E: np.ndarray, R: np.ndarray, Y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Take a block: times ``T`` and error rows ``E`` (k, m + own), the sample before the block
+        first when there is one (own = 1), then the block's own reference and position rows ``R``,
+        ``Y`` (k, m). Returns ``|E|`` and ``E^2`` (the extended rows) for the figures over axes."""
+        own = T.size - Y.shape[1]
+        mine = slice(own, None)  # the block's own samples
+        A, E2 = np.abs(E), np.square(E)
+        np.maximum(self.e_max, E[:, mine].max(axis=1), out=self.e_max)  # nan propagates
+        np.minimum(self.e_min, E[:, mine].min(axis=1), out=self.e_min)
+        np.maximum(self.r_max, R.max(axis=1), out=self.r_max)
+        np.minimum(self.r_min, R.min(axis=1), out=self.r_min)
+        self.settling.add(T[mine], A[:, mine], self.band_abs)  # nan counts as outside
+        if T.size > 1:  # trapezoidal, as every integral of the error, from the sample before the block
+            w = trapezoid_weights(np.diff(T))
+            self.iae += weighted_sums(A, w)
+            self.itae += weighted_sums(A, w * (T - self.t0))
+            self.ise += weighted_sums(E2, w)
+        self.ssq += E2[:, mine].sum(axis=1)
+        self.final = A[:, -1].tolist()
+        self.steps.add(T[mine], Y)
+        self.n += Y.shape[1]
+        return A, E2
+
+    def result(self) -> list[dict]:
+        """Per row, the keys of :data:`DOF_METRIC_KEYS` (see :func:`dof_metrics`)."""
+        e0, e_max, e_min = self.e0, self.e_max.tolist(), self.e_min.tolist()
+        r_max, r_min = self.r_max.tolist(), self.r_min.tolist()
+        settling = self.settling.result(self.t0)
         # ptp(r) <= 1e-12 max(1, max |r|), with max |r| = max(|max r|, |min r|); nan: not constant
-        constant.append(hi - lo <= 1e-12 * max(1.0, abs(hi), abs(lo)))
-    steps = _step_figures(t, eta, r0, [i for i in range(k) if constant[i]], band)
-
-    figures = []
-    for i in range(k):
-        # overshoot past zero error, percent: max_k -sign(e0) e[k] is max(e) for e0 < 0, -min(e)
-        # for e0 > 0; undefined when the run starts inside the floor (|e0| <= floor), where the
-        # ratio has no meaning, and over a non-finite run
-        past_zero = -e_min[i] if e0[i] > 0 else e_max[i]
-        if abs(e0[i]) > floors[i] and not math.isnan(past_zero):
-            overshoot: float | None = 100.0 * max(0.0, past_zero) / abs(e0[i])
-        else:
-            overshoot = None
-        figures.append(
-            {
-                "constant_reference": constant[i],
-                "reference_initial": finite(r0[i]),
-                "initial_error": finite(e0[i]),
-                "band_abs": finite(band_abs[i]),
-                "settling_time": settling[i],
-                "overshoot": finite(overshoot),
-                "iae": finite(iae[i]),
-                "ise": finite(ise[i]),
-                "itae": finite(itae[i]),
-                "rmse": finite(math.sqrt(ssq[i] / n)),
-                "max_abs_error": finite(max(e_max[i], -e_min[i])),  # nan stays nan: first argument
-                "final_abs_error": finite(final[i]),
-                "step": steps.get(i),
-            }
-        )
-    return figures, A, E2
-
-
-def _step_figures(t, eta, r0: list[float], rows: list[int], band: float) -> dict[int, dict]:
-    """Step figures of the rows with a constant reference: ``y_init = eta(t0)``, ``y_final = ref``.
-
-    A zero step amplitude (the run starts on target) and a non-finite run have none: every value
-    but ``steady_state_value`` (the target) is None.
-    """
-    out: dict[int, dict] = {}
-    for i in rows:
-        S = dict.fromkeys(STEP_INFO_KEYS)
-        S["steady_state_value"] = finite(r0[i])
-        out[i] = S
-    moving = [i for i in rows if float(eta[0, i]) != r0[i]]
-    if not moving:
+        constant = [hi - lo <= 1e-12 * max(1.0, abs(hi), abs(lo)) for hi, lo in zip(r_max, r_min)]
+        steps = self.steps.result([i for i, c in enumerate(constant) if c], self.t0)
+        out = []
+        for i, floor in enumerate(self.floors):
+            # overshoot past zero error, percent: max_k -sign(e0) e[k] is max(e) for e0 < 0, -min(e)
+            # for e0 > 0; undefined when the run starts inside the floor (|e0| <= floor), where the
+            # ratio has no meaning, and over a non-finite run
+            past_zero = -e_min[i] if e0[i] > 0 else e_max[i]
+            defined = abs(e0[i]) > floor and not math.isnan(past_zero)
+            overshoot = 100.0 * max(0.0, past_zero) / abs(e0[i]) if defined else None
+            out.append(
+                {
+                    "constant_reference": constant[i],
+                    "reference_initial": finite(self.r0[i]),
+                    "initial_error": finite(e0[i]),
+                    "band_abs": finite(float(self.band_abs[i])),
+                    "settling_time": settling[i],
+                    "overshoot": finite(overshoot),
+                    "iae": finite(float(self.iae[i])),
+                    "ise": finite(float(self.ise[i])),
+                    "itae": finite(float(self.itae[i])),
+                    "rmse": finite(math.sqrt(float(self.ssq[i]) / self.n)),
+                    "max_abs_error": finite(max(e_max[i], -e_min[i])),  # nan stays nan: first argument
+                    "final_abs_error": finite(self.final[i]),
+                    "step": steps.get(i),
+                }
+            )
         return out
-    Y = as_rows(eta, moving, name="trk.Y")
-    y_max, y_min = Y.max(axis=1).tolist(), Y.min(axis=1).tolist()
-    ends = zip(y_max, y_min)
-    keep = [j for j, (hi, lo) in enumerate(ends) if math.isfinite(hi) and math.isfinite(lo)]  # nan or inf: none
-    if not keep:
-        return out
-    Ys = Y if len(keep) == len(moving) else Y[keep]
-    rows_kept = [moving[j] for j in keep]
-    target = np.array([r0[i] for i in rows_kept])
-    extremes = [y_max[j] for j in keep], [y_min[j] for j in keep]
-    figures = step_info_rows(t, Ys, target, Ys[:, 0].copy(), settling_threshold=band, extremes=extremes)
-    for i, S in zip(rows_kept, figures):
-        out[i] = {key: finite(v) for key, v in S.items()}
-    return out
 
 
 def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
@@ -186,11 +145,11 @@ def dof_metrics(t, eta, ref, error, band: float, abs_floor: float) -> dict:
         ``docs/metrics.md``.
     """
     t = np.asarray(t, dtype=float)
-    E = np.array(error, dtype=float)[None, :]  # a copy: position_rows overwrites it
-    r = np.asarray(ref, dtype=float)
-    extremes = np.array([r[0]]), np.array([r.max()]), np.array([r.min()])
-    figures, _, _ = position_rows(t, np.diff(t), E, extremes, np.asarray(eta, dtype=float)[:, None], band, [abs_floor])
-    return figures[0]
+    E = np.asarray(error, dtype=float)[None, :]
+    R, Y = np.asarray(ref, dtype=float)[None, :], np.asarray(eta, dtype=float)[None, :]
+    stream = PositionStream(E[:, 0], R[:, 0], Y[:, 0], band, [abs_floor], float(t[0]))
+    stream.add(t, E, R, Y)
+    return stream.result()[0]
 
 
-__all__ = ["DOF_METRIC_KEYS", "dof_metrics", "position_rows", "reference_extremes"]
+__all__ = ["DOF_METRIC_KEYS", "PositionStream", "dof_metrics"]

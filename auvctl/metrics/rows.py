@@ -224,37 +224,45 @@ def first_reached(x: np.ndarray, level: float, up: bool, start: int = 0) -> int 
     return None
 
 
-def held_figures(dt: np.ndarray, X: np.ndarray, name: str = "held") -> dict[str, np.ndarray]:
-    """Figures of zero-order-held signals: sample ``k`` acts over ``[t[k], t[k+1])``.
+class Held:
+    """Zero-order-held figures of ``k`` signals, fed a block at a time: sample ``j`` acts over
+    ``[t[j], t[j+1])`` and the run's last sample never does (see :mod:`auvctl.sim.trajectory`).
+
+    Each block's rows start with the block before's last sample, which is held until the block's
+    first; the block's own last sample waits for the next block (or the end, where it does not
+    act). Over the held samples: ``int_sq = sum_j X[j]^2 dt_j``, ``int_abs = sum_j |X[j]| dt_j``,
+    ``max_abs = max_j |X[j]|`` and ``tv = sum_j |X[j+1] - X[j]|``, the total variation of the held
+    signal over ``[t[0], t[n-1])`` (the step into a block's last sample is added once that sample
+    is known to be held).
 
     Parameters
     ----------
-    dt : numpy.ndarray
-        Steps, shape (n - 1,).
-    X : numpy.ndarray
-        Signals, shape (k, n); the last sample of each is never applied and does not enter.
-    name : str, optional
-        Prefix of the :func:`scratch` buffers (``abs`` below lives in one).
-
-    Returns
-    -------
-    dict of numpy.ndarray
-        Each of shape (k,): ``int_sq = sum_{j<n-1} X[j]^2 dt_j``, ``int_abs = sum_{j<n-1}
-        |X[j]| dt_j``, ``max_abs = max_{j<n-1} |X[j]|``, ``total_variation = sum_{j<n-2}
-        |X[j+1] - X[j]|`` (the total variation of the held signal over ``[t[0], t[n-1])``);
-        and ``abs``: ``|X[:, :-1]|``, shape (k, n - 1), valid until the next call with ``name``.
+    k : int
+        Number of signals.
     """
-    k, n = X.shape
-    H = X[:, :-1]
-    absH = np.abs(H, out=scratch(name + ".abs", (k, n - 1)))
-    sq = np.square(H, out=scratch("held.sq", (k, n - 1)))
-    return {
-        "int_sq": weighted_sums(sq, dt),
-        "int_abs": weighted_sums(absH, dt),
-        "max_abs": absH.max(axis=1),
-        "total_variation": held_total_variation(X),
-        "abs": absH,
-    }
+
+    def __init__(self, k: int):
+        self.int_sq, self.int_abs, self.tv = np.zeros(k), np.zeros(k), np.zeros(k)
+        self.max_abs = np.full(k, -np.inf)
+        self.deferred: np.ndarray | None = None  # |x[last] - x[last - 1]|, added once x[last] is held
+        self.abs: np.ndarray = np.zeros((k, 0))  # |X| of the last block's held samples
+
+    def add(self, dt: np.ndarray, X: np.ndarray) -> None:
+        """Take rows ``X`` (k, m + 1) over steps ``dt`` (m,), m >= 1: every column but the last is held."""
+        H = X[:, :-1]
+        self.abs = np.abs(H)
+        self.int_sq += weighted_sums(np.square(H), dt)
+        self.int_abs += weighted_sums(self.abs, dt)
+        np.maximum(self.max_abs, self.abs.max(axis=1), out=self.max_abs)  # nan propagates
+        if self.deferred is not None:
+            self.tv += self.deferred  # X[:, 0] is held now
+        self.tv += held_total_variation(X)
+        self.deferred = np.abs(X[:, -1] - X[:, -2])
+
+    def dicts(self) -> list[dict[str, float | None]]:
+        """Per signal ``int_tau_sq``, ``int_abs_tau``, ``max_abs_tau``, ``total_variation``; None where not finite."""
+        cols = zip(*(finite_or_none(a) for a in (self.int_sq, self.int_abs, self.max_abs, self.tv)))
+        return [{"int_tau_sq": a, "int_abs_tau": b, "max_abs_tau": c, "total_variation": d} for a, b, c, d in cols]
 
 
 def held_total_variation(X: np.ndarray) -> np.ndarray:
@@ -331,12 +339,12 @@ def finite_prefix(t: np.ndarray, arrays: Sequence[np.ndarray]) -> int:
 
 
 __all__ = [
+    "Held",
     "as_rows",
     "finite",
     "finite_or_none",
     "finite_prefix",
     "first_reached",
-    "held_figures",
     "held_total_variation",
     "scratch",
     "settling_times",

@@ -27,13 +27,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from auvctl.dofs import DOF_INDEX, DOFS, POSITIONS
-from auvctl.metrics.actuators import ACTUATOR_ARRAYS, actuator_section, effort_dicts
-from auvctl.metrics.defaults import DEFAULT_ABS_FLOOR, DEFAULT_ACTUATED, DEFAULT_BAND
-from auvctl.metrics.inputs import check_limits, check_names, read_arrays
-from auvctl.metrics.positions import DOF_METRIC_KEYS, dof_metrics, position_rows, reference_extremes
-from auvctl.metrics.rows import as_rows, finite, held_figures, scratch
+from auvctl.metrics.defaults import DEFAULT_ACTUATED, DEFAULT_BAND
+from auvctl.metrics.positions import DOF_METRIC_KEYS, dof_metrics
+from auvctl.metrics.rows import Held, finite
 from auvctl.metrics.stepinfo import last_exit_time
+from auvctl.metrics.stream import TrackingStream
 
 SERIES_KEYS: tuple[str, ...] = ("mean", "rms", "max", "final")
 CONTROL_KEYS: tuple[str, ...] = ("int_tau_sq", "int_abs_tau", "max_abs_tau", "total_variation")
@@ -139,19 +137,6 @@ def average_abs_error(traj) -> np.ndarray:
     return np.mean(np.abs(e), axis=1)
 
 
-def _floor_for(abs_floor, name: str) -> float:
-    if isinstance(abs_floor, Mapping):
-        try:
-            value = float(abs_floor[name])
-        except KeyError:
-            raise ValueError(f"abs_floor has no entry for DOF {name!r}") from None
-    else:
-        value = float(abs_floor)
-    if not value > 0:
-        raise ValueError(f"abs_floor for {name!r} must be > 0, got {value}")
-    return value
-
-
 def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, float | None]:
     """Sample mean, RMS, max and final value of a nonnegative series.
 
@@ -197,8 +182,9 @@ def control_metrics(t, tau) -> dict[str, float | None]:
         (exact integrals of the held signal), ``max_abs_tau`` = max_{k<n-1} |tau[k]|,
         ``total_variation`` = sum_{k<n-2} |tau[k+1] - tau[k]| (chattering index).
     """
-    t = np.asarray(t, dtype=float)
-    return effort_dicts(held_figures(np.diff(t), np.asarray(tau, dtype=float)[None, :]))[0]
+    held = Held(1)
+    held.add(np.diff(np.asarray(t, dtype=float)), np.asarray(tau, dtype=float)[None, :])
+    return held.dicts()[0]
 
 
 def tracking_metrics(
@@ -252,47 +238,9 @@ def tracking_metrics(
         On malformed arrays, ``band`` outside (0, 1), a non-positive floor, an unknown DOF or a
         bad limit.
     """
-    if not 0.0 < band < 1.0:
-        raise ValueError(f"band must be in (0, 1), got {band}")
-    names = check_names(actuated, DOFS, "actuated DOF")
-    maxes = None if limits is None else check_limits(limits, names)
-    floors = {p: _floor_for(DEFAULT_ABS_FLOOR if abs_floor is None else abs_floor, p) for p in POSITIONS}
-    needed = ("eta", "ref", "error", "tau_cmd") + (ACTUATOR_ARRAYS if maxes is not None else ())
-    t, dt, a = read_arrays(traj, tuple(dict.fromkeys(needed)))
-    n = t.size
-
-    extremes = reference_extremes(a["ref"])
-    E = as_rows(a["error"], name="trk.E")
-    figures, A, E2 = position_rows(t, dt, E, extremes, a["eta"], band, list(floors.values()))
-
-    # over the three position axes (the heading does not enter): Fig. 18 and our reading of Fig. 17
-    s3 = np.add(E2[0], E2[1], out=scratch("trk.s3", (n,)))
-    s3 += E2[2]
-    e3 = np.sqrt(s3, out=scratch("trk.e3", (n,)))
-    e_avg = np.add(A[0], A[1], out=scratch("trk.avg", (n,)))
-    e_avg += A[2]
-    e_avg /= 3.0
-
-    series = {"position_error_3d": series_summary(e3, s3), "average_abs_error": series_summary(e_avg)}
-
-    cols = [DOF_INDEX[d] for d in names]
-    cmd_held = held_figures(dt, as_rows(a["tau_cmd"], cols, name="rows.a"), name="held.cmd")  # A is done with
-    control: dict[str, dict] = dict(zip(names, effort_dicts(cmd_held)))
-    if maxes is not None:
-        for d, fig in actuator_section(t, dt, a, names, maxes, cmd_held).items():
-            control[d]["actuator"] = fig
-
-    return {
-        "band": float(band),
-        "abs_floor": floors,
-        "actuated": names,
-        "t_start": float(t[0]),
-        "t_end": float(t[-1]),
-        "n_samples": int(n),
-        "dofs": dict(zip(POSITIONS, figures)),
-        **series,
-        "control": control,
-    }
+    stream = TrackingStream(band, abs_floor, actuated, limits)
+    stream.add(traj)
+    return stream.result()
 
 
 __all__ = [
