@@ -36,40 +36,15 @@ COMPARE_FILES = ("compare.json", "compare.rrd")
 
 
 def default_controllers(scenario) -> list[str]:
-    """The controllers a scenario configures, without ``openloop`` unless it is the only one.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario: its ``[controllers.<name>]`` tables.
-
-    Returns
-    -------
-    list of str
-        The configured names in the file's order (empty when it configures none).
-    """
+    """The controllers a scenario configures, in the file's order, without ``openloop`` unless it is the only one."""
     names = list(scenario.controllers)
     closed = [n for n in names if n != "openloop"]
     return closed or names
 
 
 def check_names(names: Sequence[str]) -> list[str]:
-    """The controllers asked for, checked: at least one, none twice (order kept).
-
-    Parameters
-    ----------
-    names : sequence of str
-        The names given (``-c`` options, already split at commas); blanks are dropped.
-
-    Returns
-    -------
-    list of str
-        The names (not checked against the registry: building each run does).
-
-    Raises
-    ------
-    CompareError
-        No name, or a name given more than once.
+    """The ``-c`` names asked for (blanks dropped, order kept; the registry is checked when each run is
+    built); CompareError for no name, or a name given more than once.
     """
     names = [n.strip() for n in names if n.strip()]
     if not names:
@@ -86,15 +61,6 @@ def outcome(comp: Comparison) -> tuple[Status, int]:
     ``interrupted`` (130) when a run was interrupted; ``failed`` when no run completed (exit 3
     when every run diverged, else 1); otherwise ``ok``, exit 0, or 1 when a run failed (an
     error is not a result, a divergence is).
-
-    Parameters
-    ----------
-    comp : Comparison
-        The runs compared.
-
-    Returns
-    -------
-    tuple of (Status, int)
     """
     statuses = [r.status for r in comp.runs]
     if comp.interrupted or Status.INTERRUPTED.value in statuses:
@@ -110,28 +76,9 @@ def run_controllers(loaded, options: CompareOptions | None = None) -> tuple[Comp
     ``options.controllers`` empty: :func:`default_controllers`; a controller among those
     defaults whose preconditions fail for this scenario is skipped (recorded in ``skipped``,
     with the reason); one named explicitly that cannot run is bad input
-    (:class:`ScenarioError`, exit 2), found before anything is written.
-
-    Parameters
-    ----------
-    loaded : Loaded
-        The validated scenario, with its file and overrides.
-    options : CompareOptions, optional
-        The controllers, the band, where to write, the log files, the engine.
-
-    Returns
-    -------
-    tuple of (Comparison, Path)
-        The comparison (one record per run, the skipped controllers, the warnings) and its directory.
-
-    Raises
-    ------
-    ScenarioError
-        A controller named in ``controllers`` that cannot run the scenario.
-    CompareError
-        No controller to run, one named twice, or none of the defaults can run the scenario.
-    OutputError
-        An unusable output directory.
+    (:class:`ScenarioError`, exit 2), found before anything is written. Raises CompareError for
+    no controller to run, one named twice, or no default that can run; OutputError for an
+    unusable output directory.
     """
     options = options or CompareOptions()
     sc = loaded.scenario
@@ -210,22 +157,8 @@ def _record(res: Any, name: str, sc: Any, band: float) -> Any:
 def comparison_json(comp: Comparison, out_dir: Path | None = None, files: dict | None = None) -> dict[str, Any]:
     """The content of ``compare.json``: the runs' summaries, the table, warnings and provenance.
 
-    Parameters
-    ----------
-    comp : Comparison
-        The runs compared and their metrics.
-    out_dir : Path, optional
-        The comparison directory, recorded as ``out_dir`` (None when there is none).
-    files : dict, optional
-        File name -> ``{"path": ..., "bytes": ...}`` of the files written beside it.
-
-    Returns
-    -------
-    dict
-        ``kind`` (``auvctl.compare``), ``created_utc``, ``scenario``, ``scenarios``, ``band``,
-        ``out_dir``, ``exit_code``, ``interrupted`` (why it stopped early, or null), ``warnings``,
-        ``skipped``, ``runs`` (one summary each), ``table`` (:func:`auvctl.report.table.table_data`),
-        ``files`` and ``software``.
+    ``files`` maps a file written beside it to ``{"path": ..., "bytes": ...}``; ``interrupted`` says
+    why it stopped early (or null).
     """
     status, code = outcome(comp)
     return {
@@ -249,25 +182,11 @@ def comparison_json(comp: Comparison, out_dir: Path | None = None, files: dict |
 
 
 def write_outputs(comp: Comparison, out_dir: Path, overlay: bool = True) -> dict[str, Any]:
-    """Write ``compare.rrd`` (when ``overlay``) and ``compare.json`` into ``out_dir``.
+    """Write ``compare.rrd`` (when ``overlay``) and ``compare.json`` into ``out_dir``; returns its data.
 
     An overlay that cannot be written for lack of room (an ``OSError``) becomes a warning of
-    ``comp`` (in ``compare.json``) rather than an error.
-
-    Parameters
-    ----------
-    comp : Comparison
-        The runs compared; those with samples go into the overlay.
-    out_dir : Path
-        The comparison directory.
-    overlay : bool
-        Write ``compare.rrd`` too.
-
-    Returns
-    -------
-    dict
-        The data of ``compare.json``, its ``files`` then also listing ``compare.json`` itself
-        (which the file on disk does not).
+    ``comp`` (in ``compare.json``) rather than an error. The data returned lists ``compare.json``
+    itself in ``files`` (the file on disk does not).
     """
     files: dict[str, Any] = {}
     if overlay:

@@ -19,25 +19,10 @@ from auvctl.vocab import Engine
 class CompareOptions:
     """How :func:`run_controllers` compares (the options of ``auvctl compare SCENARIO``).
 
-    Attributes
-    ----------
-    controllers : tuple of str
-        The controllers to run, in order (``-c A -c B``, or ``--controllers A,B``); empty: those
-        the scenario configures (:func:`default_controllers`).
-    band : float
-        Relative settling band of the metrics (0.02: 2 % of the initial error).
-    out : Path, optional
-        The comparison directory; None: a new ``compare-<scenario>-<UTC stamp>`` under ``./logs``.
-    force : bool
-        Replace the files auvctl writes in an existing ``out`` (``compare.*``, and each run's
-        files in ``out/<controller>/``) instead of refusing it.
-    sinks : SinkOptions
-        The log files of each run (``run.rrd``, ``run.mcap``); ``compare.rrd`` is written when
-        the runs write Rerun files and ``overlay`` is on.
-    engine : Engine
-        Where each control law runs (``auto``, ``compiled``, ``python``).
-    overlay : bool
-        Also write ``compare.rrd``, the runs overlaid.
+    ``controllers`` empty: those the scenario configures (:func:`default_controllers`). ``force``
+    replaces the files auvctl writes in an existing ``out`` (``compare.*``, and each run's files in
+    ``out/<controller>/``); ``compare.rrd`` is written when ``overlay`` is on and the runs write
+    Rerun files.
     """
 
     controllers: Annotated[

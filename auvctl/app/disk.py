@@ -12,18 +12,8 @@ from pathlib import Path
 
 
 def free_bytes(path: Path) -> int | None:
-    """Free space [B] on the file system that holds ``path`` (or would: its nearest existing parent);
-    None when it cannot be told.
-
-    Parameters
-    ----------
-    path : Path
-        A file or directory, existing or not.
-
-    Returns
-    -------
-    int or None
-        Bytes available to this process.
+    """Free space [B] for this process on the file system that holds ``path`` (or would: its nearest
+    existing parent); None when it cannot be told.
     """
     import shutil
 
@@ -37,17 +27,7 @@ def free_bytes(path: Path) -> int | None:
 
 
 def is_disk_full(exc: BaseException | None) -> bool:
-    """True for the error of a full disk or quota, also wrapped by another (a log writer's worker).
-
-    Parameters
-    ----------
-    exc : BaseException or None
-        Any exception; its causes and context are looked at too.
-
-    Returns
-    -------
-    bool
-    """
+    """True for the error of a full disk or quota, also wrapped by another (a log writer's worker)."""
     seen = 0
     while exc is not None and seen < 10:
         if disk_full(exc) or "No space left on device" in str(exc) or "Disk quota exceeded" in str(exc):
@@ -58,17 +38,7 @@ def is_disk_full(exc: BaseException | None) -> bool:
 
 
 def disk_full(exc: BaseException) -> bool:
-    """True for the errors of a full disk or quota.
-
-    Parameters
-    ----------
-    exc : BaseException
-        Any exception; True only for an :class:`OSError` with ``errno`` ``ENOSPC`` or ``EDQUOT``.
-
-    Returns
-    -------
-    bool
-    """
+    """True for an :class:`OSError` of a full disk or quota (``ENOSPC``, ``EDQUOT``)."""
     return isinstance(exc, OSError) and exc.errno in (errno.ENOSPC, errno.EDQUOT)
 
 
@@ -80,10 +50,7 @@ def _size(n: int) -> str:
 class NoSpace(OSError):
     """Less free space than a command's files need: refused before anything is written (exit 1).
 
-    Parameters
-    ----------
-    message : str
-        The paragraph: ``no space left on device: ...`` with the numbers.
+    ``message`` is the paragraph, ``no space left on device: ...`` with the numbers.
     """
 
     def __init__(self, message: str):
@@ -96,21 +63,8 @@ class NoSpace(OSError):
     def check(where: Path, needed: int, what: str, fewer: str = "--log-every N, --no-rerun, --no-mcap") -> None:
         """Raise :class:`NoSpace` when the file system of ``where`` has less than ``needed`` bytes free.
 
-        Parameters
-        ----------
-        where : Path
-            Where the command writes (need not exist yet).
-        needed : int
-            Bytes the command's files will take (an estimate: an upper bound).
-        what : str
-            What needs them (``the run's files``).
-        fewer : str
-            How to write less, named in the message.
-
-        Raises
-        ------
-        NoSpace
-            Not enough room (nothing is refused when the free space cannot be told).
+        ``needed`` is an upper-bound estimate for ``what`` (``the run's files``); ``fewer`` says how to
+        write less. Nothing is refused when the free space cannot be told.
         """
         free = free_bytes(where)
         if free is not None and free < needed:
@@ -121,19 +75,8 @@ class NoSpace(OSError):
 
 
 def no_space(exc: OSError, where: Path | None = None) -> str:
-    """The one paragraph a full disk gets: ``no space left on device: <file> ...``.
-
-    Parameters
-    ----------
-    exc : OSError
-        The error (``ENOSPC`` or ``EDQUOT``); its ``filename`` names the file when it has one.
-    where : Path, optional
-        The file or directory being written, when ``exc`` names none.
-
-    Returns
-    -------
-    str
-        The file that could not be written, the space free where it is, and what to do.
+    """The one paragraph a full disk gets: ``no space left on device: <file> ...``, with the space
+    free there and what to do; the file is ``exc.filename``, else ``where``.
     """
     if isinstance(exc, NoSpace):
         return str(exc)

@@ -40,22 +40,9 @@ class ExecutorError(ScenarioError):
 
 
 def chunk_size(runs: int, workers: int, requested: int | None = None) -> int:
-    """Runs per chunk: ``requested``, or enough that each worker gets about four chunks (start-up and
-    transfer amortised over many runs) and no chunk holds more than 500 runs.
-
-    Parameters
-    ----------
-    runs : int
-        The runs to execute.
-    workers : int
-        Workers they are shared among (1 for the local executor; below 1 counts as 1).
-    requested : int, optional
-        ``--chunk-size``: used as given (at least 1) when set and non-zero.
-
-    Returns
-    -------
-    int
-        ``ceil(runs / (4 workers))`` clipped to ``[1, 500]``, or ``max(1, requested)``.
+    """Runs per chunk: ``requested`` (``--chunk-size``, at least 1), or ``ceil(runs / (4 workers))``
+    clipped to ``[1, 500]``: each worker gets about four chunks (start-up and transfer amortised
+    over many runs).
     """
     if requested:
         return max(1, requested)
@@ -66,20 +53,9 @@ def chunk_size(runs: int, workers: int, requested: int | None = None) -> int:
 class Executor:
     """A place to run chunks (see the module docstring).
 
-    Attributes
-    ----------
-    kind : {"local", "dask"}
-        In this process, or on a Dask cluster.
-    workers : int
-        The workers chunks are shared among: 1 locally; on Dask, the scheduler's workers when
-        connected (else the number asked for).
-    client : dask.distributed.Client, optional
-        The Dask client; None for the local executor.
-    cluster : dask.distributed.LocalCluster, optional
-        The local cluster started for ``--workers`` (closed with the executor); None otherwise.
-    info : dict
-        What the manifest records as ``executor``: ``{"executor": "local"}``, or
-        ``{"executor": "dask", "scheduler": address, "workers": n}``.
+    ``workers``: 1 locally; on Dask, the scheduler's workers when connected (else the number asked
+    for). ``cluster`` is the local cluster started for ``--workers`` (closed with the executor);
+    ``info`` is what the manifest records as ``executor``.
     """
 
     kind: str
@@ -97,28 +73,11 @@ class Executor:
     ) -> Iterator[tuple[int, list[dict[str, Any]]]]:
         """``(chunk index, fn(*shared, chunk))`` for every chunk, as they complete.
 
-        ``check`` (e.g. :meth:`auvctl.app.signals.Signals.check`) is called between chunks; when it
-        raises, the chunks not yet done are cancelled and the exception propagates.
-
-        Parameters
-        ----------
-        fn : callable
-            The chunk function, called as ``fn(*shared, chunk)``; it must be picklable for Dask
-            (a module-level function or a ``functools.partial`` of one).
-        chunks : sequence
-            The chunks, each plain data.
-        shared : tuple
-            Arguments common to every chunk, put before it; on Dask, scattered to every worker
-            once.
-        check : callable, optional
-            Called with no argument before each local chunk, and on Dask after each wait (at
-            least every 0.5 s).
-
-        Yields
-        ------
-        tuple of (int, list of dict)
-            The chunk's index in ``chunks`` and ``fn``'s rows for it: in order locally, in the
-            order of completion on Dask.
+        ``fn`` must be picklable for Dask (a module-level function or a ``functools.partial`` of one);
+        ``shared`` is scattered to every worker once. ``check`` (e.g.
+        :meth:`auvctl.app.signals.Signals.check`) is called before each local chunk, and on Dask after
+        each wait (at least every 0.5 s); when it raises, the chunks not yet done are cancelled and the
+        exception propagates. Chunks come in order locally, in the order of completion on Dask.
         """
         if self.client is None:
             for i, chunk in enumerate(chunks):
@@ -159,27 +118,10 @@ class Executor:
 def executor(
     workers: int | None = None, address: str | None = None, timeout: float = CONNECT_TIMEOUT_S
 ) -> Iterator[Executor]:
-    """The executor of the module docstring, closed on exit.
+    """The executor of the module docstring, closed on exit: local without ``workers`` and ``address``.
 
-    Parameters
-    ----------
-    workers : int, optional
-        ``--workers``: start a local Dask cluster of this many worker processes (one thread each).
-    address : str, optional
-        ``--dask``: the address of an existing Dask scheduler (e.g. ``tcp://10.0.0.1:8786``).
-    timeout : float
-        At most this long [s] to connect to ``address``.
-
-    Yields
-    ------
-    Executor
-        The local executor when neither ``workers`` nor ``address`` is given, else a Dask one.
-
-    Raises
-    ------
-    ExecutorError
-        Both ``workers`` and ``address`` given, Dask not installed, or a scheduler not reachable
-        within ``timeout`` seconds.
+    Raises ExecutorError for both ``workers`` and ``address`` given, Dask not installed, or a
+    scheduler not reachable within ``timeout`` seconds.
     """
     if workers and address:
         raise ExecutorError("give --dask ADDRESS or --workers N, not both", field="--dask")

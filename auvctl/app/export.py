@@ -42,21 +42,8 @@ class Format(StrEnum):
 
 @dataclass
 class RecordedRun:
-    """A run directory read back: its manifest, its samples from ``run.mcap``, its recomputed
-    metrics, and what the reading has to say (``notices``).
-
-    Attributes
-    ----------
-    run_dir : Path
-        The run directory.
-    manifest : dict
-        Its ``run.json``.
-    trajectory : Trajectory
-        The samples of ``run.mcap`` (as logged: every ``log_every``-th sample).
-    metrics : dict or None
-        The tracking metrics recomputed from the file (:func:`read_run`).
-    notices : list of str
-        The file's warnings (a file cut short), one line each.
+    """A run directory read back: its ``run.json``, its samples from ``run.mcap`` (as logged: every
+    ``log_every``-th sample), its recomputed metrics, and the file's warnings (``notices``).
     """
 
     run_dir: Path
@@ -71,22 +58,7 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
 
     Metrics are recomputed from the file as ``auvctl compare`` does
     (:func:`auvctl.report.comparison.make_record`: over the samples before any non-finite one).
-
-    Parameters
-    ----------
-    run_dir : Path
-        A run directory (``run.json`` and ``run.mcap``).
-    band : float
-        Relative settling band of the recomputed settling times (0.02: 2 % of the initial error).
-
-    Returns
-    -------
-    RecordedRun
-
-    Raises
-    ------
-    CompareError
-        Not a run directory, no ``run.mcap``, an unreadable file, no sample (exit 2).
+    Raises CompareError (exit 2) for no run directory, no ``run.mcap``, an unreadable file, no sample.
     """
     from auvctl.app.recorded import read_run_files, read_status
     from auvctl.report.comparison import make_record
@@ -104,19 +76,9 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
 
 
 def to_arrow(df: Any) -> Any:
-    """The table as a ``pyarrow.Table``: each field's ``unit`` in its metadata; the schema's
+    """The table as a ``pyarrow.Table`` (index dropped): each field's ``unit`` in its metadata; the schema's
     metadata ``units`` (JSON column -> unit), ``auvctl`` (JSON: the run, auvctl's version) and
     pandas' ``PANDAS_ATTRS`` (so ``pandas.read_parquet`` gives back ``attrs``).
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        A table of :func:`frame` (``attrs["units"]`` and, optionally, ``attrs["run"]``); the
-        index is dropped.
-
-    Returns
-    -------
-    pyarrow.Table
     """
     import pyarrow as pa
 
@@ -133,31 +95,11 @@ def to_arrow(df: Any) -> Any:
 
 
 def write(df: Any, path: Path, fmt: Format | str) -> Path:
-    """Write the table to a new file ``path`` as Parquet or CSV (see the module docstring).
+    """Write the table to a new file ``path`` as Parquet or CSV (see the module docstring); returns ``path``.
 
-    A file left half-written by an error is removed.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        A table of :func:`frame`.
-    path : Path
-        The new file; it must not exist.
-    fmt : Format or str
-        ``parquet`` (with the units, :func:`to_arrow`) or ``csv`` (a line of column names, a
-        line of their units from ``df.attrs["units"]``, then the rows).
-
-    Returns
-    -------
-    Path
-        ``path``.
-
-    Raises
-    ------
-    OutputError
-        ``path`` exists (a file, a directory or a link: never overwritten) or cannot be created.
-    ValueError
-        ``fmt`` is not a :class:`Format` (before any file is made).
+    A file left half-written by an error is removed. Raises OutputError when ``path`` exists (never
+    overwritten) or cannot be created, ValueError when ``fmt`` is not a :class:`Format` (before any
+    file is made).
     """
     import pandas as pd
 
@@ -189,21 +131,8 @@ def write(df: Any, path: Path, fmt: Format | str) -> Path:
 
 def default_path(run_dir: Path, fmt: Format | str) -> Path:
     """Where ``auvctl export RUN_DIR`` writes without ``--out``: beside the run, as
-    ``<run directory's name>.<format>`` in the directory that holds it (the run directory itself
-    is left as the run wrote it).
-
-    Parameters
-    ----------
-    run_dir : Path
-        The run directory exported (its resolved name is used: ``.`` works).
-    fmt : Format or str
-        ``parquet`` or ``csv``: the file's extension.
-
-    Returns
-    -------
-    Path
-        ``<run directory's parent>/<run directory's name>.<fmt>``, absolute (``logs/run1`` gives
-        ``logs/run1.parquet``).
+    ``<run directory's name>.<format>`` in the directory that holds it, absolute (``logs/run1``
+    gives ``logs/run1.parquet``; the run directory itself is left as the run wrote it).
     """
     run_dir = Path(run_dir).resolve()
     return run_dir.parent / f"{run_dir.name}.{Format(fmt).value}"
@@ -212,24 +141,8 @@ def default_path(run_dir: Path, fmt: Format | str) -> Path:
 def export_run(run_dir: Path, fmt: Format | str = Format.PARQUET, out: Path | None = None) -> tuple[Path, list[str]]:
     """``auvctl export``: a run directory's samples (from ``run.mcap``) to a new table file.
 
-    Parameters
-    ----------
-    run_dir : Path
-        The run directory (``run.json`` and ``run.mcap``).
-    fmt : Format or str
-        ``parquet`` (default; units in the file) or ``csv``.
-    out : Path, optional
-        The file to write (never overwritten); None: :func:`default_path`.
-
-    Returns
-    -------
-    (Path, list of str)
-        The file written, and the reading's notices.
-
-    Raises
-    ------
-    CompareError, OutputError
-        An unreadable run directory, an existing or uncreatable output file (exit 2).
+    Returns the file written and the reading's notices. Raises CompareError or OutputError (exit 2)
+    for an unreadable run directory, an existing or uncreatable output file.
     """
     rec = read_run(run_dir)
     df = frame(rec.trajectory, meta=run_meta(rec.manifest, str(Path(run_dir) / "run.mcap")))

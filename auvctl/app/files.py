@@ -45,19 +45,9 @@ class OutputError(OSError):
 
 
 def path_problem(text: str) -> str | None:
-    """What is wrong with a path as typed, or None: a control character (a newline would split
-    a printed path over two lines) or a space at either end of the path or of one of its
-    components (invisible in every listing); spaces inside a name are fine.
-
-    Parameters
-    ----------
-    text : str
-        The path as the user gave it.
-
-    Returns
-    -------
-    str or None
-        One sentence naming the fault and what is allowed; None for an acceptable path.
+    """What is wrong with a path as typed (one sentence: the fault and what is allowed), or None: a
+    control character (a newline would split a printed path over two lines) or a space at either
+    end of the path or of one of its components (invisible in every listing); inner spaces are fine.
     """
     bad = sorted({c for c in text if unicodedata.category(c) == "Cc"})
     if bad:
@@ -125,13 +115,7 @@ def _stale(lock: Path) -> bool:
 
 
 def release(path: Path) -> None:
-    """Give the directory's lock back (when the command has written everything).
-
-    Parameters
-    ----------
-    path : Path
-        The directory claimed by :func:`output_dir`; a lock already gone is no error.
-    """
+    """Give the directory's lock back (when the command has written everything); a lock already gone is no error."""
     with contextlib.suppress(FileNotFoundError):
         (path / LOCK).unlink()
 
@@ -146,31 +130,11 @@ def output_dir(
 ) -> Path:
     """Create (or, with ``force``, clear) the directory a command writes into, and claim it.
 
-    Parameters
-    ----------
-    out : Path or None
-        ``--out``; None: a new directory under ``root``.
-    default_name : str
-        The directory name without ``--out`` (e.g. ``case1-hsmc-20261214T010203Z``).
-    root : Path, optional
-        Where directories without ``--out`` go (default ``./logs``).
-    force : bool
-        Clear an existing ``out`` of the files auvctl writes (``owned``) instead of refusing.
-    what : str
-        The word for the error messages ("run", "comparison", "report", ...).
-    owned : iterable of str
-        Every file or directory name this kind of command may write.
-
-    Returns
-    -------
-    Path
-        The directory, claimed (call :func:`release` when done).
-
-    Raises
-    ------
-    OutputError
-        The directory exists and is not empty (without ``force``), is in use, is a link or not a
-        directory, or cannot be created or written.
+    Without ``out``: a new ``<root>/<default_name>`` (``root`` default ``./logs``). ``force`` clears
+    an existing ``out`` of ``owned`` (every name this kind of command may write) instead of refusing
+    it; ``what`` is the word for the errors ("run", "report", ...). Call :func:`release` when done.
+    Raises OutputError when the directory exists and is not empty (without ``force``), is in use,
+    is a link or not a directory, or cannot be created or written.
     """
     problem = path_problem(str(out)) if out is not None else None
     if problem:
@@ -219,20 +183,10 @@ def output_dir(
 
 
 def clear(directory: Path, owned: Iterable[str]) -> list[str]:
-    """Remove the entries named ``owned`` from ``directory`` (links as links); return their names.
+    """Remove the entries named ``owned`` from ``directory`` (``--force``); return the names removed, in order.
 
-    Parameters
-    ----------
-    directory : Path
-        The output directory being cleared (``--force``).
-    owned : iterable of str
-        Names of files or directories, relative to ``directory``; a name not present is skipped.
-        A symbolic link is unlinked (its target untouched), a directory removed with its contents.
-
-    Returns
-    -------
-    list of str
-        The names of ``owned`` that existed and were removed, in the order given.
+    A name not present is skipped; a symbolic link is unlinked (its target untouched), a directory
+    removed with its contents.
     """
     import shutil
 
@@ -252,22 +206,9 @@ def clear(directory: Path, owned: Iterable[str]) -> list[str]:
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write JSON to a temporary file in the same directory, fsync, then rename it over ``path``.
 
-    Parameters
-    ----------
-    path : Path
-        The target file; a link there is replaced, never written through.
-    data : Any
-        JSON-serialisable data, indented by 2; numpy scalars and arrays and :class:`~pathlib.Path`
-        are converted. NaN and infinity are refused.
-
-    Raises
-    ------
-    ValueError
-        ``data`` holds NaN or infinity.
-    TypeError
-        ``data`` holds something not JSON-serialisable.
-    OSError
-        The file cannot be written; the temporary file is removed and ``path`` left as it was.
+    A link at ``path`` is replaced, never written through. Indented by 2; numpy scalars and arrays
+    and :class:`~pathlib.Path` are converted; NaN and infinity raise ValueError, anything else not
+    serialisable TypeError. On an OSError the temporary file is removed and ``path`` left as it was.
     """
     text = json.dumps(data, indent=2, sort_keys=False, allow_nan=False, default=_default) + "\n"
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)

@@ -45,17 +45,8 @@ PARAGRAPH_CHARS = 600  # at most this long: the rest of a long report is in the 
 
 
 def library_of(exc: BaseException) -> str | None:
-    """The library an exception comes from (its class's, or a cause's), None for auvctl's own and Python's.
-
-    Parameters
-    ----------
-    exc : BaseException
-        Any exception; its ``__cause__`` and ``__context__`` chain is looked at too.
-
-    Returns
-    -------
-    str or None
-        A name of :data:`LIBRARIES` (``"SQLAlchemy"``), or None.
+    """The library an exception comes from (its class's, or a cause's or context's), as :data:`LIBRARIES`
+    names it; None for auvctl's own and Python's.
     """
     seen: BaseException | None = exc
     for _ in range(10):
@@ -69,19 +60,10 @@ def library_of(exc: BaseException) -> str | None:
 
 
 def one_paragraph(text: str) -> str:
-    """A library's (possibly multi-line) message as one line: its meaningful lines, joined.
+    """A library's (possibly multi-line) message as one line, at most :data:`PARAGRAPH_CHARS` characters.
 
-    Parameters
-    ----------
-    text : str
-        The message, e.g. ``str(exc)``.
-
-    Returns
-    -------
-    str
-        The lines that are not context (SQL statements, parameters, links, numba's "During:"
-        and "File" lines), stripped and joined with "; ", whitespace collapsed, at most
-        :data:`PARAGRAPH_CHARS` characters.
+    The lines that are not context (SQL statements, parameters, links, numba's "During:" and "File"
+    lines) are stripped and joined with "; ", whitespace collapsed.
     """
     lines = [ln.strip() for ln in str(text).splitlines() if ln.strip()]
     kept = [ln for ln in lines if not _NOISE.match(ln)] or lines[:1]
@@ -90,18 +72,8 @@ def one_paragraph(text: str) -> str:
 
 
 def describe(exc: BaseException) -> str:
-    """An exception as one paragraph, naming the library it comes from when it does.
-
-    Parameters
-    ----------
-    exc : BaseException
-        Any exception.
-
-    Returns
-    -------
-    str
-        ``"<library> failed: <Class>: <message>"`` for a library's exception, else
-        ``"<Class>: <message>"``; one line either way.
+    """An exception as one line: ``"<library> failed: <Class>: <message>"`` for a library's exception,
+    else ``"<Class>: <message>"``.
     """
     lib = library_of(exc)
     body = f"{type(exc).__name__}: {one_paragraph(str(exc))}" if str(exc) else type(exc).__name__
@@ -120,19 +92,10 @@ _KINDS = {
 
 class FloatingPointWarnings:
     """Context manager: numpy's floating-point RuntimeWarnings collected (from every thread) instead
-    of printed with a source line; on exit, one line on ``stream`` says what happened.
+    of printed with a source line; on exit, one line on ``stream`` (default stderr) says what happened.
 
-    Other warnings are shown as before.
-
-    Parameters
-    ----------
-    stream : file, optional
-        Where the summary line goes (default ``sys.stderr``).
-
-    Attributes
-    ----------
-    seen : dict of str to set of str
-        Each kind seen ("overflow", "invalid value", ...) and the numpy operations it came from.
+    Other warnings are shown as before. ``seen`` maps each kind seen ("overflow", "invalid value",
+    ...) to the numpy operations it came from.
     """
 
     def __init__(self, stream: TextIO | None = None):

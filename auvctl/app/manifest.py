@@ -37,58 +37,20 @@ def software() -> dict[str, str]:
 
 
 def utc_stamp(now: datetime | None = None) -> str:
-    """The time as used in directory names, e.g. ``20261214T010203Z``.
-
-    Parameters
-    ----------
-    now : datetime, optional
-        The time to format, expected in UTC (it is not converted); default the current UTC time.
-
-    Returns
-    -------
-    str
-        ``YYYYmmddTHHMMSSZ``, to the second.
-    """
+    """The time (expected in UTC, not converted; default now) as in directory names: ``20261214T010203Z``."""
     return (now or datetime.now(UTC)).strftime("%Y%m%dT%H%M%SZ")
 
 
 def utc_iso(now: datetime | None = None) -> str:
-    """The time in ISO 8601 with milliseconds, UTC.
-
-    Parameters
-    ----------
-    now : datetime, optional
-        The time to format; default the current UTC time. Its own offset is kept (a naive
-        ``datetime`` gets none).
-
-    Returns
-    -------
-    str
-        E.g. ``2026-12-14T01:02:03.456+00:00``.
+    """The time (default now, UTC) in ISO 8601 with milliseconds, its own offset kept, e.g.
+    ``2026-12-14T01:02:03.456+00:00``.
     """
     return (now or datetime.now(UTC)).isoformat(timespec="milliseconds")
 
 
 def read_manifest(directory: Path, name: str = "run.json") -> dict[str, Any]:
-    """The manifest ``name`` of a directory, as a dict.
-
-    Parameters
-    ----------
-    directory : Path
-        The directory a command wrote (a run, comparison, sweep or tune directory).
-    name : str
-        The manifest's file name: ``run.json`` (default), ``compare.json``, ``sweep.json``,
-        ``tune.json``.
-
-    Returns
-    -------
-    dict of str to Any
-        The manifest's JSON object.
-
-    Raises
-    ------
-    ManifestError
-        Missing, unreadable, not JSON, or not a JSON object (the message names the file).
+    """The manifest ``name`` (``run.json``, ``compare.json``, ``sweep.json``, ``tune.json``) of a
+    directory; ManifestError, naming the file, when it is missing, unreadable or not a JSON object.
     """
     path = Path(directory) / name
     try:
@@ -110,12 +72,7 @@ class Manifest:
     """A manifest file kept current: :meth:`write` at the start, :meth:`update` as the command goes,
     :meth:`finish` at the end, which succeeds on a full disk in the room :meth:`reserve` kept.
 
-    Parameters
-    ----------
-    path : Path
-        The manifest file (e.g. ``<run_dir>/run.json``); nothing is written until :meth:`write`.
-    data : dict of str to Any
-        The manifest's content, held (not copied) and written as JSON.
+    ``data`` is held (not copied); nothing is written until :meth:`write`.
     """
 
     def __init__(self, path: Path, data: dict[str, Any]):
@@ -127,40 +84,20 @@ class Manifest:
         write_json_atomic(self.path, self.data)
 
     def update(self, **fields: Any) -> None:
-        """Set fields and write.
-
-        Parameters
-        ----------
-        **fields
-            Top-level keys of the manifest and their new values (e.g. ``status="ok"``).
-        """
+        """Set top-level fields (e.g. ``status="ok"``) and write."""
         self.data.update(fields)
         self.write()
 
     def reserve(self, nbytes: int = RESERVE) -> None:
-        """Pad the file written by :meth:`write` so that :meth:`finish` can write in place on a full disk.
-
-        Parameters
-        ----------
-        nbytes : int
-            Bytes of padding (JSON whitespace after the object).
-        """
+        """Pad the file with ``nbytes`` of JSON whitespace so that :meth:`finish` can write in place on a full disk."""
         with open(self.path, "a", encoding="utf-8") as fh:
             fh.write(" " * nbytes)
 
     def finish(self, **fields: Any) -> None:
         """The last write: atomic; on a full disk, in place, in the room :meth:`reserve` kept.
 
-        Parameters
-        ----------
-        **fields
-            Top-level keys set before writing (``status``, ``message``, ``finished_utc``...).
-
-        Raises
-        ------
-        OSError
-            The disk is full and the manifest does not fit in the file as it is (or another
-            error than a full disk).
+        Raises OSError when the disk is full and the manifest does not fit in the file as it is (or
+        for another error than a full disk).
         """
         from auvctl.app.files import disk_full
 

@@ -20,24 +20,11 @@ from typing import Any
 class Opt:
     """How a field of an options dataclass is written on the command line.
 
-    Parameters
-    ----------
-    *flags : str
-        The option's names, the long one first (``"--runs", "-n"``).
-    help : str
-        What ``--help`` says of it: what the code does with it, units in brackets.
-    metavar : str, optional
-        The value's placeholder in ``--help`` (``DIR``, ``PATH=VALUE``).
-    min, max : float, optional
-        Bounds checked by the command line (inclusive).
-    negate : bool
-        A boolean field whose default is true, turned off by the flag (``--no-plot`` for ``plot``).
-    parse : callable, optional
-        Turns the text typed into the field's value; a ``ValueError`` it raises is a usage error
-        (exit 2) naming the option.
-    split : str, optional
-        For a repeatable option (a tuple field): each value is also split on this separator
-        (``-c a,b`` is ``-c a -c b``).
+    ``flags``: the option's names, the long one first; ``help``: what ``--help`` says (what the
+    code does with it, units in brackets); ``min``/``max``: inclusive bounds the command line
+    checks; ``negate``: a boolean defaulting to true, turned off by the flag (``--no-plot``);
+    ``parse``: text -> value, a ``ValueError`` being a usage error (exit 2) naming the option;
+    ``split``: a repeatable option's values are also split on it (``-c a,b`` is ``-c a -c b``).
     """
 
     flags: tuple[str, ...]
@@ -68,12 +55,7 @@ class Opt:
 @dataclass(frozen=True, init=False)
 class Nested:
     """A field holding another options dataclass (e.g. :class:`~auvctl.sinks.SinkOptions`), whose
-    fields are written as flags of their own.
-
-    Parameters
-    ----------
-    **fields : Opt
-        The nested dataclass's field name -> its option; fields not named keep their defaults.
+    fields are written as flags of their own (field name -> its Opt; those not named keep their defaults).
     """
 
     fields: dict[str, Opt]
@@ -83,17 +65,7 @@ class Nested:
 
 
 def opt_of(metadata: tuple[Any, ...]) -> Opt | Nested | None:
-    """The :class:`Opt` or :class:`Nested` among a field's ``Annotated`` metadata, if any.
-
-    Parameters
-    ----------
-    metadata : tuple
-        ``typing.get_args(annotation)[1:]`` of an ``Annotated`` field.
-
-    Returns
-    -------
-    Opt or Nested or None
-    """
+    """The :class:`Opt` or :class:`Nested` among a field's ``Annotated`` metadata, if any."""
     return next((m for m in metadata if isinstance(m, (Opt, Nested))), None)
 
 
@@ -102,17 +74,7 @@ FORCE = Opt("--force", help="replace auvctl's files in an existing --out directo
 
 
 def band_opt(extra: str = "") -> Opt:
-    """The ``--band`` option (relative settling band) with the same flags and bounds everywhere.
-
-    Parameters
-    ----------
-    extra : str
-        Appended to the help text (e.g. ``"; the paper's 5 % = 0.05"``).
-
-    Returns
-    -------
-    Opt
-    """
+    """The ``--band`` option (relative settling band), the same flags and bounds everywhere; ``extra`` ends its help."""
     return Opt("--band", min=0.0, max=1.0,
                help=f"settling band as a fraction of each axis's initial |error|, with a floor of 0.01 m or rad "
                f"(0.02 = 2 %{extra})")  # fmt: skip

@@ -38,26 +38,10 @@ from auvctl.sim.spec import CurrentSpec, NoiseSpec, RunSpec
 class Plan:
     """A run ready to start: the validated scenario, its model, its controller and its spec.
 
-    ``gains`` holds, for every controller the scenario configures, its parameters with the
-    defaults filled in: what the manifest records as the scenario's ``controllers``.
-
-    Attributes
-    ----------
-    scenario : Scenario
-        The validated scenario.
-    vehicle : Vehicle
-        The plant: the vehicle simulated (the scenario's ``vehicle``).
-    split : Split
-        The actuated/unactuated split of the vehicle the controller is built on (the scenario's
-        ``model``, else ``vehicle``).
-    controller : Controller
-        The controller, built with its validated gains on ``split``.
-    controller_name : str
-        Its registered name.
-    spec : RunSpec
-        The plain run specification the simulation executes.
-    gains : dict of str to dict
-        Controller name -> its parameters with defaults, for every ``[controllers.NAME]`` table.
+    ``vehicle`` is the plant; ``split`` the actuated/unactuated split of the vehicle the controller
+    is built on (the scenario's ``model``, else ``vehicle``). ``gains`` holds, for every controller
+    the scenario configures, its parameters with the defaults filled in: what the manifest records
+    as the scenario's ``controllers``.
     """
 
     scenario: Scenario
@@ -70,21 +54,10 @@ class Plan:
 
 
 def actuators(scenario: Scenario, split: Split) -> Actuators:
-    """The actuator chain per DOF from ``scenario.actuators`` (no limit where none is set).
+    """The actuator chain per DOF from ``scenario.actuators``, masked by the split's actuated DOFs.
 
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario: ``actuators.<dof>`` with ``max`` [N, N m], ``rate`` [N/s, N m/s]
-        and ``time_constant`` [s].
-    split : Split
-        The controller's split: its actuated DOFs make the mask.
-
-    Returns
-    -------
-    Actuators
-        Per DOF (surge, sway, heave, yaw): ``max`` and ``rate`` (inf where unset), ``lagged``
-        (1 where ``time_constant > 0``) and ``inv_T`` (1 / time_constant [1/s], else 0).
+    ``max`` [N, N m] and ``rate`` [N/s, N m/s] are inf where unset; ``lagged`` is 1 where
+    ``time_constant > 0``, ``inv_T`` 1 / time_constant [1/s] (else 0).
     """
     mx, rate, lagged, inv_T = [math.inf] * 4, [math.inf] * 4, [0.0] * 4, [0.0] * 4
     for dof, a in scenario.actuators.items():
@@ -97,18 +70,8 @@ def actuators(scenario: Scenario, split: Split) -> Actuators:
 
 
 def actuator_limits(scenario: Scenario) -> dict[str, float | None] | None:
-    """Input -> its saturation ``max`` (None where only a rate or lag is set), for the
+    """Input -> its saturation ``max`` [N, N m] (None where only a rate or lag is set), for the
     actuator metrics; None when the scenario limits no actuator (the paper's plant).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-
-    Returns
-    -------
-    dict of str to float or None, or None
-        DOF name -> ``max`` [N, N m for yaw], for the DOFs with an ``[actuators.<dof>]`` table.
     """
     return {dof: a.max for dof, a in scenario.actuators.items()} or None
 
@@ -118,21 +81,7 @@ def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> Ru
 
     The noise seed (0 without a ``[noise]`` table) seeds both the measurement noise and the
     Gauss-Markov current (each with its own stream); the current's direction goes from degrees
-    to radians.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario: time grid, initial state, reference, actuators, disturbance,
-        noise, current and limits.
-    vehicle : Vehicle
-        The plant simulated.
-    controller : Controller
-        The built controller; its ``split`` carries the model the law is built on.
-
-    Returns
-    -------
-    RunSpec
+    to radians. The controller's ``split`` carries the model the law is built on.
     """
     split = controller.split
     noise_seed = scenario.noise.seed if scenario.noise is not None else 0
@@ -175,19 +124,7 @@ def run_spec(scenario: Scenario, vehicle: Vehicle, controller: Controller) -> Ru
 
 
 def mission_spec(scenario: Scenario) -> Any:
-    """The compiled mission of the scenario's ``[mission]`` (``NoMission()`` without one).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-
-    Returns
-    -------
-    Mission or NoMission
-        :class:`auvctl.guidance.los.Mission`: the waypoints as a read-only (n, 3) array, the
-        guidance law's code and its gains.
-    """
+    """The compiled mission of the scenario's ``[mission]`` (``NoMission()`` without one)."""
     from auvctl.guidance import NoMission
     from auvctl.guidance.los import Law, mission
 
@@ -200,24 +137,10 @@ def mission_spec(scenario: Scenario) -> Any:
 
 def vehicle_and_split(scenario: Scenario, file: Path | None = None) -> tuple[Vehicle, Split]:
     """The plant's vehicle, and the split of the vehicle the controller is built on (the
-    scenario's ``model``, else the same vehicle).
+    scenario's ``model``, else the same vehicle) by ``actuated``.
 
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario: ``vehicle``, ``model`` and ``actuated``.
-    file : Path, optional
-        The scenario file, named in errors.
-
-    Returns
-    -------
-    tuple of (Vehicle, Split)
-        The plant, and the split of the controller's model by ``actuated``.
-
-    Raises
-    ------
-    ScenarioError
-        A vehicle whose M or D is unusable (field ``vehicle`` or ``model``), or a split refused.
+    Raises ScenarioError for a vehicle whose M or D is unusable (field ``vehicle`` or ``model``), or
+    a split refused (field ``actuated``).
     """
     try:
         vehicle = _vehicle(scenario.vehicle.model_dump_json())
@@ -255,28 +178,9 @@ def _split(model: str, actuated: tuple[str, ...]) -> Split:
 def build(scenario: Scenario, controller_name: str, file: Path | None = None, text: str | None = None) -> Plan:
     """Model, controller and run specification for a scenario; raises ScenarioError on bad input.
 
-    ``file`` and ``text`` (the scenario file and its source) let errors name the line.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-    controller_name : str
-        The controller to run (:func:`resolve_controller`).
-    file : Path, optional
-        The scenario file, named in errors.
-    text : str, optional
-        The file's TOML source, for line numbers.
-
-    Returns
-    -------
-    Plan
-
-    Raises
-    ------
-    ScenarioError
-        Invalid gains in any ``[controllers]`` table, an unusable vehicle or model, a split refused,
-        an unknown controller or one whose preconditions fail.
+    ``file`` and ``text`` (the scenario file and its source) let errors name the line. Refused:
+    invalid gains in any ``[controllers]`` table, an unusable vehicle or model, a split refused,
+    an unknown controller or one whose preconditions fail.
     """
     gains = check_gains(scenario, file, text)
     vehicle, split = vehicle_and_split(scenario, file)

@@ -26,29 +26,10 @@ DEFAULT_CONTROLLER = "openloop"
 
 
 def resolve_controller(scenario: Scenario, given: str | None, file: Path | None = None, text: str | None = None) -> str:
-    """The controller to run: ``given`` (the command line's), else the scenario's ``controller``,
-    else ``openloop`` (the plant under the scenario's open-loop forces, if any).
+    """The controller to run: ``given`` (the command line's, unchecked), else the scenario's
+    ``controller``, else ``openloop`` (the plant under the scenario's open-loop forces, if any).
 
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-    given : str, optional
-        The controller named on the command line (returned unchecked: :func:`~auvctl.app.plan.build` checks it).
-    file : Path, optional
-        The scenario file, named in the error.
-    text : str, optional
-        The file's TOML source, for the line of ``controller``.
-
-    Returns
-    -------
-    str
-        A controller name.
-
-    Raises
-    ------
-    ScenarioError
-        When the scenario's ``controller`` is not registered (naming its line).
+    Raises ScenarioError, naming its line, when the scenario's ``controller`` is not registered.
     """
     if given:
         return given
@@ -71,32 +52,11 @@ def resolve_controller(scenario: Scenario, given: str | None, file: Path | None 
 def controller_params(
     scenario: Scenario, name: str, file: Path | None = None, text: str | None = None, cli: bool = False
 ) -> Gains:
-    """The gains the scenario gives controller ``name``, validated by the controller's own model.
+    """The gains the scenario gives controller ``name``, validated by the controller's ``Params`` model.
 
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario; its ``[controllers.<name>]`` table (empty when absent) is validated.
-    name : str
-        A registered controller name.
-    file : Path, optional
-        The scenario file, named in errors.
-    text : str, optional
-        The file's TOML source, for line numbers.
-    cli : bool
-        Whether ``name`` came from the command line (``--controller``): the field an unknown name
-        is blamed on.
-
-    Returns
-    -------
-    Gains
-        The controller's ``Params`` model, defaults filled in.
-
-    Raises
-    ------
-    ScenarioError
-        An unknown controller (``cli``: named on the command line, else in a ``[controllers]``
-        table) or invalid gains, with the file, the field, its line and what is allowed.
+    ``cli``: ``name`` came from ``--controller``, the field an unknown name is blamed on (else its
+    ``[controllers]`` table). Raises ScenarioError for an unknown controller or invalid gains, with
+    the file, the field, its line and what is allowed.
     """
     try:
         cls = controllers.get(name)
@@ -111,27 +71,7 @@ def controller_params(
 
 
 def check_gains(scenario: Scenario, file: Path | None = None, text: str | None = None) -> dict[str, dict[str, Any]]:
-    """Every ``[controllers.NAME]`` table of the scenario, validated; NAME -> gains with defaults.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-    file : Path, optional
-        The scenario file, named in errors.
-    text : str, optional
-        The file's TOML source, for line numbers.
-
-    Returns
-    -------
-    dict of str to dict
-        Controller name -> its parameters as JSON values (``model_dump(mode="json")``).
-
-    Raises
-    ------
-    ScenarioError
-        A table naming an unknown controller, or invalid gains (:func:`controller_params`).
-    """
+    """Every ``[controllers.NAME]`` table of the scenario, validated; NAME -> gains with defaults (JSON)."""
     return {
         name: controller_params(scenario, name, file, text).model_dump(mode="json") for name in scenario.controllers
     }
@@ -145,30 +85,9 @@ def build_controller(
 ) -> Controller:
     """The named controller with the scenario's gains, checked against ``split``.
 
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario (its ``[controllers.<controller_name>]`` gains).
-    controller_name : str
-        The controller to build (as from the command line).
-    split : Split
-        The split of the vehicle the controller is built on (:func:`~auvctl.app.plan.vehicle_and_split`).
-    file : Path, optional
-        The scenario file, named in errors.
-    text : str, optional
-        The file's TOML source, for line numbers.
-
-    Returns
-    -------
-    Controller
-
-    Raises
-    ------
-    ScenarioError
-        An unknown controller, invalid gains, or a precondition of the controller that ``split``
-        fails (field ``actuated``).
-    ControllerError
-        Building the controller raised anything else (a bug in its ``check`` or ``make_gains``).
+    Raises ScenarioError for an unknown controller, invalid gains, or a precondition ``split`` fails
+    (field ``actuated``); ControllerError when building it raised anything else (a bug in its
+    ``check`` or ``make_gains``).
     """
     params = controller_params(scenario, controller_name, file, text, cli=True)
     cls = controllers.get(controller_name)
@@ -199,22 +118,7 @@ def build_controller(
 
 
 def check_mission(scenario: Scenario, controller_name: str, file: Path | None = None) -> None:
-    """Refuse a mission for a controller that cannot fly one (``Controller.missions`` false).
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The validated scenario.
-    controller_name : str
-        A registered controller.
-    file : Path, optional
-        The scenario file, named in the error.
-
-    Raises
-    ------
-    ScenarioError
-        The scenario has a ``[mission]`` and the controller does not fly missions.
-    """
+    """Refuse (ScenarioError) a ``[mission]`` for a controller that cannot fly one (``Controller.missions`` false)."""
     if scenario.mission is None:
         return
     cls = controllers.get(controller_name)

@@ -28,38 +28,16 @@ class CompareError(ValueError):
 
 
 def is_run_dir(path: Path) -> bool:
-    """True if ``path`` looks like a run directory: a directory holding a ``run.json`` file.
-
-    Parameters
-    ----------
-    path : Path
-        Any path; nothing is read, and ``run.mcap`` is not looked for.
-
-    Returns
-    -------
-    bool
-    """
+    """True if ``path`` is a directory holding a ``run.json`` file (nothing read, ``run.mcap`` not looked for)."""
     return Path(path).is_dir() and (Path(path) / "run.json").is_file()
 
 
 def trajectory_from_mcap(data: dict[str, Any]):
     """A :class:`~auvctl.sim.trajectory.Trajectory` from :func:`auvctl.sinks.read_mcap`'s dict.
 
-    Arrays the MCAP does not hold (``ref_dot``, ``ref_ddot``) are NaN.
-
-    Parameters
-    ----------
-    data : dict of str to Any
-        The MCAP's content: ``t`` of shape ``(n,)``, the 4-column arrays (``eta``, ``nu``, ``ref``,
-        ``error``, ``tau_cmd``, ``tau_act``, ``tau_dist``, ``tau``) reshaped to ``(n, 4)``,
-        ``current`` to ``(n, 2)``, ``info`` (diagnostics; an entry of another length is dropped),
-        and ``status`` (a word, or a dict with ``status`` and ``message``).
-
-    Returns
-    -------
-    Trajectory
-        Starting at sample 0, ``t_end`` the last logged time [s]; a status word that is not one
-        of :class:`~auvctl.vocab.Status` (or missing: a killed run) is ``error``.
+    Arrays the MCAP does not hold (``ref_dot``, ``ref_ddot``) are NaN; an ``info`` entry of another
+    length is dropped. It starts at sample 0, ``t_end`` the last logged time [s]; a status that is
+    not a :class:`~auvctl.vocab.Status` word (or missing: a killed run) is ``error``.
     """
     from auvctl.sim.trajectory import Trajectory
 
@@ -103,16 +81,6 @@ def trajectory_from_mcap(data: dict[str, Any]):
 def read_status(value: Any) -> Status:
     """A status word read from a file as a :class:`Status`; a word that is none (a file without
     its status record: a killed run) is ``error``, as for a manifest of another version: never ``ok``.
-
-    Parameters
-    ----------
-    value : Any
-        What the file holds where the status belongs (a string, or None when it is missing).
-
-    Returns
-    -------
-    Status
-        The status it names, else ``Status.ERROR``.
     """
     try:
         return Status(str(value))
@@ -121,31 +89,12 @@ def read_status(value: Any) -> Status:
 
 
 def read_run_files(run_dir: Path, why: str) -> tuple[dict[str, Any], dict[str, Any], Trajectory]:
-    """A run directory's ``run.json`` and ``run.mcap``, read and checked (compare, report, export).
+    """A run directory's ``run.json``, ``run.mcap``'s data and its samples, read and checked.
 
-    Parameters
-    ----------
-    run_dir : Path
-        A run directory.
-    why : str
-        What the samples are needed for, said when ``run.mcap`` is missing
-        (``metrics are recomputed from it``).
-
-    Returns
-    -------
-    manifest : dict
-        ``run.json``.
-    data : dict
-        What :func:`auvctl.sinks.read_mcap` read from ``run.mcap``.
-    trajectory : Trajectory
-        The samples (:func:`trajectory_from_mcap`), with the controller's diagnostics' labels.
-
-    Raises
-    ------
-    CompareError
-        Not a directory, ``run.json`` missing or unreadable, ``run.mcap`` missing, unreadable
-        or without samples, or one whose arrays would take more memory than a read may use
-        (``$AUVCTL_READ_MAX_MEMORY_MB``, default 4096 MB; docs/logs.md).
+    ``why`` says what the samples are needed for when ``run.mcap`` is missing. Raises CompareError
+    for no directory, ``run.json`` missing or unreadable, ``run.mcap`` missing, unreadable or
+    without samples, or one whose arrays would take more memory than a read may use
+    (``$AUVCTL_READ_MAX_MEMORY_MB``, default 4096 MB; docs/logs.md).
     """
     if not run_dir.is_dir():
         raise CompareError(f"{run_dir}: not a directory (expected a run directory with run.json and run.mcap)")
@@ -173,29 +122,10 @@ def read_run_files(run_dir: Path, why: str) -> tuple[dict[str, Any], dict[str, A
 
 
 def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None) -> RunRecord:
-    """One recorded run: status from run.json, arrays and metrics from run.mcap.
+    """One recorded run: status from run.json, arrays and metrics from run.mcap (CompareError if unreadable).
 
-    Parameters
-    ----------
-    run_dir : Path
-        A run directory (``run.json`` and ``run.mcap``).
-    band : float
-        Relative settling band for the recomputed metrics (default 0.02, 2 %; the paper's
-        5 % is 0.05).
-    label : str, optional
-        The run's label in tables and figures; default the controller's name.
-
-    Returns
-    -------
-    RunRecord
-        Metrics recomputed from ``run.mcap``; when it was logged every N-th step, the message
-        says so (the metrics are then from the logged samples only).
-
-    Raises
-    ------
-    CompareError
-        Not a directory, ``run.json`` missing or unreadable, ``run.mcap`` missing, unreadable
-        or without samples.
+    ``label`` defaults to the controller's name. When run.mcap was logged every N-th step the
+    message says so (the metrics are then from the logged samples only).
     """
     run_dir = Path(run_dir)
     manifest, data, traj = read_run_files(run_dir, "metrics are recomputed from it")
@@ -245,23 +175,9 @@ def _meta_actuated(data) -> list[str]:
 def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Comparison:
     """Recorded runs, metrics recomputed from their run.mcap (see module docstring).
 
-    Parameters
-    ----------
-    run_dirs : sequence of Path
-        The run directories, in the order of the comparison.
-    band : float
-        Relative settling band for the recomputed metrics (default 0.02, 2 %).
-
-    Returns
-    -------
-    Comparison
-        One record per directory, labelled by controller (made unique when two share one), the
-        scenario name taken from the first run, with the comparison's warnings added.
-
-    Raises
-    ------
-    CompareError
-        No directory given, or one that :func:`load_run` refuses.
+    One record per directory, labelled by controller (made unique when two share one), the
+    scenario name taken from the first run, with the comparison's warnings added. CompareError for
+    no directory given, or one that :func:`load_run` refuses.
     """
     if not run_dirs:
         raise CompareError("no run directories given")

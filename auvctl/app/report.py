@@ -51,22 +51,9 @@ FIGURE_NAMES = tuple(sorted({spec.name for case in (None, 1, 2) for spec in F.pl
 
 @dataclass
 class ReportResult:
-    """What :func:`build_report` wrote.
-
-    Attributes
-    ----------
-    out_dir : Path
-        The report directory.
-    files : list of str
-        Names of the files written there (report.md first).
-    figures : dict of str to Path
-        The PNGs, by name.
-    comparison : Comparison
-        The runs as read back, with their metrics at the report's band.
-    checks : list of ClaimCheck
-        The paper's claims checked (empty for other scenarios).
-    analysis : Analysis or None
-        The structural analysis of the first run's scenario.
+    """What :func:`build_report` wrote: the directory, its files (report.md first), the PNGs by name,
+    the runs as read back (metrics at the report's band), the paper's claims checked (empty for
+    other scenarios) and the analysis of the first run's scenario.
     """
 
     out_dir: Path
@@ -109,21 +96,9 @@ def _comparison_runs(directory: Path) -> list[Path]:
 def resolve_inputs(paths: Sequence[Path]) -> tuple[list[Path], Path | None]:
     """The run directories to report on, and the comparison directory when exactly one was given.
 
-    Parameters
-    ----------
-    paths : sequence of Path
-        Run directories (with run.json), or one comparison directory (with compare.json): then
-        the runs it lists, which for ``auvctl compare SCENARIO`` are its own subdirectories.
-
-    Returns
-    -------
-    runs : list of Path
-    comparison : Path or None
-
-    Raises
-    ------
-    CompareError
-        Nothing given, a path that is neither, or a report directory given as input (exit 2).
+    A comparison directory (with compare.json) gives the runs it lists, which for ``auvctl compare
+    SCENARIO`` are its own subdirectories. Raises CompareError (exit 2) for nothing given, a path
+    that is neither, or a report directory given as input.
     """
     if not paths:
         raise CompareError("no run directories given (give run directories, or a comparison directory)")
@@ -151,18 +126,6 @@ def default_root(runs: Sequence[Path], comparison: Path | None) -> Path:
     """Where a report goes without ``--out``: the comparison directory, else the runs' common parent.
 
     Never a run directory: if the common parent is one (runs nested in a run), its parent is taken.
-
-    Parameters
-    ----------
-    runs : sequence of Path
-        The run directories reported on (non-empty); their resolved parents are compared.
-    comparison : Path or None
-        The comparison directory given as input, if any (see :func:`resolve_inputs`): it wins.
-
-    Returns
-    -------
-    Path
-        The directory under which the new ``report-<scenario>-<UTC>/`` is made.
     """
     if comparison is not None:
         return comparison
@@ -178,30 +141,10 @@ def prepare_out(
 ) -> Path:
     """The report directory, created and claimed (call :func:`~auvctl.app.files.release` after).
 
-    Parameters
-    ----------
-    out : Path or None
-        ``--out``; None: a new ``report-<scenario>-<UTC>/`` (``mixed`` for runs of several
-        scenarios) under :func:`default_root`.
-    comp : Comparison
-        The runs as read back; only their scenario names are used, for the directory name.
-    runs : sequence of Path
-        The run directories, for :func:`default_root`.
-    comparison : Path or None
-        The comparison directory given as input, for :func:`default_root`.
-    force : bool
-        With an existing non-empty ``out``, remove the report's files (:data:`REPORT_FILES`,
-        :data:`FIGURE_NAMES`) there instead of refusing.
-
-    Returns
-    -------
-    Path
-        The report directory, claimed.
-
-    Raises
-    ------
-    OutputError
-        ``--out`` exists and is not empty (without ``force``), is in use, or cannot be written (exit 2).
+    Without ``out``: a new ``report-<scenario>-<UTC>/`` (``mixed`` for runs of several scenarios)
+    under :func:`default_root`. ``force`` removes the report's files (:data:`REPORT_FILES`,
+    :data:`FIGURE_NAMES`) from an existing non-empty ``out`` instead of refusing it. Raises
+    OutputError (exit 2) when ``out`` is not empty (without ``force``), in use, or not writable.
     """
     names = sorted({r.scenario_name for r in comp.runs})
     scen = names[0] if len(names) == 1 else "mixed"
@@ -220,19 +163,7 @@ def prepare_out(
 
 
 def analysis_of(scenario_json: dict[str, Any] | None) -> tuple[Analysis | None, str]:
-    """:func:`auvctl.analysis.analyze` of a run's resolved scenario, or (None, why not).
-
-    Parameters
-    ----------
-    scenario_json : dict or None
-        The resolved scenario a run's run.json records.
-
-    Returns
-    -------
-    analysis : Analysis or None
-    why_not : str
-        Empty when there is an analysis.
-    """
+    """:func:`auvctl.analysis.analyze` of a run's resolved scenario, or (None, why not)."""
     if not scenario_json:
         return None, "the run has no resolved scenario"
     from auvctl.analysis import analyze
@@ -258,29 +189,9 @@ def build_report(
 ) -> ReportResult:
     """Write the report of the runs ``inputs`` name (see the module docstring).
 
-    Parameters
-    ----------
-    inputs : sequence of Path
-        Run directories, or one comparison directory.
-    out : Path, optional
-        The report directory (default: a new ``report-<scenario>-<UTC>/`` beside the inputs).
-    force : bool
-        Replace the report's files in an existing ``out``.
-    band : float
-        The settling band of the metrics table (claims whose sentence states a band use it).
-    html_too : bool
-        Write report.html beside report.md.
-
-    Returns
-    -------
-    ReportResult
-
-    Raises
-    ------
-    CompareError
-        Bad input: nothing given, not a run or comparison directory, no run.mcap (exit 2).
-    OutputError
-        The report directory cannot be used (exit 2).
+    ``band`` is the settling band of the metrics table (claims whose sentence states a band use it).
+    Raises CompareError for bad input (nothing given, not a run or comparison directory, no
+    run.mcap) and OutputError for an unusable report directory (exit 2).
     """
     runs, comparison = resolve_inputs(inputs)
     comp = load_recorded(runs, band=band)  # reads run.mcap; raises CompareError on bad input

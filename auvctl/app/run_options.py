@@ -47,27 +47,9 @@ class RunOptions:
     """How :func:`execute` runs: where to, which files, which engine, the settling band.
 
     The fields with an :class:`~auvctl.app.options.Opt` are ``auvctl run``'s options as well
-    (:mod:`auvctl.app.options`).
-
-    Attributes
-    ----------
-    out : Path, optional
-        The run directory (``--out``); None: a new ``<scenario>-<controller>-<UTC stamp>`` under
-        ``root``.
-    force : bool
-        Clear an existing ``out`` of the files a run writes (:data:`RUN_FILES`) instead of
-        refusing it.
-    sinks : SinkOptions
-        Which log files are written (``run.rrd``, ``run.mcap``) and how.
-    band : float
-        Relative settling band of the metrics' settling times (0.02: 2 % of the initial error).
-    engine : Engine
-        Where the control law runs: ``auto``, ``compiled`` or ``python``.
-    root : Path, optional
-        Where run directories go without ``out`` (default ``./logs``).
-    keep : Keep
-        What the result keeps in memory: the arrays the metrics need, or every array (the
-        controller's diagnostics included).
+    (:mod:`auvctl.app.options`). ``force`` clears an existing ``out`` of the files a run writes
+    (:data:`RUN_FILES`) instead of refusing it; ``keep`` is what the result keeps in memory: the
+    arrays the metrics need, or every array (the controller's diagnostics included).
     """
 
     out: Annotated[

@@ -9,16 +9,11 @@ from auvctl.scenario.models import Scenario
 
 
 def scenario_schema() -> dict[str, Any]:
-    """The JSON Schema (draft 2020-12) a scenario file is validated against.
+    """The JSON Schema (draft 2020-12) a scenario file is validated against (``auvctl scenarios schema``).
 
     Built from the :class:`~auvctl.scenario.models.Scenario` model, with ``controllers`` spelled out
     as one object per built-in controller (its ``Params`` gains, no other key allowed), and
     ``vehicle`` and ``model`` also accepting a vehicle-library name or a path to a vehicle file.
-
-    Returns
-    -------
-    dict of str to Any
-        The schema, ready for :func:`json.dumps` (``auvctl scenarios schema``).
     """
     schema = Scenario.model_json_schema()
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"

@@ -28,42 +28,14 @@ NOT_LOGGED = ("ref_dot", "ref_ddot")  # in memory only: run.mcap does not record
 
 
 def column_name(channel: str, label: str) -> str:
-    """The table's name for one column of a channel, e.g. ``column_name("eta", "x") == "eta.x"``.
-
-    Parameters
-    ----------
-    channel : str
-        A channel of :data:`~auvctl.sim.trajectory.CHANNELS` (``eta``, ``tau_cmd``...).
-    label : str
-        One of the channel's column labels (``x``, ``surge``...).
-
-    Returns
-    -------
-    str
-        ``"<channel>.<label>"``.
-    """
+    """The table's name for one column of a channel, e.g. ``column_name("eta", "x") == "eta.x"``."""
     return f"{channel}.{label}"
 
 
 def units(channels: Sequence[str] = TABLE_CHANNELS) -> dict[str, str]:
-    """Column name -> unit for the table of ``channels`` (``t`` first, in seconds).
+    """Column name -> unit for the table of ``channels``, in table order (``t`` first, in seconds).
 
-    Parameters
-    ----------
-    channels : sequence of str
-        Channels of :data:`~auvctl.sim.trajectory.CHANNELS`, in table order (default
-        :data:`TABLE_CHANNELS`).
-
-    Returns
-    -------
-    dict of str to str
-        ``"t": "s"``, then ``"<channel>.<label>"`` -> its unit (``"m"``, ``"rad/s"``, ``"N"``...),
-        in table order.
-
-    Raises
-    ------
-    ValueError
-        A name that is not a channel of :data:`~auvctl.sim.trajectory.CHANNELS`.
+    Raises ValueError for a name that is not a channel of :data:`~auvctl.sim.trajectory.CHANNELS`.
     """
     out = {"t": "s"}
     for name in channels:
@@ -91,24 +63,10 @@ def frame(
 ) -> Any:
     """The tidy table of a trajectory (see the module docstring) as a ``pandas.DataFrame``.
 
-    Parameters
-    ----------
-    traj : Trajectory or None
-        The samples; None gives the columns and no row (a run that recorded no sample).
-    channels : sequence of str
-        Channels of :data:`~auvctl.sim.trajectory.CHANNELS`, in the order wanted.
-    info : bool
-        Also the controller's diagnostics, as ``info.<name>.<label>`` columns (unit ``""``:
-        the diagnostics carry no unit of their own; docs/equations.md defines each).
-    meta : mapping, optional
-        Stored as ``attrs["run"]`` (JSON-serialisable: it goes into Parquet files too).
-
-    Returns
-    -------
-    pandas.DataFrame
-        Float64 columns ``t``, then ``<channel>.<label>``, then on a vehicle with parts
-        ``thrust.<name>`` [N] and ``actuator.<name>`` per part; ``attrs["units"]`` maps every
-        column to its unit.
+    ``traj`` None gives the columns and no row (a run that recorded no sample). ``info`` adds the
+    controller's diagnostics as ``info.<name>.<label>`` columns (unit ``""``: docs/equations.md
+    defines each); ``meta`` is stored as ``attrs["run"]`` (JSON-serialisable: it goes into Parquet
+    files too). On a vehicle with parts, ``thrust.<name>`` [N] and ``actuator.<name>`` follow.
     """
     import pandas as pd
 
@@ -135,20 +93,8 @@ def frame(
 
 
 def run_meta(manifest: Mapping[str, Any], source: str) -> dict[str, Any]:
-    """What a table records of its run: id, scenario, controller, status, message, where from.
-
-    Parameters
-    ----------
-    manifest : mapping
-        The run's ``run.json`` (a missing field gives None).
-    source : str
-        Where the samples were read from (e.g. the path of ``run.mcap``).
-
-    Returns
-    -------
-    dict
-        ``run_id``, ``scenario`` (its name), ``controller`` (its name), ``status``, ``message``
-        and ``source``: the ``attrs["run"]`` of :func:`frame`.
+    """What a table records of its run (its ``attrs["run"]``): id, scenario, controller, status,
+    message (from ``run.json``; a missing field gives None), and ``source``, where the samples were read from.
     """
     return {
         "run_id": manifest.get("run_id"),
@@ -167,22 +113,10 @@ _TEXT_COLUMNS = ("status", "message")
 def sweep_frame(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], grid: Sequence[str] = ()) -> Any:
     """A sweep's rows (one per run, as in ``runs.csv``) as a typed ``pandas.DataFrame``.
 
-    Parameters
-    ----------
-    rows : sequence of dict
-        The rows of :func:`auvctl.app.sweep.runner.execute_runs`.
-    columns : sequence of str
-        The columns, in order (:func:`auvctl.app.sweep.files.row_columns`).
-    grid : sequence of str
-        The ``--grid`` paths: their values are the TOML text of each grid value, read back as
-        numbers when every value of the column is one (else kept as text, e.g. ``[1.0, 1.0]``).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``run``, ``grid_point``, ``draw``, ``seed``, ``samples`` int64; ``noise_seed`` Int64
-        (missing: the scenario's own seed); ``status``, ``message`` text; every other column
-        float64, NaN where a row has no value (an invalid draw, a metric undefined for the run).
+    ``run``, ``grid_point``, ``draw``, ``seed``, ``samples`` are int64; ``noise_seed`` Int64
+    (missing: the scenario's own seed); ``status``, ``message`` text; a ``grid`` column holds each
+    value's TOML text, read back as numbers when every value of it is one (else kept as text);
+    every other column float64, NaN where a row has no value.
     """
     import pandas as pd
 

@@ -27,16 +27,8 @@ _UNIT = re.compile(r"^\[([^\]]*)\]")
 
 @dataclass(frozen=True)
 class Entry:
-    """One vehicle of the library.
-
-    Attributes
-    ----------
-    name, description, source : str
-        As its file gives them.
-    parts : str
-        Its actuators in one line (``8 thrusters``; empty for per-DOF actuators).
-    path : Path
-        The file.
+    """One vehicle of the library: ``name``, ``description``, ``source`` as its file gives them, its
+    actuators in one line (``parts``: ``8 thrusters``; empty for per-DOF actuators), and its file.
     """
 
     name: str
@@ -50,16 +42,8 @@ class Entry:
 class Parameter:
     """One number of a vehicle file: ``key`` (``X_udot``, ``thrusters.T1.max``), its value, unit and source.
 
-    Attributes
-    ----------
-    key : str
-        Dotted path in the file.
-    value : Any
-        As validated (a thruster's direction normalised).
-    unit : str
-        From the field's declaration (``kg``, ``N s/m``); empty when unit-free.
-    source : str
-        The file's comment on that line: where the number comes from.
+    ``value`` is as validated (a thruster's direction normalised); ``unit`` comes from the field's
+    declaration (empty when unit-free); ``source`` is the file's comment on that line.
     """
 
     key: str
@@ -69,21 +53,8 @@ class Parameter:
 
 
 def load_vehicle(reference: str) -> tuple[VehicleParams, Path, str]:
-    """A vehicle by library name or path, validated, with its file and text.
-
-    Parameters
-    ----------
-    reference : str
-        A name of :func:`~auvctl.scenario.library.vehicles` or a path to a vehicle file.
-
-    Returns
-    -------
-    tuple of (VehicleParams, Path, str)
-
-    Raises
-    ------
-    ScenarioError
-        An unknown name, an unreadable file or an invalid vehicle (one paragraph).
+    """A vehicle by library name or path, validated, with its file and text; ScenarioError (one
+    paragraph) for an unknown name, an unreadable file or an invalid vehicle.
     """
     path = find_vehicle(reference, Path.cwd(), "auvctl vehicles", "vehicle")
     doc, text = read_toml(path, "vehicle file")
@@ -99,12 +70,7 @@ def _summary(params: VehicleParams) -> str:
 
 
 def library() -> list[Entry]:
-    """Every vehicle the library finds, by name (an invalid file is listed with its error).
-
-    Returns
-    -------
-    list of Entry
-    """
+    """Every vehicle the library finds, by name (an invalid file is listed with its error)."""
     out = []
     for name, path in vehicles().items():
         try:
@@ -129,19 +95,7 @@ def _comment(table: Any, key: str) -> str:
 
 
 def parameters(params: VehicleParams, text: str) -> list[Parameter]:
-    """Every number the file sets, in file order, then the coefficients it leaves at 0.
-
-    Parameters
-    ----------
-    params : VehicleParams
-        The validated vehicle.
-    text : str
-        Its file's TOML source (the comments are the sources).
-
-    Returns
-    -------
-    list of Parameter
-    """
+    """Every number the vehicle's file ``text`` sets, in file order, then the coefficients it leaves at 0."""
     doc = tomlkit.parse(text)
     rows = []
     for key in doc:
@@ -170,27 +124,12 @@ __all__ = ["Entry", "Parameter", "library", "load_vehicle", "parameters"]
 def vehicle_facts(vehicle: Vehicle, parts: Any, name: str, reference: str | None) -> dict[str, Any]:
     """What a run's manifest records of its vehicle (``vehicle``): its actuators and their allocation.
 
-    Parameters
-    ----------
-    vehicle : Vehicle
-        The plant.
-    parts : Parts or NoParts
-        Its parts compiled for the run (:func:`~auvctl.model.assembly.compile_parts`).
-    name : str
-        The vehicle's name (its file's ``name``; ``inline`` for a scenario's own).
-    reference : str or None
-        Where its numbers come from.
-
-    Returns
-    -------
-    dict
-        ``name``, ``reference``, ``form``, ``axes``; ``actuators``: per part ``name``, ``kind``,
-        ``min``, ``max`` and ``unit`` (of its output: N, rad or rpm); ``allocation``: ``B``, the
-        4 x n matrix tau = B u at rest relative to the water (rows surge, sway, heave, yaw; column
-        j per unit of part j's allocation variable: thrust [N] or fin angle [rad]), whether it
-        depends on the speed (fins: 0.5 rho A C_L U^2; propellers' bounds), and ``B_at_1_m_s``
-        when it does (at u_r = 1 m/s). Without parts: ``actuators`` and ``allocation`` are None
-        (the scenario's per-DOF ``[actuators]`` limits apply).
+    ``actuators``: per part ``name``, ``kind``, ``min``, ``max`` and ``unit`` (of its output: N,
+    rad or rpm); ``allocation``: ``B``, the 4 x n matrix tau = B u at rest relative to the water
+    (rows surge, sway, heave, yaw; column j per unit of part j's allocation variable: thrust [N] or
+    fin angle [rad]), whether it depends on the speed (fins: 0.5 rho A C_L U^2; propellers'
+    bounds), and ``B_at_1_m_s`` when it does (at u_r = 1 m/s). Without parts both are None (the
+    scenario's per-DOF ``[actuators]`` limits apply).
     """
     facts: dict[str, Any] = {"name": name, "reference": reference, "form": vehicle.form.value,
                              "axes": vehicle.axes.value, "actuators": None, "allocation": None}  # fmt: skip
