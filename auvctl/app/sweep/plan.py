@@ -15,15 +15,9 @@ A sweep is planned entirely in the client, from one seeded generator, before any
 
 Seeds: ``numpy.random.default_rng(seed)`` draws one 63-bit seed per draw index; draw ``d``'s
 values come, in the order of the ``--vary`` options, from ``default_rng(run_seed[d])``. A row
-of the results therefore reproduces from its ``seed`` column alone.
-
-Each run's scenario is the nominal scenario's document with ``--set``-style assignments
-applied (:func:`auvctl.scenario.loading.from_document`), then validated, so a drawn run is as
-valid as a file; a draw that fails validation is recorded as ``invalid`` with the reason.
-
-Execution: chunks of runs, each simulated as one batch (:func:`auvctl.sim.batch.simulate_batch`,
-the compiled loop on threads), locally or as tasks on a Dask cluster. The chunk function is the same in both cases
-and gets everything it needs in its arguments, so the results are identical.
+of the results therefore reproduces from its ``seed`` column alone. Each run is the nominal
+scenario's document with the run's ``--set``-style assignments (:meth:`SweepRun.overrides`),
+validated when it is executed (:mod:`auvctl.app.sweep.execute`).
 """
 
 from __future__ import annotations
