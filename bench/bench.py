@@ -368,6 +368,23 @@ def load_run_cost(log, repeat: int) -> dict:
     return out
 
 
+def long_run_memory(log) -> dict:
+    """Peak memory of a 10,000,001-sample run (case 1, 100,000 s) writing both files every 10th
+    sample: the process's and its Rerun worker's peak RSS, in a fresh process."""
+    code = ("import resource, sys, time; from auvctl.cli import main\nt = time.perf_counter()\ntry:\n    main()\n"
+            "except SystemExit as e:\n    rc = e.code\nR = resource\nprint(time.perf_counter() - t, rc, "
+            "R.getrusage(R.RUSAGE_SELF).ru_maxrss, R.getrusage(R.RUSAGE_CHILDREN).ru_maxrss)")  # fmt: skip
+    with tempfile.TemporaryDirectory() as d:
+        args = ["run", "case1", "-c", "hsmc", "--set", "duration=100000", "--log-every", "10", "-q", "--out", f"{d}/r"]
+        env = {**os.environ, "CI": "1"}
+        p = subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=env)
+    s, rc, own, worker = p.stdout.split()[-4:]
+    out = {"s": float(s), "rc": int(rc or 0), "peak_mb": int(own) / 1024, "worker_peak_mb": int(worker) / 1024}
+    log(f"run of 10,000,001 samples, both files every 10th: {out['s']:.1f} s, peak {out['peak_mb']:.0f} MB "
+        f"(Rerun worker {out['worker_peak_mb']:.0f} MB), exit {out['rc']}")  # fmt: skip
+    return out
+
+
 def league_cost(log) -> dict:
     """``auvctl league standard --seed 0`` in a fresh process, wall time [s] (once: minutes)."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -549,6 +566,7 @@ def main() -> None:
     if not args.skip_cli:
         res["cli"] = cli(log, max(3, R // 2))
         res["load_run"] = load_run_cost(log, 3)
+        res["long_run_memory"] = long_run_memory(log)
 
     targets = {
         "single_le_0.4us": res["single"]["hsmc"]["loop_us_per_step"] <= 0.4,
@@ -566,6 +584,7 @@ def main() -> None:
             "cli_sweep_le_0.2us_per_run_step": c["sweep_us_per_run_step"] <= 0.2,
             "cold_first_run_le_5s": c["cold_first_run_s"] <= 5.0,
             "load_run_300k_le_5s_1GB": all(r["s"] <= 5 and r["peak_mb"] <= 1024 for r in res["load_run"].values()),
+            "run_10M_samples_le_1.5GB": max(res["long_run_memory"][k] for k in ("peak_mb", "worker_peak_mb")) <= 1536,
         }
     if args.league:
         res["league"] = league_cost(log)

@@ -31,6 +31,15 @@ LATE_SIGINT_CLI = [
     "L.FloatingPointWarnings.__exit__ = late\nfrom auvctl.cli import main\nmain()",
 ]
 
+# The console script, printing the SIGINT and SIGTERM handlers it exits with.
+EXIT_HANDLERS_CLI = [
+    sys.executable,
+    "-c",
+    "import signal, sys\nfrom auvctl.cli import main\ntry:\n    main()\nexcept SystemExit as exc:\n"
+    "    print(signal.getsignal(signal.SIGINT) is signal.SIG_IGN, signal.getsignal(signal.SIGTERM) is signal.SIG_IGN)\n"
+    "    raise",
+]
+
 
 def make_blocks(
     n: int = 3000, dt: float = 0.01, size: int = 700, info: bool = True, current: bool = True

@@ -1,10 +1,13 @@
 """A run's memory and disk, estimated before it starts, against the budget the user set.
 
-A run streams its samples block by block to the sinks and keeps, for its metrics, the arrays
-they need (:data:`KEPT`): memory grows with the samples, and so do the log files. Before a run
-starts, :func:`estimate` computes both from the number of samples, the logging options and the
-controller's diagnostics, and :func:`check` refuses (exit 2) a run that would exceed
-``limits.max_memory_mb`` or ``limits.max_disk_mb``, with the numbers and what to change.
+A run streams its samples block by block to the sinks and to its metrics
+(:class:`~auvctl.metrics.stream.TrackingStream`), and keeps the time of every sample
+(:data:`BYTES_KEPT`: what a full disk's files hold is counted on it), a mission's arrays and the
+diagnostics the controller's own figures read: memory grows little with the samples, the log
+files in proportion. Before a run starts, :func:`estimate` computes both from the number of
+samples, the logging options and the controller's diagnostics, and :func:`check` refuses (exit
+2) a run that would exceed ``limits.max_memory_mb`` or ``limits.max_disk_mb``, with the numbers
+and what to change.
 
 The bytes per logged sample of each file were measured on case 1 (10,001 samples, HSMC) and are
 upper bounds of what the sinks write (the JSON text of MCAP varies with the numbers).
@@ -14,21 +17,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from auvctl.sim.trajectory import COLUMNS
+# What every run keeps per sample: t (float64), doubled for margin. The tracking metrics take one
+# block at a time. Measured: peak memory of `auvctl run case1 -c openloop --no-rerun --no-mcap` grows
+# by 8.7-9.0 B per sample from 1,000,001 to 2,000,001 samples and 6.7-7.7 from 2,000,001 to 4,000,001
+# (HSMC, PID alike; the 10,000,001-sample run peaks at 0.31 GB, 0.36 GB with both files at
+# --log-every 10); tests/app/test_guarantees.py holds the estimate against the measured growth.
+BYTES_KEPT = 16
 
-# What a run keeps per sample for its metrics: t and the arrays of KEPT (the rest is written and let go).
-KEPT = ("eta", "nu", "ref", "error", "tau_cmd", "tau_act", "tau_dist", "tau")
-BYTES_KEPT = 8 * (1 + sum(len(COLUMNS[name]) for name in KEPT))
-
-# The metrics' working arrays at their peak, per sample (rows of the errors, their squares and
-# absolute values, the 3D error, the held forces: auvctl/metrics/rows.py's scratch). Measured: peak
-# memory of `auvctl run case1 -c openloop --no-rerun --no-mcap` grows by 433 B per sample between
-# 1,000,001 and 3,000,001 samples (HSMC 389, PID 434), 169 B beyond t and KEPT: 32 columns, with margin
-# (tests/app/test_guarantees.py holds the estimate against the measured growth).
-BYTES_METRICS = 8 * 32
-
-# One block being computed: inputs (30 columns) and records (16 + diagnostics), float64.
-BLOCK_OVERHEAD_COLUMNS = 30 + 16
+# One block being computed: inputs (30 columns) and records (16 + diagnostics), float64; and the
+# metrics' working rows of that block (auvctl/metrics/stream.py: the seven arrays' rows with the
+# sample before, |e|, e^2, the held signals' and the step figures' temporaries), 64 columns with margin.
+BLOCK_OVERHEAD_COLUMNS = 30 + 16 + 64
 
 # Measured file sizes per logged sample (case 1, HSMC, every step logged), with margin.
 BYTES_PER_SAMPLE = {"mcap": 700, "rrd": 1300}
@@ -43,9 +42,9 @@ class Estimate:
     samples : int
         Samples of the run (steps + 1) the estimate is for.
     memory : int
-        Peak memory [B]: the kept arrays of every sample (:data:`KEPT` and the diagnostics), the
-        metrics' working arrays (:data:`BYTES_METRICS`) and two blocks in flight; the interpreter
-        and its modules (about 0.3 GB) come on top.
+        Peak memory [B]: what is kept of every sample (:data:`BYTES_KEPT`, and the columns
+        ``kept_columns`` of :func:`estimate` names) and two blocks in flight with the metrics'
+        working rows; the interpreter and its modules (about 0.3 GB) come on top.
     disk : int
         Total size of the log files [B], the sum of ``disk_by_file``.
     disk_by_file : dict of str to int
@@ -75,8 +74,8 @@ def estimate(
     files : dict of str to int
         Each log file written (``"mcap"``, ``"rrd"``) and its ``log_every``.
     kept_columns : int, optional
-        Columns kept for every sample beyond ``t`` and :data:`KEPT`: the diagnostics the metrics
-        read, or every other array for a run that keeps all. Default ``info_columns``.
+        Columns kept for every sample beyond ``t``: a mission's arrays and the diagnostics the
+        metrics read, or every array for a run that keeps all. Default ``info_columns``.
 
     Returns
     -------
@@ -85,7 +84,7 @@ def estimate(
     """
     block = 8 * min(block_size, samples) * (BLOCK_OVERHEAD_COLUMNS + info_columns)
     kept = info_columns if kept_columns is None else kept_columns
-    memory = samples * (BYTES_KEPT + BYTES_METRICS + 8 * kept) + 2 * block
+    memory = samples * (BYTES_KEPT + 8 * kept) + 2 * block
     by_file = {name: -(-samples // every) * BYTES_PER_SAMPLE[name] for name, every in files.items()}
     return Estimate(samples, memory, sum(by_file.values()), by_file)
 
@@ -126,4 +125,4 @@ def check(est: Estimate, max_memory_mb: float, max_disk_mb: float) -> list[str]:
     return problems
 
 
-__all__ = ["BYTES_KEPT", "BYTES_METRICS", "BYTES_PER_SAMPLE", "KEPT", "Estimate", "check", "estimate"]
+__all__ = ["BYTES_KEPT", "BYTES_PER_SAMPLE", "Estimate", "check", "estimate"]

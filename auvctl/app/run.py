@@ -82,8 +82,9 @@ class RunResult:
     manifest : dict
         ``run.json``'s content as last written (for :func:`simulate`, the same fields, never written).
     trajectory : Trajectory or None
-        The samples computed; with :attr:`Keep.METRICS` only ``t`` and the arrays of
-        :data:`~auvctl.app.budget.KEPT` (the others have no column). None when no sample was kept.
+        The samples computed; with :attr:`Keep.METRICS` only ``t``, a mission's arrays of
+        :func:`~auvctl.app.run_kept.kept_arrays` and the diagnostics the metrics read (the others
+        have no column: the metrics were fed block by block). None when no sample was kept.
     status : Status
         How the run ended (see the module docstring).
     notices : list of str
@@ -219,7 +220,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
         discard(manifest.path)
         release(run_dir)
         raise
-    out = Outcome(kept=Kept(plan.spec.samples, options.keep, kept_diagnostics(plan)))
+    out = Outcome(kept=Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), plan, options.band))
     notices = [sim.notice] if sim.notice else []
     try:
         with Signals() as signals:
@@ -294,7 +295,7 @@ def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOpt
     controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
     plan, sim = prepare(loaded, controller_name, options)
     manifest = initial_manifest(loaded, plan, sim, f"{plan.scenario.name}-{controller_name}-{utc_stamp()}")
-    out = Outcome(kept=Kept(plan.spec.samples, options.keep, kept_diagnostics(plan)))
+    out = Outcome(kept=Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), plan, options.band))
     with Signals() as signals:
         try:
             for blk in sim.blocks():
@@ -328,13 +329,19 @@ def _measure(
     out: Outcome, plan: Plan, sim: Any, band: float, t_end: float
 ) -> tuple[Trajectory | None, dict[str, Any] | None]:
     """The samples kept as one trajectory, and its metrics: a metric that fails makes the run an ``error``."""
-    if not len(out.kept):
+    kept = out.kept
+    if not len(kept):
         return None, None
-    traj = out.kept.trajectory(
+    traj = kept.trajectory(
         status=out.status, t_end=t_end, message=out.message, info_labels=sim.info_labels, parts=sim.spec.part_list
     )
+    if kept.stream is None and kept.keep is Keep.METRICS:  # cut to what a full disk let the files hold
+        out.message += "; no metrics: the run computed samples its files do not hold"
+        return traj, None
     try:
-        return traj, compute_metrics(traj, plan, band)
+        if kept.stream_error is not None:
+            raise kept.stream_error
+        return traj, compute_metrics(traj, plan, band, kept.stream)
     except Exception as exc:  # the run's samples stand, its status says the metrics failed
         out.status, out.message = Status.ERROR, f"computing the metrics failed: {describe(exc)}"
         out.traceback += traceback.format_exc()

@@ -1,5 +1,5 @@
-"""What a run holds in memory as it goes: the samples it keeps for its metrics and its result
-(:class:`Kept`), the diagnostics among them (:func:`kept_diagnostics`), and how it ended
+"""What a run holds in memory as it goes: its metrics, fed block by block, and the samples it
+keeps (:class:`Kept`), the diagnostics among them (:func:`kept_diagnostics`), and how it ended
 (:class:`Outcome`), filled in by :func:`auvctl.app.run.execute` and :func:`~auvctl.app.run.simulate`.
 """
 
@@ -10,8 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from auvctl.app import budget
-from auvctl.app.plan import Plan
+from auvctl.app.plan import Plan, actuator_limits
 from auvctl.app.run_options import Keep
 from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
 from auvctl.vocab import Status
@@ -34,29 +33,49 @@ def kept_diagnostics(plan: Plan) -> tuple[str, ...]:
     return (*plan.controller.run_metric_diagnostics, *extra)
 
 
-class Kept:
-    """What a run holds on to once the sinks have a block: every block (``Keep.ALL``), or the
-    arrays of :data:`~auvctl.app.budget.KEPT` and the diagnostics ``info`` names (the controller's
-    run metrics', a mission's guidance log: :func:`kept_diagnostics`), allocated for the whole run at
-    the first block (untouched pages cost nothing until written) and filled block by block: one copy
-    per sample, no join at the end."""
+def kept_arrays(plan: Plan) -> tuple[str, ...]:
+    """The arrays a run keeps for every sample beside ``t`` when it keeps only what its metrics need:
+    a mission's path figures read the positions, velocities and actuator forces; the tracking
+    metrics are fed block by block (:class:`~auvctl.metrics.stream.TrackingStream`) and keep none."""
+    return ("eta", "nu", "tau_act") if plan.scenario.mission is not None else ()
 
-    def __init__(self, samples: int, keep: Keep, info: tuple[str, ...] = ()):
+
+class Kept:
+    """What a run holds on to once the sinks have a block: its tracking metrics, fed every block
+    (:class:`~auvctl.metrics.stream.TrackingStream`: one block's memory, whatever the duration),
+    and every block (``Keep.ALL``), or ``t``, the arrays of :func:`kept_arrays` and the diagnostics
+    ``info`` names (:func:`kept_diagnostics`), allocated for the whole run at the first block
+    (untouched pages cost nothing until written) and filled block by block: no join at the end.
+    A metric that fails is kept (``stream_error``) for the run's end to report."""
+
+    def __init__(self, samples: int, keep: Keep, info: tuple[str, ...] = (), plan: Plan | None = None, band=0.02):
         self.samples, self.keep, self.info = samples, keep, info  # info: diagnostics the controller's metrics read
+        self.names = ("t", *kept_arrays(plan)) if plan is not None else ("t",)
+        self.stream: Any = None
+        if plan is not None:
+            from auvctl.metrics.stream import TrackingStream
+
+            self.stream = TrackingStream(band, actuated=plan.split.actuated, limits=actuator_limits(plan.scenario))
+        self.stream_error: Exception | None = None
         self.blocks: list[Block] = []
         self.arrays: dict[str, np.ndarray] = {}
         self.info_arrays: dict[str, np.ndarray] = {}
         self.n = 0
 
     def add(self, blk: Block) -> None:
-        """Keep a block's samples (the block itself with ``Keep.ALL``, else copied into the arrays)."""
+        """Feed a block to the metrics and keep its samples (the block itself with ``Keep.ALL``)."""
         m = len(blk)
+        if self.stream is not None and self.stream_error is None:
+            try:
+                self.stream.add(blk)
+            except Exception as exc:  # the run goes on; its end says the metrics failed
+                self.stream_error = exc
         if self.keep is Keep.ALL:
             self.blocks.append(blk)
         else:
             if not self.arrays:
                 self.arrays["t"] = np.empty(self.samples)
-                for name in budget.KEPT:  # (samples, width), each channel contiguous, as the loop records
+                for name in self.names[1:]:  # (samples, width), each channel contiguous, as the loop records
                     self.arrays[name] = np.empty((getattr(blk, name).shape[1], self.samples)).T
                 for name in self.info:
                     self.info_arrays[name] = np.empty((self.samples, blk.info[name].shape[1]))
@@ -70,7 +89,9 @@ class Kept:
         return self.n
 
     def truncate(self, t_max: float | None) -> None:
-        """Forget the samples after ``t_max`` (all of them for None): what a cut file does not hold."""
+        """Forget the samples after ``t_max`` (all of them for None): what a cut file does not hold.
+        The metrics fed them are dropped too (a run that keeps every block measures what is left)."""
+        n = self.n
         if self.keep is Keep.ALL:
             blocks, self.blocks, self.n = self.blocks, [], 0
             for blk in blocks:
@@ -82,6 +103,8 @@ class Kept:
                     break
         elif self.n:
             self.n = 0 if t_max is None else int(np.searchsorted(self.arrays["t"][: self.n], t_max, side="right"))
+        if self.n < n:
+            self.stream = None
 
     @property
     def t_last(self) -> float:
@@ -134,4 +157,4 @@ class Outcome:
             self.message += f"; run.mcap holds {held}"
 
 
-__all__ = ["Kept", "Outcome", "kept_diagnostics"]
+__all__ = ["Kept", "Outcome", "kept_arrays", "kept_diagnostics"]

@@ -10,7 +10,7 @@ from auvctl.app.plan import Plan, actuator_limits
 from auvctl.sim.trajectory import Trajectory
 
 
-def compute_metrics(traj: Trajectory, plan: Plan, band: float) -> dict[str, Any] | None:
+def compute_metrics(traj: Trajectory, plan: Plan, band: float, stream: Any = None) -> dict[str, Any] | None:
     """run.json's ``metrics``: the tracking metrics of docs/metrics.md over the samples recorded
     (None for a run of one sample: no figure is defined on one instant).
 
@@ -22,6 +22,10 @@ def compute_metrics(traj: Trajectory, plan: Plan, band: float) -> dict[str, Any]
         The run's plan: its actuated DOFs and its actuators' saturation limits.
     band : float
         Relative settling band of the settling times (0.02: 2 % of the initial error).
+    stream : TrackingStream, optional
+        The run's tracking metrics, fed every sample of ``traj`` as the run went
+        (:class:`~auvctl.metrics.stream.TrackingStream`; ``traj`` then needs no other array than
+        ``t``, a mission's and the controller's diagnostics); default: computed from ``traj``.
 
     Returns
     -------
@@ -33,7 +37,10 @@ def compute_metrics(traj: Trajectory, plan: Plan, band: float) -> dict[str, Any]
 
     if len(traj.t) < 2:
         return None
-    metrics = tracking_metrics(traj, band=band, actuated=plan.split.actuated, limits=actuator_limits(plan.scenario))
+    if stream is not None:
+        metrics = stream.result()
+    else:
+        metrics = tracking_metrics(traj, band=band, actuated=plan.split.actuated, limits=actuator_limits(plan.scenario))
     mission = mission_metrics(traj, plan)
     if mission is not None:
         metrics["mission"] = mission

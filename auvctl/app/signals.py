@@ -35,6 +35,16 @@ def hold_after_stop() -> None:
     _HOLD = True
 
 
+def ignore_from_now() -> None:
+    """For a process exiting 130 (a signal stopped its command): ignore SIGINT and SIGTERM from now
+    on. The interpreter's finalization resets every Python-level handler to the default action
+    (CPython's ``_PySignal_Fini``) and leaves ignored signals alone, so a second Ctrl-C landing
+    while the modules are torn down would otherwise kill the exiting process by SIGINT."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(ValueError):  # not the main thread
+            signal.signal(sig, signal.SIG_IGN)
+
+
 class Interrupted(KeyboardInterrupt):
     """SIGINT or SIGTERM arrived (``args[0]`` is the signal's name)."""
 
@@ -77,4 +87,4 @@ class Signals:
             raise Interrupted(self.pending)
 
 
-__all__ = ["Interrupted", "Signals", "hold_after_stop"]
+__all__ = ["Interrupted", "Signals", "hold_after_stop", "ignore_from_now"]

@@ -82,13 +82,17 @@ def main() -> None:
     # exit handlers, when every file is closed, and leaves those objects to the process's end.
     atexit.register(gc.freeze)
     from auvctl.app.libraries import FloatingPointWarnings, describe, library_of
-    from auvctl.app.signals import hold_after_stop
+    from auvctl.app.signals import hold_after_stop, ignore_from_now
 
     hold_after_stop()  # this process ends with the command: a late Ctrl-C cannot turn 130 into SIGINT
 
     try:
         with FloatingPointWarnings():  # numpy's overflow warnings: one clean line, not source lines
             app()
+    except SystemExit as exc:
+        if exc.code == 130:  # stopped by a signal: none can change how it ends, finalization included
+            ignore_from_now()
+        raise
     except Exception as exc:
         if os.environ.get("AUVCTL_DEBUG"):
             raise

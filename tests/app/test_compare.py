@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from auvctl.app import compare as C
 from auvctl.app import recorded
-from auvctl.app.run import RunOptions, SinkOptions, execute
+from auvctl.app.run import Keep, RunOptions, SinkOptions, execute
 from auvctl.cli import app
 from auvctl.report import comparison, table
 from auvctl.scenario import load
@@ -217,9 +217,8 @@ def test_default_controllers_exclude_openloop_unless_alone():
 def test_metrics_from_mcap_equal_metrics_from_memory(tmp_path):
     names = _closed_loop() or ["openloop"]
     loaded = load("case1", ["duration=3"])
-    res = execute(
-        loaded, names[-1], RunOptions(out=tmp_path / "run", sinks=SinkOptions(rerun=False, mcap=True), band=0.05)
-    )
+    sinks = SinkOptions(rerun=False, mcap=True)  # keep every array: they are compared with the file's below
+    res = execute(loaded, names[-1], RunOptions(out=tmp_path / "run", sinks=sinks, band=0.05, keep=Keep.ALL))
     assert res.manifest["status"] == "ok"
     memory, k = comparison.metrics_of(res.trajectory, 0.05, loaded.scenario.actuated)
     assert k == len(res.trajectory.t)

@@ -300,10 +300,11 @@ def test_a_run_beyond_the_budget_is_refused_before_it_starts(tmp_path):
     assert "limits.max_disk_mb = 4096" in text and "--log-every" in text and "MB" in text
     assert not out.exists()
     r = runner.invoke(app, ["run", "case1", "-c", "hsmc", "--set", "limits.max_steps=200000000", "--set",
-                            "duration=1000000", "--no-rerun", "--no-mcap", "--out", str(out)])  # fmt: skip
+                            "duration=1000000", "--set", "limits.max_memory_mb=1000", "--no-rerun", "--no-mcap",
+                            "--out", str(out)])  # fmt: skip
     assert r.exit_code == 2
     text = " ".join(r.output.split())
-    assert "limits.max_memory_mb = 4096" in text and "100,000,001 samples" in text
+    assert "limits.max_memory_mb = 1000" in text and "100,000,001 samples" in text
     assert not out.exists()
     # the same run fits when the files are thinned and the budget raised
     r = runner.invoke(app, ["run", "case1", "-c", "hsmc", "--set", "duration=20000", "--set", "dt=0.05",
@@ -317,9 +318,9 @@ def test_the_memory_estimate_bounds_what_a_run_really_takes(tmp_path, controller
     """The budget's memory per sample bounds a run's measured peak: the peak RSS of a 2,000,001-sample
     run less that of a 1,000,001-sample one (the interpreter, modules and blocks cancel) is at most
     the estimates' difference. A first short run fills numba's cache, so no compilation inflates
-    either peak. Only the bound is asserted: in one CI run the growth came out at 216 MB where a
-    quiet machine gives 425 MB, below what the arrays alone take (264 MB), so the kernel does not
-    always keep cold pages resident (this machine runs DAMON's proactive reclaim)."""
+    either peak. Only the bound is asserted (the kernel does not always keep cold pages resident:
+    this machine runs DAMON's proactive reclaim). The metrics take one block at a time, so what
+    grows is the time axis the run keeps (8 B a sample); before they did, 433 B a sample."""
     from auvctl.app import budget
     from auvctl.app.plan import build
     from auvctl.app.run import make_simulation

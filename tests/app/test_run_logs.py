@@ -177,14 +177,21 @@ def test_an_interrupted_run_leaves_valid_files(tmp_path, sig, engine):
     assert data["t"][-1] == pytest.approx(manifest["t_end"]) == pytest.approx((manifest["samples"] - 1) * 0.01)
 
 
-def test_a_second_ctrl_c_as_an_interrupted_run_exits_still_exits_130(tmp_path):
+@pytest.mark.parametrize("window", ["unwinding", "finalizing"])
+def test_a_second_ctrl_c_as_an_interrupted_run_exits_still_exits_130(tmp_path, window):
     """Once a run is stopped, the CLI keeps recording signals until the process ends
     (:func:`auvctl.app.signals.hold_after_stop`): a second SIGINT landing while the exit status
-    unwinds must not turn exit 130 into a death by SIGINT (-2). It is sent from inside that window."""
-    from tests.synthetic import LATE_SIGINT_CLI
+    unwinds must not turn exit 130 into a death by SIGINT (-2); it is sent from inside that window.
+    Then the interpreter's finalization resets Python's handlers to the default and leaves ignored
+    signals alone (CPython's ``_PySignal_Fini``): the CLI exits 130 with both signals ignored, so a
+    Ctrl-C while the modules are torn down (once seen at 1 in 20 runs of a SIGTERM then SIGINT
+    0.05 s apart) cannot kill it either; no Python code runs there to send one, so the handlers
+    it leaves are what is checked."""
+    from tests.synthetic import EXIT_HANDLERS_CLI, LATE_SIGINT_CLI
 
     out = tmp_path / "r"
-    cmd = [*LATE_SIGINT_CLI, "run", "case1", "-c", "hsmc", "--out", str(out), "--no-rerun", "--set", "duration=5000"]
+    cli = LATE_SIGINT_CLI if window == "unwinding" else EXIT_HANDLERS_CLI
+    cmd = [*cli, "run", "case1", "-c", "hsmc", "--out", str(out), "--no-rerun", "--set", "duration=5000"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=dict(os.environ, CI="1"))
     try:
         deadline = time.monotonic() + 120
@@ -192,13 +199,15 @@ def test_a_second_ctrl_c_as_an_interrupted_run_exits_still_exits_130(tmp_path):
             time.sleep(0.05)
         time.sleep(0.3)
         proc.send_signal(signal.SIGINT)
-        _stdout, stderr = proc.communicate(timeout=60)
+        stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.wait()
     assert proc.returncode == 130, stderr.decode()
     assert json.loads((out / "run.json").read_text())["status"] == "interrupted"
+    if window == "finalizing":
+        assert stdout.decode().split()[-2:] == ["True", "True"], stdout.decode()  # SIGINT, SIGTERM ignored
 
 
 def test_a_run_killed_with_sigkill_leaves_readable_files(tmp_path):
