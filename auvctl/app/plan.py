@@ -20,6 +20,7 @@ from auvctl.app.plan_controller import (
     check_gains,
     check_mission,
     controller_params,
+    planned_controller,
     resolve_controller,
 )
 from auvctl.controllers import Controller
@@ -41,7 +42,8 @@ class Plan:
     ``vehicle`` is the plant; ``split`` the actuated/unactuated split of the vehicle the controller
     is built on (the scenario's ``model``, else ``vehicle``). ``gains`` holds, for every controller
     the scenario configures, its parameters with the defaults filled in: what the manifest records
-    as the scenario's ``controllers``.
+    as the scenario's ``controllers``; ``limits`` each actuated input's saturation limit, as the
+    metrics read it (:func:`actuator_limits`).
     """
 
     scenario: Scenario
@@ -51,6 +53,7 @@ class Plan:
     controller_name: str
     spec: RunSpec
     gains: dict[str, dict[str, Any]] = field(default_factory=dict)
+    limits: dict[str, float | None] | None = None
 
 
 def actuators(scenario: Scenario, split: Split) -> Actuators:
@@ -182,12 +185,10 @@ def build(scenario: Scenario, controller_name: str, file: Path | None = None, te
     invalid gains in any ``[controllers]`` table, an unusable vehicle or model, a split refused,
     an unknown controller or one whose preconditions fail.
     """
-    gains = check_gains(scenario, file, text)
     vehicle, split = vehicle_and_split(scenario, file)
-    check_mission(scenario, controller_name, file)
-    controller = build_controller(scenario, controller_name, split, file, text)
+    controller, gains = planned_controller(scenario, controller_name, split, file, text)
     spec = run_spec(scenario, vehicle, controller)
-    return Plan(scenario, vehicle, split, controller, controller_name, spec, gains)
+    return Plan(scenario, vehicle, split, controller, controller_name, spec, gains, actuator_limits(scenario))
 
 
 __all__ = [

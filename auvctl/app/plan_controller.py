@@ -83,12 +83,14 @@ _CONTROLLERS: dict[tuple[Any, ...], Controller] = {}
 def build_controller(
     scenario: Scenario, controller_name: str, split: Split, file: Path | None = None, text: str | None = None
 ) -> Controller:
-    """The named controller with the scenario's gains, checked against ``split``.
+    """The named controller with the scenario's gains, checked against ``split`` and the scenario's mission.
 
-    Raises ScenarioError for an unknown controller, invalid gains, or a precondition ``split`` fails
+    Raises ScenarioError for an unknown controller, invalid gains, a mission it cannot fly
+    (:func:`check_mission`), or a precondition ``split`` fails
     (field ``actuated``); ControllerError when building it raised anything else (a bug in its
     ``check`` or ``make_gains``).
     """
+    check_mission(scenario, controller_name, file)
     params = controller_params(scenario, controller_name, file, text, cli=True)
     cls = controllers.get(controller_name)
     # Controllers are stateless (gains computed once, from the parameters and the split): runs
@@ -117,6 +119,15 @@ def build_controller(
     return controller
 
 
+def planned_controller(
+    scenario: Scenario, controller_name: str, split: Split, file: Path | None = None, text: str | None = None
+) -> tuple[Controller, dict[str, dict[str, Any]]]:
+    """What a plan takes of the controllers, in one visit: the named controller built on ``split``
+    (:func:`build_controller`) and every configured controller's gains, checked (:func:`check_gains`)."""
+    gains = check_gains(scenario, file, text)
+    return build_controller(scenario, controller_name, split, file, text), gains
+
+
 def check_mission(scenario: Scenario, controller_name: str, file: Path | None = None) -> None:
     """Refuse (ScenarioError) a ``[mission]`` for a controller that cannot fly one (``Controller.missions`` false)."""
     if scenario.mission is None:
@@ -141,5 +152,6 @@ __all__ = [
     "check_gains",
     "check_mission",
     "controller_params",
+    "planned_controller",
     "resolve_controller",
 ]

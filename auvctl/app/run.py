@@ -51,7 +51,7 @@ from auvctl.app.files import (
 from auvctl.app.libraries import describe
 from auvctl.app.manifest import Manifest, utc_iso, utc_stamp
 from auvctl.app.plan import Plan, build, resolve_controller
-from auvctl.app.run_kept import Kept, Outcome, kept_diagnostics
+from auvctl.app.run_kept import Kept, Outcome, kept_arrays, kept_diagnostics
 from auvctl.app.run_manifest import (
     RUN_FILES,
     discard,
@@ -62,7 +62,7 @@ from auvctl.app.run_manifest import (
     run_estimate,
     sink_meta,
 )
-from auvctl.app.run_metrics import compute_metrics, mission_metrics
+from auvctl.app.run_metrics import compute_metrics, metrics_stream, mission_metrics
 from auvctl.app.run_options import Keep, RunOptions
 from auvctl.app.signals import Interrupted, Signals
 from auvctl.scenario import Loaded, ScenarioError
@@ -220,7 +220,7 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
         discard(manifest.path)
         release(run_dir)
         raise
-    out = Outcome(kept=Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), plan, options.band))
+    out = Outcome(kept=_kept(plan, options))
     notices = [sim.notice] if sim.notice else []
     try:
         with Signals() as signals:
@@ -295,7 +295,7 @@ def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOpt
     controller_name = resolve_controller(loaded.scenario, controller_name, loaded.file, loaded.text)
     plan, sim = prepare(loaded, controller_name, options)
     manifest = initial_manifest(loaded, plan, sim, f"{plan.scenario.name}-{controller_name}-{utc_stamp()}")
-    out = Outcome(kept=Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), plan, options.band))
+    out = Outcome(kept=_kept(plan, options))
     with Signals() as signals:
         try:
             for blk in sim.blocks():
@@ -323,6 +323,12 @@ def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOpt
         wall_time_s=round(time.perf_counter() - t0, 4),
     )
     return RunResult(None, manifest, traj, out.status, [sim.notice] if sim.notice else [])
+
+
+def _kept(plan: Plan, options: RunOptions) -> Kept:
+    """What the run holds as it goes: its metrics, fed block by block, and what ``options.keep`` keeps."""
+    stream = metrics_stream(plan, options.band)
+    return Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), kept_arrays(plan), stream)
 
 
 def _measure(

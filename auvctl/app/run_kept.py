@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from auvctl.app.plan import Plan, actuator_limits
+from auvctl.app.plan import Plan
 from auvctl.app.run_options import Keep
 from auvctl.sim.trajectory import COLUMNS, Block, Trajectory
 from auvctl.vocab import Status
@@ -48,14 +48,12 @@ class Kept:
     (untouched pages cost nothing until written) and filled block by block: no join at the end.
     A metric that fails is kept (``stream_error``) for the run's end to report."""
 
-    def __init__(self, samples: int, keep: Keep, info: tuple[str, ...] = (), plan: Plan | None = None, band=0.02):
+    def __init__(
+        self, samples: int, keep: Keep, info: tuple[str, ...] = (), arrays: tuple[str, ...] = (), stream: Any = None
+    ):
         self.samples, self.keep, self.info = samples, keep, info  # info: diagnostics the controller's metrics read
-        self.names = ("t", *kept_arrays(plan)) if plan is not None else ("t",)
-        self.stream: Any = None
-        if plan is not None:
-            from auvctl.metrics.stream import TrackingStream
-
-            self.stream = TrackingStream(band, actuated=plan.split.actuated, limits=actuator_limits(plan.scenario))
+        self.names = ("t", *arrays)  # arrays: those a mission's metrics read (kept_arrays)
+        self.stream = stream  # the run's TrackingStream (None: no metrics fed as it goes)
         self.stream_error: Exception | None = None
         self.blocks: list[Block] = []
         self.arrays: dict[str, np.ndarray] = {}

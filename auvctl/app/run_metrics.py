@@ -6,8 +6,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from auvctl.app.plan import Plan, actuator_limits
+from auvctl.app.plan import Plan
 from auvctl.sim.trajectory import Trajectory
+
+
+def metrics_stream(plan: Plan, band: float) -> Any:
+    """The run's tracking metrics, fed each block as computed (:class:`~auvctl.metrics.stream.TrackingStream`)."""
+    from auvctl.metrics.stream import TrackingStream
+
+    return TrackingStream(band, actuated=plan.split.actuated, limits=plan.limits)
 
 
 def compute_metrics(traj: Trajectory, plan: Plan, band: float, stream: Any = None) -> dict[str, Any] | None:
@@ -40,7 +47,7 @@ def compute_metrics(traj: Trajectory, plan: Plan, band: float, stream: Any = Non
     if stream is not None:
         metrics = stream.result()
     else:
-        metrics = tracking_metrics(traj, band=band, actuated=plan.split.actuated, limits=actuator_limits(plan.scenario))
+        metrics = tracking_metrics(traj, band=band, actuated=plan.split.actuated, limits=plan.limits)
     mission = mission_metrics(traj, plan)
     if mission is not None:
         metrics["mission"] = mission
@@ -71,4 +78,4 @@ def mission_metrics(traj: Trajectory, plan: Plan) -> dict[str, Any] | None:
     return path_metrics(traj.t, traj.eta, traj.nu, traj.tau_act, leg, m.waypoints, m.switch_radius)
 
 
-__all__ = ["compute_metrics", "mission_metrics"]
+__all__ = ["compute_metrics", "metrics_stream", "mission_metrics"]

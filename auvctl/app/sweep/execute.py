@@ -93,7 +93,7 @@ def run_chunk(
     A draw that does not validate or build is ``invalid`` (``t_end`` None, 0 samples, the reason
     as ``message``); a metric that fails leaves its reason in ``message``.
     """
-    from auvctl.app.plan import actuator_limits, build
+    from auvctl.app.plan import build
     from auvctl.scenario.loading import from_document
     from auvctl.sim.batch import simulate_batch
 
@@ -129,7 +129,7 @@ def run_chunk(
     # `actuated` or `actuators.*` changes from run to run: one batch per distinct pair (usually one)
     groups: dict[tuple[str, str, str], list[int]] = {}
     for j, p in enumerate(plans):
-        key = (repr(p.split.actuated), repr(actuator_limits(p.scenario)), repr(_mission_of(p)))
+        key = (repr(p.split.actuated), repr(p.limits), repr(_mission_of(p)))
         groups.setdefault(key, []).append(j)
     for members in groups.values():
         first = plans[members[0]]
@@ -137,7 +137,7 @@ def run_chunk(
             _measure,
             actuated=first.split.actuated,
             band=band,
-            limits=actuator_limits(first.scenario),
+            limits=first.limits,
             mission=_mission_of(first),
         )
         res = simulate_batch(
