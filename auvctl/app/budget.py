@@ -35,22 +35,9 @@ BYTES_PER_SAMPLE = {"mcap": 700, "rrd": 1300}
 
 @dataclass(frozen=True)
 class Estimate:
-    """What a run will hold in memory and write to disk, in bytes.
-
-    Attributes
-    ----------
-    samples : int
-        Samples of the run (steps + 1) the estimate is for.
-    memory : int
-        Peak memory [B]: what is kept of every sample (:data:`BYTES_KEPT`, and the columns
-        ``kept_columns`` of :func:`estimate` names) and two blocks in flight with the metrics'
-        working rows; the interpreter and its modules (about 0.3 GB) come on top.
-    disk : int
-        Total size of the log files [B], the sum of ``disk_by_file``.
-    disk_by_file : dict of str to int
-        Size [B] of each log file written (``"mcap"``, ``"rrd"``), from its logged samples and
-        :data:`BYTES_PER_SAMPLE`.
-    """
+    """What a run of ``samples`` (steps + 1) will hold in memory and write to disk [B]: ``memory``, the
+    peak (what is kept of every sample, two blocks in flight with the metrics' working rows; the
+    interpreter's 0.3 GB come on top), ``disk`` the log files' total, ``disk_by_file`` each file's."""
 
     samples: int
     memory: int
@@ -61,27 +48,10 @@ class Estimate:
 def estimate(
     samples: int, info_columns: int, block_size: int, files: dict[str, int], kept_columns: int | None = None
 ) -> Estimate:
-    """Memory and disk of a run of ``samples`` samples.
-
-    Parameters
-    ----------
-    samples : int
-        Samples of the run (steps + 1).
-    info_columns : int
-        Columns of the controller's diagnostics.
-    block_size : int
-        Samples per block.
-    files : dict of str to int
-        Each log file written (``"mcap"``, ``"rrd"``) and its ``log_every``.
-    kept_columns : int, optional
-        Columns kept for every sample beyond ``t``: a mission's arrays and the diagnostics the
-        metrics read, or every array for a run that keeps all. Default ``info_columns``.
-
-    Returns
-    -------
-    Estimate
-        Memory [B] and disk [B], in total and per file.
-    """
+    """Memory and disk of a run of ``samples`` samples, with ``info_columns`` of diagnostics, blocks of
+    ``block_size``, the log ``files`` (``"mcap"``, ``"rrd"`` -> ``log_every``) and ``kept_columns``
+    kept for every sample beyond ``t`` (a mission's arrays and the diagnostics the metrics read, or
+    every array for a run that keeps all; default ``info_columns``)."""
     block = 8 * min(block_size, samples) * (BLOCK_OVERHEAD_COLUMNS + info_columns)
     kept = info_columns if kept_columns is None else kept_columns
     memory = samples * (BYTES_KEPT + 8 * kept) + 2 * block
@@ -94,21 +64,8 @@ def _mb(n: int) -> str:
 
 
 def check(est: Estimate, max_memory_mb: float, max_disk_mb: float) -> list[str]:
-    """The reasons ``est`` is over budget (empty when it fits), each naming the limit to raise.
-
-    Parameters
-    ----------
-    est : Estimate
-        The run's estimate, from :func:`estimate`.
-    max_memory_mb, max_disk_mb : float
-        The scenario's ``limits.max_memory_mb`` and ``limits.max_disk_mb`` [MiB, 2**20 bytes].
-
-    Returns
-    -------
-    list of str
-        One message for memory and one for disk when over their limit, each with the estimate
-        and what to change; empty when the run fits.
-    """
+    """The reasons ``est`` is over the scenario's ``limits.max_memory_mb``/``max_disk_mb`` [MiB]: one
+    message per limit exceeded, with the estimate and what to change; empty when the run fits."""
     problems = []
     if est.memory > max_memory_mb * 2**20:
         problems.append(

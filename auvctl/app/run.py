@@ -73,24 +73,10 @@ from auvctl.vocab import EXIT_CODES, Engine, Status
 
 @dataclass
 class RunResult:
-    """A finished run: its directory, its manifest, its samples and how it ended.
-
-    Attributes
-    ----------
-    run_dir : Path or None
-        The run directory; None for a run in memory (:func:`simulate`).
-    manifest : dict
-        ``run.json``'s content as last written (for :func:`simulate`, the same fields, never written).
-    trajectory : Trajectory or None
-        The samples computed; with :attr:`Keep.METRICS` only ``t``, a mission's arrays of
-        :func:`~auvctl.app.run_kept.kept_arrays` and the diagnostics the metrics read (the others
-        have no column: the metrics were fed block by block). None when no sample was kept.
-    status : Status
-        How the run ended (see the module docstring).
-    notices : list of str
-        Lines for the user: the engine's notice (e.g. the law on the Python path), the log
-        files' warnings (prefixed ``warning:``).
-    """
+    """A finished run: its directory (None in memory), ``run.json``'s content as last written, its
+    samples, its status and the lines for the user (the engine's notice, the files' ``warning:``s).
+    With :attr:`Keep.METRICS` the trajectory has ``t``, a mission's arrays and the diagnostics the
+    metrics read, no other column (the metrics were fed block by block); None when nothing was kept."""
 
     run_dir: Path | None
     manifest: dict[str, Any]
@@ -105,27 +91,8 @@ class RunResult:
 
 
 def make_simulation(engine: Engine | str, plan: Plan) -> Any:
-    """The simulation of ``plan`` with its law where ``engine`` says (compiled, or loaded from
-    numba's cache); a law that cannot run so is bad input (exit 2).
-
-    Parameters
-    ----------
-    engine : Engine or str
-        ``auto``, ``compiled`` or ``python``.
-    plan : Plan
-        The run to simulate (its ``spec``).
-
-    Returns
-    -------
-    auvctl.sim.Simulation
-        Ready to run, nothing computed yet.
-
-    Raises
-    ------
-    ScenarioError
-        An unknown ``engine``, or a law that cannot run on it (``compiled`` for a law numba
-        cannot compile), field ``--engine``.
-    """
+    """The simulation of ``plan`` on ``engine`` (``auto``, ``compiled``, ``python``), nothing computed
+    yet; an unknown engine or a law that cannot run on it is a ScenarioError (``--engine``, exit 2)."""
     from auvctl.sim import Simulation
     from auvctl.sim.compiled import LawError
 
@@ -141,28 +108,9 @@ def make_simulation(engine: Engine | str, plan: Plan) -> Any:
 
 
 def prepare(loaded: Loaded, controller_name: str, options: RunOptions) -> tuple[Plan, Any]:
-    """Everything that can fail before a run writes: plan, compiled law, budget (ScenarioError).
-
-    Parameters
-    ----------
-    loaded : Loaded
-        The validated scenario, with its file and overrides.
-    controller_name : str
-        The controller to run (resolved: :func:`~auvctl.app.plan.resolve_controller`).
-    options : RunOptions
-        ``engine`` and ``sinks`` (the log files count in the disk budget) are used.
-
-    Returns
-    -------
-    tuple of (Plan, auvctl.sim.Simulation)
-        The plan and its simulation, ready to run.
-
-    Raises
-    ------
-    ScenarioError
-        Bad scenario or gains, a controller that cannot run it, a law that cannot run on
-        ``engine``, or a run over the scenario's ``limits.max_memory_mb``/``max_disk_mb``.
-    """
+    """Everything that can fail before a run writes, as a ScenarioError: the plan (scenario, gains,
+    the controller's preconditions), the law on ``options.engine``, the memory and disk budget
+    (``limits.max_memory_mb``/``max_disk_mb``, the log files of ``options.sinks`` included)."""
     plan = build(loaded.scenario, controller_name, loaded.file, loaded.text)
     sim = make_simulation(options.engine, plan)
     lim = loaded.scenario.limits
@@ -173,27 +121,9 @@ def prepare(loaded: Loaded, controller_name: str, options: RunOptions) -> tuple[
 
 
 def execute(loaded: Loaded, controller_name: str | None = None, options: RunOptions | None = None) -> RunResult:
-    """Run one scenario with one controller into a run directory (see the module docstring).
-
-    Parameters
-    ----------
-    loaded : Loaded
-        The validated scenario, with its file and overrides.
-    controller_name : str, optional
-        A registered controller; default: the scenario's ``controller``.
-    options : RunOptions, optional
-        Where to write, which log files, the engine, the band; default :class:`RunOptions`.
-
-    Returns
-    -------
-    RunResult
-        Whatever the run's status (``ok``, ``diverged``, ``interrupted`` or ``error``).
-
-    Raises
-    ------
-    ScenarioError, OutputError
-        Bad input or an unusable output directory (exit 2); nothing is written then.
-    """
+    """Run one scenario with one controller (default: the scenario's) into a run directory (see the
+    module docstring): a RunResult whatever its status; bad input or an unusable output directory
+    raise ScenarioError or OutputError (exit 2) before anything is written."""
     options = options or RunOptions()
     t0 = time.perf_counter()
     worker = prestart(options.sinks)  # the Rerun worker imports rerun while numba starts here
@@ -264,31 +194,11 @@ def execute(loaded: Loaded, controller_name: str | None = None, options: RunOpti
 def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOptions | None = None) -> RunResult:
     """One run in memory, without a run directory or log files (the Python API's ``out=None``).
 
-    The same checks as :func:`execute` (:func:`prepare`), the same manifest (never written:
-    ``run_dir`` is None, ``files`` empty) and the same metrics (:func:`compute_metrics`); a law
-    that raises gives status ``error`` with the traceback in the manifest, SIGINT or SIGTERM
-    status ``interrupted`` (acted on between blocks), both with every sample computed.
-    ``options.out``, ``force``, ``root`` and ``sinks`` are ignored.
-
-    Parameters
-    ----------
-    loaded : Loaded
-        The validated scenario, with its file and overrides.
-    controller_name : str, optional
-        A registered controller; default: the scenario's ``controller``.
-    options : RunOptions, optional
-        ``band``, ``engine`` and ``keep`` are used.
-
-    Returns
-    -------
-    RunResult
-        With ``run_dir`` None.
-
-    Raises
-    ------
-    ScenarioError
-        Bad input (exit 2), before anything runs.
-    """
+    The same checks as :func:`execute` (:func:`prepare`, ScenarioError before anything runs), the
+    same manifest (never written: ``run_dir`` None, ``files`` empty) and metrics; a law that raises
+    gives status ``error`` with the traceback in the manifest, SIGINT or SIGTERM ``interrupted``
+    (acted on between blocks), both with every sample computed. Of ``options``, only ``band``,
+    ``engine`` and ``keep`` are used."""
     options = options or RunOptions()
     options = RunOptions(band=options.band, engine=options.engine, keep=options.keep, sinks=SinkOptions(False, False))
     t0 = time.perf_counter()

@@ -17,18 +17,8 @@ from auvctl.vocab import Status
 
 
 def kept_diagnostics(plan: Plan) -> tuple[str, ...]:
-    """The diagnostics a run keeps for its metrics: the controller's, and a mission's guidance log.
-
-    Parameters
-    ----------
-    plan : Plan
-        The run's plan.
-
-    Returns
-    -------
-    tuple of str
-        Diagnostic names (``mission`` for a scenario with a ``[mission]``: its path metrics read the leg).
-    """
+    """The diagnostics a run keeps for its metrics: the controller's, and a mission's guidance log
+    (``mission``: its path metrics read the leg)."""
     extra = ("mission",) if plan.scenario.mission is not None else ()
     return (*plan.controller.run_metric_diagnostics, *extra)
 

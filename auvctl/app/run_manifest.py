@@ -26,21 +26,7 @@ RUN_FILES = ("run.json", "run.rrd", "run.mcap", "traceback.txt")
 
 def run_estimate(plan: Plan, sim: Any, options: RunOptions) -> budget.Estimate:
     """What the run will hold in memory and write (:func:`~auvctl.app.budget.estimate`), from its
-    samples, its diagnostics' and guidance's rows, its block size, its log files and what it keeps.
-
-    Parameters
-    ----------
-    plan : Plan
-        The run's plan (its samples, mission and kept diagnostics).
-    sim : auvctl.sim.Simulation
-        The simulation (its diagnostics, parts and block size).
-    options : RunOptions
-        The log files written and what the run keeps (``keep``).
-
-    Returns
-    -------
-    Estimate
-    """
+    samples, its diagnostics' and guidance's rows, its block size, its log files and what it keeps."""
     from auvctl.guidance import record_rows
 
     width = sim.spec.controller.info_width() + record_rows(plan.spec.mission)  # the law's and the guidance's rows
@@ -55,44 +41,16 @@ def run_estimate(plan: Plan, sim: Any, options: RunOptions) -> budget.Estimate:
 
 def disk_estimate(plan: Plan, sim: Any, options: RunOptions) -> tuple[int, str]:
     """Bytes a run's directory will take: its log files (:func:`~auvctl.app.budget.estimate`) and
-    its manifest with the room it reserves.
-
-    Parameters
-    ----------
-    plan : Plan
-        The run's plan (its samples).
-    sim : auvctl.sim.Simulation
-        The simulation (its diagnostics' width and block size).
-    options : RunOptions
-        The log files written.
-
-    Returns
-    -------
-    need : int
-        Bytes.
-    by_file : str
-        The log files' shares, ``run.mcap 1.2 MB, run.rrd 3.4 MB``.
-    """
+    its manifest with the room it reserves; and the files' shares, ``run.mcap 1.2 MB, run.rrd 3.4 MB``."""
     est = run_estimate(plan, sim, options)
     by_file = ", ".join(f"run.{name} {n / 2**20:,.1f} MB" for name, n in est.disk_by_file.items())
     return est.disk + 2 * RESERVE, by_file
 
 
 def model_facts(plan: Plan) -> dict[str, Any]:
-    """What the manifest records of the model: M as used, and whether it is symmetric.
-
-    Parameters
-    ----------
-    plan : Plan
-        The run's plan (its plant's ``vehicle``).
-
-    Returns
-    -------
-    dict
-        ``M`` (the 4 x 4 inertia matrix of Eq. (3), rigid body and added mass, as nested lists),
-        ``M_symmetric``, ``M_asymmetry`` (max |M - M^T|), ``M_condition_number`` (2-norm) and,
-        when M is not symmetric, a ``note`` saying it is used as printed.
-    """
+    """What the manifest records of the model: ``M`` (the 4 x 4 inertia matrix of Eq. (3), rigid body
+    and added mass), ``M_symmetric``, ``M_asymmetry`` (max |M - M^T|), ``M_condition_number``
+    (2-norm) and, when M is not symmetric, a ``note`` saying it is used as printed."""
     M = plan.vehicle.M
     asym = plan.vehicle.asymmetry
     facts: dict[str, Any] = {

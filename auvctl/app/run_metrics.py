@@ -18,28 +18,11 @@ def metrics_stream(plan: Plan, band: float) -> Any:
 
 
 def compute_metrics(traj: Trajectory, plan: Plan, band: float, stream: Any = None) -> dict[str, Any] | None:
-    """run.json's ``metrics``: the tracking metrics of docs/metrics.md over the samples recorded
-    (None for a run of one sample: no figure is defined on one instant).
-
-    Parameters
-    ----------
-    traj : Trajectory
-        The samples recorded.
-    plan : Plan
-        The run's plan: its actuated DOFs and its actuators' saturation limits.
-    band : float
-        Relative settling band of the settling times (0.02: 2 % of the initial error).
-    stream : TrackingStream, optional
-        The run's tracking metrics, fed every sample of ``traj`` as the run went
-        (:class:`~auvctl.metrics.stream.TrackingStream`; ``traj`` then needs no other array than
-        ``t``, a mission's and the controller's diagnostics); default: computed from ``traj``.
-
-    Returns
-    -------
-    dict or None
-        :func:`auvctl.metrics.tracking_metrics` of the run, with the controller's own figures
-        (:meth:`~auvctl.controllers.base.Controller.run_metrics`).
-    """
+    """run.json's ``metrics`` over the samples recorded (None for one sample: no figure is defined on
+    one instant): :func:`auvctl.metrics.tracking_metrics` from ``stream`` (the run's
+    :class:`~auvctl.metrics.stream.TrackingStream`, fed every sample as it went; then ``traj`` needs
+    only ``t``, a mission's arrays and the controller's diagnostics) or else from ``traj``, with a
+    mission's path figures and the controller's own (:meth:`~auvctl.controllers.base.Controller.run_metrics`)."""
     from auvctl.metrics import tracking_metrics
 
     if len(traj.t) < 2:
@@ -55,20 +38,8 @@ def compute_metrics(traj: Trajectory, plan: Plan, band: float, stream: Any = Non
 
 
 def mission_metrics(traj: Trajectory, plan: Plan) -> dict[str, Any] | None:
-    """The path-following figures of a mission's run (docs/metrics.md, section 6); None without a mission.
-
-    Parameters
-    ----------
-    traj : Trajectory
-        The samples recorded (its ``info["mission"]`` carries the active leg).
-    plan : Plan
-        The run's plan: the scenario's ``[mission]`` (waypoints, switch radius).
-
-    Returns
-    -------
-    dict or None
-        :func:`auvctl.metrics.paths.path_metrics`.
-    """
+    """The path-following figures of a mission's run (docs/metrics.md, section 6,
+    :func:`auvctl.metrics.paths.path_metrics`; ``traj.info["mission"]`` carries the leg); None without one."""
     m = plan.scenario.mission
     if m is None or "mission" not in traj.info:
         return None
