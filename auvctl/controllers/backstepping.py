@@ -60,6 +60,7 @@ from auvctl.controllers.base import (
     per_dof,
     scalars,
 )
+from auvctl.controllers.tuning import BACKSTEPPING as TUNING
 from auvctl.jit import law as jit_law
 from auvctl.model import Split, rotation
 from auvctl.model import plant as _plant
@@ -286,6 +287,7 @@ class Backstepping(Controller):
     """Eqs. (12)-(18): backstepping on each subsystem of Eq. (11), mixed by Eq. (15)."""
 
     name = "backstepping"
+    tuning = TUNING
     summary = "backstepping per subsystem (Eqs. 16-17), tau = alpha tau1 + beta tau2 (Eq. 15)"
     Params = BacksteppingParams
     Info = BacksteppingInfo

@@ -56,6 +56,7 @@ from auvctl.controllers.gains import (
     matrix_rank,
 )
 from auvctl.controllers.law import NoInfo, NoState, Reference, call_law, law_arity
+from auvctl.controllers.tuning import GainRange
 from auvctl.model import Split
 from auvctl.model.plant import Plant
 from auvctl.model.vec import ZERO, Vec4, as_array, store_all, vec4, width
@@ -156,6 +157,7 @@ class Controller:
     missions: ClassVar[bool] = False  # whether it flies a [mission] (speed, depth, heading references)
     run_metric_diagnostics: ClassVar[tuple[str, ...]] = ()  # the diagnostics run_metrics reads (kept for it)
     python_path: ClassVar[str] = ""  # why the law is plain Python by design (a solver's call); "": numba compiles it
+    tuning: ClassVar[Mapping[str, GainRange]] = {}  # gain -> its default search range and reason (auvctl tune)
 
     def __init__(self, params: Gains, split: Split):
         self.check(params, split)

@@ -52,6 +52,7 @@ from auvctl.controllers.base import (
     per_dof,
     scalars,
 )
+from auvctl.controllers.tuning import HSMC as TUNING
 from auvctl.jit import law as jit_law
 from auvctl.jit import njit
 from auvctl.model import Split
@@ -270,6 +271,7 @@ class HSMC(Controller):
     """Eqs. (21)-(28), multiplied out so that only G = lambda g1 + beta g2 is inverted."""
 
     name = "hsmc"
+    tuning = TUNING
     summary = "hierarchical sliding mode, S = lambda S1 + beta S2, tau = G^-1(...) (Eqs. 22-28)"
     Params = HSMCParams
     Info = HSMCInfo

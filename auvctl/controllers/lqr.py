@@ -39,6 +39,7 @@ from auvctl.controllers.lqr_design import (
     linearise,
     unstabilisable,
 )
+from auvctl.controllers.tuning import LQR as TUNING
 from auvctl.jit import law as jit_law
 from auvctl.model.plant import Plant
 from auvctl.model.vec import ONES, Mat4, Vec4, mat4, vec4
@@ -160,6 +161,7 @@ class LQR(Controller):
     """LQR on the hover linearisation, with model feedforward and optional integral action (Fossen 2021, Ch. 16)."""
 
     name = "lqr"
+    tuning = TUNING
     summary = (
         "LQR on the hover linearisation (Riccati, Bryson weights), model feedforward, integral (Fossen 2021, Ch. 16)"
     )

@@ -74,6 +74,7 @@ from auvctl.controllers.base import (
     axis_vector,
 )
 from auvctl.controllers.nmpc_problem import INSTALL_HINT, NMPCParams, Problem, import_casadi
+from auvctl.controllers.tuning import NMPC as TUNING
 from auvctl.dofs import POSITIONS, VELOCITIES
 from auvctl.model.plant import Plant
 from auvctl.model.vec import ZERO, Vec4, vec4
@@ -188,6 +189,7 @@ class NMPC(Controller):
     """Nonlinear MPC on the plant's own equations, thruster limits as hard constraints (CasADi, IPOPT)."""
 
     name = "nmpc"
+    tuning = TUNING
     summary = "nonlinear MPC: multiple shooting, RK4 of the plant, IPOPT, actuator limits hard (CasADi)"
     Params = NMPCParams
     Info = NMPCInfo

@@ -61,6 +61,7 @@ from auvctl.controllers.base import (
     per_dof,
 )
 from auvctl.controllers.baseline import DofNames, saturated, tracking
+from auvctl.controllers.tuning import PID as TUNING
 from auvctl.dofs import DOFS
 from auvctl.jit import law as jit_law
 from auvctl.model import Split
@@ -284,6 +285,7 @@ class PID(Controller):
     """PID per DOF in the body frame with model feedforward and anti-windup (Fossen 2021, Ch. 15)."""
 
     name = "pid"
+    tuning = TUNING
     summary = "PID per DOF, body frame, model feedforward, anti-windup; gains by pole placement (Fossen 2021, Ch. 15)"
     Params = PIDParams
     Info = PIDInfo

@@ -126,6 +126,22 @@ def test_space_comes_from_the_parameter_model():
     assert bs.start(bstart)[1] == [] and bs.gains(bs.start(bstart)[0])["c2"] == [90.0, 90.0]
 
 
+def test_a_controller_declares_its_own_ranges_in_tuning(monkeypatch):
+    """The space takes each gain's range from the controller's ``tuning`` (a plugin's as a built-in's):
+    changed there, the dimension and its reason follow; a gain left out falls back to the generic range."""
+    from auvctl.controllers import get
+    from auvctl.controllers.tuning import GainRange
+
+    pid = get("pid")
+    mine = GainRange(0.2, 2.0, True, "a range of my own")
+    monkeypatch.setattr(pid, "tuning", {"w_n": mine})
+    space, _ = _space("case1", "pid")
+    dims = {d.gain: d for d in space.dimensions}
+    assert (dims["w_n"].distribution.low, dims["w_n"].distribution.high) == (0.2, 2.0)
+    assert dims["w_n"].reason == "a range of my own"
+    assert "zeta" in dims and "two decades either side" in dims["zeta"].reason  # no entry: the generic range
+
+
 def test_axes_are_those_the_model_can_reach():
     from auvctl.scenario import load
 
@@ -526,12 +542,12 @@ def test_cmaes_starts_with_the_scenario_gains():
 
 
 def test_help_lists_tune_and_the_doc_gives_every_range():
-    from auvctl.app.tune.ranges import RANGES
+    from auvctl import controllers
 
     result = runner.invoke(app, ["--help"])
     assert result.exit_code == 0 and "tune" in result.stdout
     doc = (ROOT / "docs" / "tune.md").read_text()
-    for table in RANGES.values():
+    for table in (controllers.get(name).tuning for name in controllers.names()):
         for gain, rule in table.items():
             rows = [ln for ln in doc.splitlines() if ln.startswith(f"| `{gain}`")]
             assert any(f"{rule.low:g}:{rule.high:g} log" in ln for ln in rows), gain

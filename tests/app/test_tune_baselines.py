@@ -8,7 +8,7 @@ import tomllib
 import pytest
 from typer.testing import CliRunner
 
-from auvctl.app.tune.ranges import RANGES
+from auvctl import controllers
 from auvctl.cli import app
 
 runner = CliRunner()
@@ -27,7 +27,7 @@ def test_tune_writes_a_best_toml_within_the_ranges(controller, tuned, tmp_path):
     dims = manifest["space"]["dimensions"]
     assert {d["gain"] for d in dims} == tuned
     for d in dims:  # each dimension is the table's range, with its reason
-        rule = RANGES[controller][d["gain"]]
+        rule = controllers.get(controller).tuning[d["gain"]]
         assert (d["low"], d["high"], d["scale"]) == (rule.low, rule.high, "log") and d["reason"] == rule.reason
     best = manifest["best"]
     assert best["values"][0] <= manifest["start"]["values"][0]  # trial 0 is the scenario's own gains
@@ -35,5 +35,5 @@ def test_tune_writes_a_best_toml_within_the_ranges(controller, tuned, tmp_path):
     for gain, value in best["gains"].items():
         assert doc["controllers"][controller][gain] == value
         for v in value if isinstance(value, list) else [value]:
-            rule = RANGES[controller][gain]
+            rule = controllers.get(controller).tuning[gain]
             assert rule.low <= v <= rule.high

@@ -1,7 +1,8 @@
 """The search space of ``auvctl tune`` as Optuna distributions, built from the controller's parameter model.
 
-A gain's ``Field`` bounds are hard limits; :data:`~auvctl.app.tune.ranges.RANGES` gives each built-in
-gain its range and scale (another controller's: :func:`~auvctl.app.tune.ranges.generic_range`); a
+A gain's ``Field`` bounds are hard limits; its controller's ``tuning`` table
+(:mod:`auvctl.controllers.tuning`) gives it a range and scale (a gain with no entry:
+:func:`~auvctl.app.tune.ranges.generic_range`); a
 per-axis gain is tuned per axis of the split (``k1.x``); unused and discrete gains are held unless
 ``--space`` names them. ``--space`` (docs/tune.md, "The space") is parsed onto Optuna distributions::
 
@@ -21,7 +22,9 @@ from typing import Any
 from optuna.distributions import BaseDistribution, CategoricalDistribution, FloatDistribution
 from pydantic import BaseModel
 
-from auvctl.app.tune.ranges import RANGES, GainKind, Kind, Rule, gain_kind, generic_range
+from auvctl import controllers
+from auvctl.app.tune.ranges import GainKind, Kind, gain_kind, generic_range
+from auvctl.controllers.tuning import GainRange
 from auvctl.model import Split
 from auvctl.scenario.errors import ScenarioError
 from auvctl.scenario.loading import parse_value
@@ -201,7 +204,7 @@ def _check(s: SpaceSpec, name: str, kind: GainKind, axes: tuple[str, ...] | None
             raise _bad(s.text, f"{v!r} is not allowed for `{name}`; allowed: {', '.join(map(str, kind.choices))}")
 
 
-def _held_by_default(rule: Rule | None, kind: GainKind, split: Split, boundary_layer: bool) -> str:
+def _held_by_default(rule: GainRange | None, kind: GainKind, split: Split, boundary_layer: bool) -> str:
     """Why a gain is held when --space does not name it ("" when it is tuned by default)."""
     if kind.kind is Kind.OTHER:
         return "neither a number nor a choice: it cannot be tuned"
@@ -231,7 +234,7 @@ def build_space(controller: str, params_cls: type[BaseModel], start: dict[str, A
     scenario's gains ``start`` and the ``--space`` options ``specs``; a SpaceError for an unknown gain
     or axis, a value the gain refuses, a gain given twice, or nothing left to tune."""
     fields = params_cls.model_fields
-    table = RANGES.get(controller, {})
+    table = controllers.get(controller).tuning
     by_gain: dict[str, list[SpaceSpec]] = {}
     s: SpaceSpec | None
     for s in specs:
