@@ -22,15 +22,13 @@ converted.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 from auvctl.app.files import OutputError, create_new
+from auvctl.app.recorded import RecordedRun, read_run
 from auvctl.app.table import NOT_LOGGED, TABLE_CHANNELS, column_name, frame, run_meta, sweep_frame, units
-from auvctl.metrics.defaults import DEFAULT_BAND
-from auvctl.sim.trajectory import Trajectory
 
 
 class Format(StrEnum):
@@ -38,41 +36,6 @@ class Format(StrEnum):
 
     PARQUET = "parquet"
     CSV = "csv"
-
-
-@dataclass
-class RecordedRun:
-    """A run directory read back: its ``run.json``, its samples from ``run.mcap`` (as logged: every
-    ``log_every``-th sample), its recomputed metrics, and the file's warnings (``notices``).
-    """
-
-    run_dir: Path
-    manifest: dict[str, Any]
-    trajectory: Trajectory
-    metrics: dict[str, Any] | None
-    notices: list[str] = field(default_factory=list)
-
-
-def read_run(run_dir: Path, band: float = DEFAULT_BAND) -> RecordedRun:
-    """A run directory's samples from its ``run.mcap`` and its status from ``run.json``.
-
-    Metrics are recomputed from the file as ``auvctl compare`` does
-    (:func:`auvctl.report.comparison.make_record`: over the samples before any non-finite one).
-    Raises CompareError (exit 2) for no run directory, no ``run.mcap``, an unreadable file, no sample.
-    """
-    from auvctl.app.recorded import read_run_files, read_status
-    from auvctl.report.comparison import make_record
-
-    run_dir = Path(run_dir)
-    manifest, data, traj = read_run_files(run_dir, "the samples are read from it")
-    notices = [str(w) for w in data.get("warnings") or ()]
-    sc = manifest.get("scenario") or {}
-    ctrl = (manifest.get("controller") or {}).get("name", "?")
-    actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or ()
-    status = read_status(manifest.get("status")).value
-    rec = make_record(ctrl, ctrl, sc.get("name", "?"), status, manifest.get("message", ""),
-                      run_dir, traj, band, actuated, sc.get("duration"), "run.mcap", sc or None)  # fmt: skip
-    return RecordedRun(run_dir, manifest, traj, rec.metrics, notices)
 
 
 def to_arrow(df: Any) -> Any:

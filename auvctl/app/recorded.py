@@ -7,6 +7,7 @@ may come from another version or another band).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -121,55 +122,57 @@ def read_run_files(run_dir: Path, why: str) -> tuple[dict[str, Any], dict[str, A
     return manifest, data, traj
 
 
-def load_run(run_dir: Path, band: float = DEFAULT_BAND, label: str | None = None) -> RunRecord:
+@dataclass
+class RecordedRun:
+    """A run directory read back: its ``run.json``, its samples from ``run.mcap`` (as logged: every
+    ``log_every``-th sample), its comparison record (metrics recomputed), and the file's warnings (``notices``).
+    """
+
+    run_dir: Path
+    manifest: dict[str, Any]
+    trajectory: Trajectory
+    record: RunRecord
+    notices: list[str] = field(default_factory=list)
+
+    @property
+    def metrics(self) -> dict[str, Any] | None:
+        """The metrics recomputed from the samples."""
+        return self.record.metrics
+
+
+def read_run(run_dir: Path, band: float = DEFAULT_BAND, why: str = "the samples are read from it") -> RecordedRun:
     """One recorded run: status from run.json, arrays and metrics from run.mcap (CompareError if unreadable).
 
-    ``label`` defaults to the controller's name. When run.mcap was logged every N-th step the
-    message says so (the metrics are then from the logged samples only).
+    Metrics are recomputed as ``auvctl compare`` does (:func:`auvctl.report.comparison.make_record`:
+    over the samples before any non-finite one), the record labelled by the controller's name; ``why``
+    says what the samples are needed for when run.mcap is missing. When run.mcap was logged every
+    N-th step the record's message says so (the metrics are then from the logged samples only).
     """
     run_dir = Path(run_dir)
-    manifest, data, traj = read_run_files(run_dir, "metrics are recomputed from it")
+    manifest, data, traj = read_run_files(run_dir, why)
     sc = manifest.get("scenario") or {}
     ctrl = (manifest.get("controller") or {}).get("name", "?")
-    actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or _meta_actuated(data)
+    actuated = (manifest.get("split") or {}).get("actuated") or sc.get("actuated") or ()
+    status = read_status(manifest.get("status")).value  # a manifest without one: error, never ok
+    rec = make_record(ctrl, ctrl, sc.get("name", "?"), status, manifest.get("message", ""),
+                      run_dir, traj, band, actuated, sc.get("duration"), "run.mcap", sc or None)  # fmt: skip
     log_every = _meta(data).get("log_every")
-    rec = make_record(
-        label or ctrl,
-        ctrl,
-        sc.get("name", "?"),
-        read_status(manifest.get("status")).value,  # a manifest without one: error, never ok
-        manifest.get("message", ""),
-        run_dir,
-        traj,
-        band,
-        actuated,
-        sc.get("duration"),
-        "run.mcap",
-        sc or None,
-    )
     if log_every not in (None, 1, "1"):
         rec.message = (
             rec.message + "; " if rec.message else ""
         ) + f"run.mcap logged every {log_every} steps: metrics from the logged samples"
-    return rec
+    return RecordedRun(run_dir, manifest, traj, rec, [str(w) for w in data.get("warnings") or ()])
+
+
+def load_run(run_dir: Path, band: float = DEFAULT_BAND) -> RunRecord:
+    """The comparison record of one recorded run (:func:`read_run`)."""
+    return read_run(run_dir, band, "metrics are recomputed from it").record
 
 
 def _meta(data) -> dict:
     md = data.get("metadata") or {}
     run = md.get("run") if isinstance(md, dict) else None
     return run if isinstance(run, dict) else {}
-
-
-def _meta_actuated(data) -> list[str]:
-    act = _meta(data).get("actuated")
-    if isinstance(act, str):
-        import json
-
-        try:
-            act = json.loads(act)
-        except ValueError:
-            act = [a.strip() for a in act.split(",") if a.strip()]
-    return list(act or ())
 
 
 def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Comparison:
@@ -191,9 +194,11 @@ def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Compa
 
 __all__ = [
     "CompareError",
+    "RecordedRun",
     "is_run_dir",
     "load_recorded",
     "load_run",
+    "read_run",
     "read_run_files",
     "read_status",
     "trajectory_from_mcap",
