@@ -89,15 +89,15 @@ class Cell:
         return self.setup is not None or self.fixed is not None
 
 
-def _reason(exc: ScenarioError) -> str:
-    """A refusal in one line, without the option tune blames it on."""
-    text = exc.detail if getattr(exc, "detail", "") else str(exc)
-    return " ".join(text.split())
-
-
-def _crash(exc: Exception) -> str:
-    """The reason of a cell that auvctl itself failed to prepare (a bug, not the controller's refusal)."""
-    return f"auvctl failed to prepare the cell ({type(exc).__name__}: {' '.join(str(exc).split())}): a bug to report"
+def _refused(cell: Cell, exc: Exception) -> Cell:
+    """The cell kept out: a ScenarioError in one line (without the option tune blames it on), anything
+    else a failure of auvctl's own to prepare the cell (a bug to report, not the controller's refusal)."""
+    if isinstance(exc, ScenarioError):
+        cell.reason = " ".join((exc.detail if getattr(exc, "detail", "") else str(exc)).split())
+    else:
+        what = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
+        cell.reason = f"auvctl failed to prepare the cell ({what}): a bug to report"
+    return cell
 
 
 def prepare_cell(suite: Suite, controller: str, scenario: str, seed: int, out: Path, dask: str | None) -> Cell:
@@ -123,18 +123,6 @@ def prepare_cell(suite: Suite, controller: str, scenario: str, seed: int, out: P
     )  # fmt: skip
     try:
         setup = prepare(settings)  # no storage yet: the draws are replaced below, then the study checked
-    except SpaceError as exc:  # every gain held (openloop's force): it enters untuned, with the scenario's gains
-        if not exc.detail.startswith("nothing to tune"):
-            cell.reason = _reason(exc)
-            return cell
-        return _untuned(cell, suite, settings, exc)
-    except ScenarioError as exc:
-        cell.reason = _reason(exc)
-        return cell
-    except Exception as exc:  # a bug below the league (e.g. in the analysis): the cell is out, the league goes on
-        cell.reason = _crash(exc)
-        return cell
-    try:
         sc, vehicle, split = setup.evaluator.nominal
         cell.parts = len(vehicle.parts)
         cell.name = sc.name
@@ -146,12 +134,10 @@ def prepare_cell(suite: Suite, controller: str, scenario: str, seed: int, out: P
         setup.problem, setup.evaluator = problem, Evaluator(problem)
         cell.eval_problem = replace(setup.problem, draws=(*evals,))
         Evaluator(cell.eval_problem)  # an evaluation draw that does not validate: refused now
-    except ScenarioError as exc:
-        cell.reason = _reason(exc)
-        return cell
+    except SpaceError as exc:  # every gain held (openloop's force): it enters untuned, with the scenario's gains
+        return _untuned(cell, suite, settings) if exc.detail.startswith("nothing to tune") else _refused(cell, exc)
     except Exception as exc:  # a bug below the league (e.g. in the analysis): the cell is out, the league goes on
-        cell.reason = _crash(exc)
-        return cell
+        return _refused(cell, exc)
     from auvctl.app.sweep.specs import VarySpec, resolve_vary
 
     setup.robust = resolve_vary([VarySpec.parse(t) for t in suite.vary_options()], doc)
@@ -166,7 +152,7 @@ def prepare_cell(suite: Suite, controller: str, scenario: str, seed: int, out: P
     return cell
 
 
-def _untuned(cell: Cell, suite: Suite, settings: Any, exc: ScenarioError) -> Cell:
+def _untuned(cell: Cell, suite: Suite, settings: Any) -> Cell:
     """A cell of a controller with nothing to tune: its scenario's gains, judged on the evaluation draws."""
     from auvctl.app.plan import build_controller, controller_params, vehicle_and_split
     from auvctl.app.tune.evaluate import Evaluator, Problem
@@ -186,12 +172,8 @@ def _untuned(cell: Cell, suite: Suite, settings: Any, exc: ScenarioError) -> Cel
         axes = reachable_axes(sc)[0] if settings.axes is None else list(settings.axes)
         problem = Problem(doc, cell.controller, (*evals,), (*axes,), (*split.actuated,), settings.model)
         Evaluator(problem)
-    except ScenarioError as err:
-        cell.reason = _reason(err)
-        return cell
-    except Exception as err:  # a bug below the league: the cell is out, the league goes on
-        cell.reason = _crash(err)
-        return cell
+    except Exception as exc:  # a refusal, or a bug below the league: the cell is out, the league goes on
+        return _refused(cell, exc)
     cell.fixed, cell.eval_problem, cell.steps = gains, problem, round(sc.duration / sc.dt)
     cell.note = f"untuned: `{cell.controller}` has no gain to tune, so its scenario's gains are judged"
     return cell

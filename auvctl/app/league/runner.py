@@ -142,16 +142,23 @@ def estimate(league: League) -> dict[str, Any]:
     return {"cells": rows, "runs": sum(r["runs"] for r in rows), "estimate_s": round(total, 1)}
 
 
-def _gains_table(cell: Cell, params: dict[str, Any]) -> dict[str, Any]:
-    """The controller's whole gain table of a trial's parameters."""
-    return cell.setup.space.gains(params)
+def _write_cell(league: League, cell: Cell, result: dict[str, Any], tune_s: float, t0: float) -> dict[str, Any]:
+    """Write the cell's cell.json: the cell, its ``result`` (status, trials, axes, objective, best, eval,
+    files) and its timing (the evaluation timed from ``t0``); returns its content."""
+    from auvctl.app.files import write_json_atomic
+    from auvctl.app.sweep.files import json_safe
+
+    doc = {"scenario": cell.name, "scenario_arg": cell.scenario, "controller": cell.controller, **result}
+    doc["timing"] = {"tune_s": round(tune_s, 3), "eval_s": round(time.perf_counter() - t0, 3)}
+    d = league.out / "cells" / cell.key
+    d.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(d / CELL, json_safe(doc))
+    return doc
 
 
 def _finish_cell(league: League, cell: Cell, tuned, client, command: list[str]) -> dict[str, Any]:
     """Write the cell's tune files, evaluate its best gains, write cell.json; returns it."""
-    from auvctl.app.files import write_json_atomic
     from auvctl.app.manifest import utc_iso
-    from auvctl.app.sweep.files import json_safe
     from auvctl.app.tune.outputs import TUNE_FILES, best_trial, write_all
 
     d = league.out / "cells" / cell.key
@@ -162,14 +169,13 @@ def _finish_cell(league: League, cell: Cell, tuned, client, command: list[str]) 
     objective = cell.setup.objectives[0]
     t0 = time.perf_counter()
     if best is None:
-        status, rows, summary = "failed", [], None
+        status, summary = "failed", None
         rows = [
             {"seed": dr.seed, "draws": dict(dr.values), "finished": False, "status": "no tuned gains"}
             for dr in cell.eval_problem.draws
         ]
     else:
-        gains = _gains_table(cell, best.params)
-        rows = evaluate_gains(cell.eval_problem, gains, objective, client)
+        rows = evaluate_gains(cell.eval_problem, cell.setup.space.gains(best.params), objective, client)
         status = "ok"
         summary = {
             "trial": best.number,
@@ -177,10 +183,7 @@ def _finish_cell(league: League, cell: Cell, tuned, client, command: list[str]) 
             "params": cell.setup.space.tuned_gains(best.params),
             "start": bool(best.user_attrs.get("start")),
         }
-    doc = {
-        "scenario": cell.name,
-        "scenario_arg": cell.scenario,
-        "controller": cell.controller,
+    result = {
         "status": status,
         "trials": tuned.trials,
         "axes": cell.setup.axes,
@@ -188,32 +191,23 @@ def _finish_cell(league: League, cell: Cell, tuned, client, command: list[str]) 
         "best": summary,
         "eval": rows,
         "files": {"best_toml": "best.toml" if best is not None else None, "study": "study.db"},
-        "timing": {"tune_s": round(sum(tuned.batches), 3), "eval_s": round(time.perf_counter() - t0, 3)},
     }
-    write_json_atomic(d / CELL, json_safe(doc))
-    return doc
+    return _write_cell(league, cell, result, sum(tuned.batches), t0)
 
 
 def _finish_untuned(league: League, cell: Cell, client) -> dict[str, Any]:
     """Evaluate an untuned cell's scenario gains and write its cell.json."""
-    from auvctl.app.files import write_json_atomic
-    from auvctl.app.sweep.files import json_safe
     from auvctl.app.tune.objective import Objective
 
     objective = Objective.parse(league.suite.objective)
     t0 = time.perf_counter()
     rows = evaluate_gains(cell.eval_problem, cell.fixed or {}, objective, client)
-    doc = {
-        "scenario": cell.name, "scenario_arg": cell.scenario, "controller": cell.controller, "status": "ok",
-        "trials": 0, "axes": list(cell.eval_problem.axes), "objective": objective.text(),
+    result = {
+        "status": "ok", "trials": 0, "axes": list(cell.eval_problem.axes), "objective": objective.text(),
         "best": {"trial": None, "value": None, "params": {}, "start": True, "note": cell.note},
         "eval": rows, "files": {"best_toml": None, "study": None},
-        "timing": {"tune_s": 0.0, "eval_s": round(time.perf_counter() - t0, 3)},
     }  # fmt: skip
-    d = league.out / "cells" / cell.key
-    d.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(d / CELL, json_safe(doc))
-    return doc
+    return _write_cell(league, cell, result, 0.0, t0)
 
 
 def run_league(
