@@ -25,10 +25,10 @@ class ManifestError(ValueError):
     exit_code = 2
 
 
-def software() -> dict[str, str]:
-    """Versions of auvctl, Python and the packages a run depends on."""
+def software(*more: str) -> dict[str, str]:
+    """Versions of auvctl, Python and the packages a run depends on, then of the packages ``more``."""
     out = {"python": platform.python_version()}
-    for name in ("auvctl", *_PACKAGES):
+    for name in ("auvctl", *_PACKAGES, *more):
         try:
             out[name] = version(name)
         except PackageNotFoundError:

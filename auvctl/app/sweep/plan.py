@@ -32,13 +32,7 @@ import numpy as np
 
 from auvctl.app.plan import build, resolve_controller
 from auvctl.app.sweep.options import SweepOptions
-from auvctl.app.sweep.specs import (
-    GridSpec,
-    SweepError,
-    VarySpec,
-    resolve_vary,
-    split_values,  # noqa: F401  (app/tune/space.py imports it from here until the tune branch lands)
-)
+from auvctl.app.sweep.specs import GridSpec, SweepError, VarySpec, resolve_vary
 from auvctl.scenario import Loaded
 from auvctl.vocab import Distribution, ModelChoice
 

@@ -4,6 +4,7 @@ directory of its own (the package's docstring says which module does what).
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 import traceback
@@ -94,14 +95,6 @@ def execute_runs(
     return rows
 
 
-def _dask_version(info: dict[str, Any]) -> dict[str, str]:
-    if info.get("executor") != "dask":
-        return {}
-    from importlib.metadata import version
-
-    return {"dask": version("dask"), "distributed": version("distributed")}
-
-
 def run_sweep(
     loaded: Loaded,
     controller: str | None,
@@ -147,7 +140,7 @@ def run_sweep(
             "chunk_size": size,
             "executor": ex.info,
             "nominal_scenario": nominal,
-            "software": software() | _dask_version(ex.info),
+            "software": software(*(("dask", "distributed") if ex.info.get("executor") == "dask" else ())),
             "warnings": list(plan.warnings),
             "started_utc": utc_iso(),
         })  # fmt: skip
@@ -221,7 +214,8 @@ def _finish(
         except OSError as exc:
             if not disk_full(exc):
                 raise
-            _discard(out_dir / file_name)  # a file cut short: not one to read
+            with contextlib.suppress(OSError):  # a file cut short: not one to read
+                (out_dir / file_name).unlink()
             if status is not Status.ERROR:
                 status, code = Status.ERROR, EXIT_CODES[Status.ERROR]
                 message = no_space(exc, out_dir / file_name)
@@ -252,14 +246,6 @@ def _judge(counts: dict[str, int], n: int) -> tuple[Status, int, str]:
     if failures:
         return Status.OK, 0, f"{n - sum(failures.values())} of {n} runs ok; {said}"
     return Status.OK, 0, ""
-
-
-def _discard(path: Path) -> None:
-    """Remove a file cut short by a full disk."""
-    import contextlib
-
-    with contextlib.suppress(OSError):
-        path.unlink()
 
 
 __all__ = ["SWEEP_FILES", "SweepOptions", "SweepOutcome", "SweepPlan", "execute_runs", "plan_sweep", "run_sweep"]

@@ -89,20 +89,12 @@ def _summary(result: TuneResult, t) -> dict[str, Any]:
 
 def manifest(result: TuneResult, command: list[str], started: str, finished: str, files: list[str]) -> dict[str, Any]:
     """The content of tune.json (docs/tune.md, "Outputs"; non-finite floats made None by write_all)."""
-    from importlib.metadata import PackageNotFoundError, version
-
     from auvctl.app.manifest import software
 
     setup, s, study = result.setup, result.setup.settings, result.study
     trials = study.get_trials(deepcopy=False)
     best = best_trial(result)
     start = next((t for t in trials if t.user_attrs.get("start")), None)
-    versions = software()  # optuna's among them
-    for pkg in ("cmaes", "tomlkit"):
-        try:
-            versions[pkg] = version(pkg)
-        except PackageNotFoundError:
-            versions[pkg] = "not installed"
     out: dict[str, Any] = {
         "kind": "tune",
         "status": status(result)[0].value,
@@ -148,7 +140,7 @@ def manifest(result: TuneResult, command: list[str], started: str, finished: str
             "failed_draws": sum(int(_score(t).get("failed_draws") or 0) for t in trials),
         },
         "executor": result.executor,
-        "software": versions,
+        "software": software("cmaes", "tomlkit"),  # optuna's among them
         "started_utc": started,
         "finished_utc": finished,
         "wall_time_s": round(result.wall_time_s, 4),

@@ -171,7 +171,7 @@ class SpaceSpec:
                 raise _bad(text, f"a log scale needs LOW > 0 (give :linear for a range from {low:g})")
             return cls(text, gain, axis, FloatDistribution(low, high, log=scale == "log"))
         if "," in raw and not raw.startswith(("[", "{")):
-            from auvctl.app.sweep.plan import split_values
+            from auvctl.app.sweep.specs import split_values
 
             return cls(text, gain, axis, CategoricalDistribution([parse_value(v) for v in split_values(raw)]))
         return cls(text, gain, axis, value=parse_value(raw))
