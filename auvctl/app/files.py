@@ -71,7 +71,7 @@ def _mkdir_exclusive(path: Path) -> bool:
     return True
 
 
-def _claim(path: Path, what: str) -> None:
+def _claim(path: Path) -> None:
     """Take the directory's lock file, or fail: another command is writing there.
 
     A lock left by a process that no longer exists (killed) is taken over: it is first renamed
@@ -148,7 +148,7 @@ def output_dir(
                 if _mkdir_exclusive(candidate):
                     break
                 i += 1
-            _claim(candidate, what)
+            _claim(candidate)
             return candidate
         out = Path(out)
         if out.is_symlink():
@@ -156,7 +156,7 @@ def output_dir(
         if out.exists() and not out.is_dir():
             raise OutputError(f"--out {out}: exists and is not a directory; choose another path")
         created = _mkdir_exclusive(out)
-        _claim(out, what)
+        _claim(out)
         if not created:
             others = [p for p in out.iterdir() if p.name != LOCK]
             if others and not force:

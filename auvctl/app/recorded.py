@@ -33,6 +33,10 @@ def is_run_dir(path: Path) -> bool:
     return Path(path).is_dir() and (Path(path) / "run.json").is_file()
 
 
+# the (n, 4) arrays of a Trajectory (CHANNELS but the current), NaN where the file lacks one
+_FOUR_COLUMNS = ("eta", "nu", "ref", "ref_dot", "ref_ddot", "error", "tau_cmd", "tau_act", "tau_dist", "tau")
+
+
 def trajectory_from_mcap(data: dict[str, Any]):
     """A :class:`~auvctl.sim.trajectory.Trajectory` from :func:`auvctl.sinks.read_mcap`'s dict.
 
@@ -61,16 +65,7 @@ def trajectory_from_mcap(data: dict[str, Any]):
     return Trajectory(
         start=0,
         t=t,
-        eta=arr("eta"),
-        nu=arr("nu"),
-        ref=arr("ref"),
-        ref_dot=arr("ref_dot"),
-        ref_ddot=arr("ref_ddot"),
-        error=arr("error"),
-        tau_cmd=arr("tau_cmd"),
-        tau_act=arr("tau_act"),
-        tau_dist=arr("tau_dist"),
-        tau=arr("tau"),
+        **{name: arr(name) for name in _FOUR_COLUMNS},
         current=np.asarray(data["current"], dtype=float).reshape(n, 2),
         info=info,
         status=read_status(status),

@@ -23,7 +23,6 @@ from auvctl.app.sweep import files, stats
 from auvctl.app.sweep.execute import run_chunk
 from auvctl.app.sweep.options import SweepOptions
 from auvctl.app.sweep.plan import SweepPlan, SweepRun, plan_sweep
-from auvctl.app.sweep.specs import GridSpec, VarySpec
 from auvctl.metrics.defaults import DEFAULT_BAND
 from auvctl.safeio import write_new
 from auvctl.scenario import Loaded
@@ -171,8 +170,7 @@ def run_sweep(
                     manifest.data["traceback"] = traceback.format_exc()[-4000:]
             finally:
                 try:
-                    outcome = _finish(out_dir, manifest, rows, grid, vary, options, name, controller, status,
-                                      message, t0, len(specs))  # fmt: skip
+                    outcome = _finish(out_dir, manifest, rows, plan, options, name, status, message, t0)
                 finally:
                     release(out_dir)  # whatever happened in _finish: no lock left behind
     return outcome
@@ -182,16 +180,15 @@ def _finish(
     out_dir: Path,
     manifest: Manifest,
     rows: list[dict[str, Any]],
-    grid: list[GridSpec],
-    vary: list[VarySpec],
+    plan: SweepPlan,
     options: SweepOptions,
     name: str,
-    controller: str,
     status: Status,
     message: str,
     t0: float,
-    total: int,
 ) -> SweepOutcome:
+    """Write the sweep's files (none after one a full disk cut short) and finish sweep.json."""
+    grid, vary = plan.grid, plan.vary
     rows.sort(key=lambda r: r["run"])
     summary = stats.summarize(rows, grid, vary)
     counts = {s: sum(1 for r in rows if r["status"] == s) for s in stats.STATUSES}
@@ -204,7 +201,7 @@ def _finish(
         ("summary.json", lambda p: write_new(p, files.dumps(summary) + "\n")),
     ]
     if options.plot and rows:
-        title = f"{name} x {controller}: final |error|, {len(rows)} runs"
+        title = f"{name} x {plan.controller}: final |error|, {len(rows)} runs"
         writers.append(("hist.png", lambda p: files.plot(p, rows, title)))
     written = []
     for file_name, write in writers:
@@ -232,7 +229,7 @@ def _finish(
         wall_time_s=round(wall, 4),
         files=list(written),
     )
-    return SweepOutcome(out_dir, rows, summary, manifest.data, status, wall, total, written)
+    return SweepOutcome(out_dir, rows, summary, manifest.data, status, wall, len(plan.runs), written)
 
 
 def _judge(counts: dict[str, int], n: int) -> tuple[Status, int, str]:
