@@ -151,7 +151,9 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND, why: str = "the samples 
     status = read_status(manifest.get("status")).value  # a manifest without one: error, never ok
     rec = make_record(ctrl, ctrl, sc.get("name", "?"), status, manifest.get("message", ""),
                       run_dir, traj, band, actuated, sc.get("duration"), "run.mcap", sc or None)  # fmt: skip
-    log_every = _meta(data).get("log_every")
+    md = data.get("metadata") or {}
+    run_md = md.get("run") if isinstance(md, dict) else None  # the MCAP's `run` metadata record
+    log_every = run_md.get("log_every") if isinstance(run_md, dict) else None
     if log_every not in (None, 1, "1"):
         rec.message = (
             rec.message + "; " if rec.message else ""
@@ -162,12 +164,6 @@ def read_run(run_dir: Path, band: float = DEFAULT_BAND, why: str = "the samples 
 def load_run(run_dir: Path, band: float = DEFAULT_BAND) -> RunRecord:
     """The comparison record of one recorded run (:func:`read_run`)."""
     return read_run(run_dir, band, "metrics are recomputed from it").record
-
-
-def _meta(data) -> dict:
-    md = data.get("metadata") or {}
-    run = md.get("run") if isinstance(md, dict) else None
-    return run if isinstance(run, dict) else {}
 
 
 def load_recorded(run_dirs: Sequence[Path], band: float = DEFAULT_BAND) -> Comparison:
