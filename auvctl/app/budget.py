@@ -1,9 +1,9 @@
 """A run's memory and disk, estimated before it starts, against the budget the user set.
 
 A run streams its samples block by block to the sinks and to its metrics
-(:class:`~auvctl.metrics.stream.TrackingStream`), and keeps the time of every sample
-(:data:`BYTES_KEPT`: what a full disk's files hold is counted on it), a mission's arrays and the
-diagnostics the controller's own figures read: memory grows little with the samples, the log
+(:class:`~auvctl.app.run_metrics.RunMetrics`), and keeps the time of every sample
+(:data:`BYTES_KEPT`: what a full disk's files hold is counted on it) and the diagnostics the
+controller's own figures read: memory grows little with the samples, the log
 files in proportion. Before a run starts, :func:`estimate` computes both from the number of
 samples, the logging options and the controller's diagnostics, and :func:`check` refuses (exit
 2) a run that would exceed ``limits.max_memory_mb`` or ``limits.max_disk_mb``, with the numbers
@@ -50,7 +50,7 @@ def estimate(
 ) -> Estimate:
     """Memory and disk of a run of ``samples`` samples, with ``info_columns`` of diagnostics, blocks of
     ``block_size``, the log ``files`` (``"mcap"``, ``"rrd"`` -> ``log_every``) and ``kept_columns``
-    kept for every sample beyond ``t`` (a mission's arrays and the diagnostics the metrics read, or
+    kept for every sample beyond ``t`` (the diagnostics the controller's figures read, or
     every array for a run that keeps all; default ``info_columns``)."""
     block = 8 * min(block_size, samples) * (BLOCK_OVERHEAD_COLUMNS + info_columns)
     kept = info_columns if kept_columns is None else kept_columns

@@ -51,7 +51,7 @@ from auvctl.app.files import (
 from auvctl.app.libraries import describe
 from auvctl.app.manifest import Manifest, utc_iso, utc_stamp
 from auvctl.app.plan import Plan, build, resolve_controller
-from auvctl.app.run_kept import Kept, Outcome, kept_arrays, kept_diagnostics
+from auvctl.app.run_kept import Kept, Outcome, kept_diagnostics
 from auvctl.app.run_manifest import (
     RUN_FILES,
     discard,
@@ -62,7 +62,7 @@ from auvctl.app.run_manifest import (
     run_estimate,
     sink_meta,
 )
-from auvctl.app.run_metrics import compute_metrics, metrics_stream, mission_metrics
+from auvctl.app.run_metrics import RunMetrics, compute_metrics
 from auvctl.app.run_options import Keep, RunOptions
 from auvctl.app.signals import Interrupted, Signals
 from auvctl.scenario import Loaded, ScenarioError
@@ -75,7 +75,7 @@ from auvctl.vocab import EXIT_CODES, Engine, Status
 class RunResult:
     """A finished run: its directory (None in memory), ``run.json``'s content as last written, its
     samples, its status and the lines for the user (the engine's notice, the files' ``warning:``s).
-    With :attr:`Keep.METRICS` the trajectory has ``t``, a mission's arrays and the diagnostics the
+    With :attr:`Keep.METRICS` the trajectory has ``t`` and the diagnostics the controller's
     metrics read, no other column (the metrics were fed block by block); None when nothing was kept."""
 
     run_dir: Path | None
@@ -237,8 +237,7 @@ def simulate(loaded: Loaded, controller_name: str | None = None, options: RunOpt
 
 def _kept(plan: Plan, options: RunOptions) -> Kept:
     """What the run holds as it goes: its metrics, fed block by block, and what ``options.keep`` keeps."""
-    stream = metrics_stream(plan, options.band)
-    return Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), kept_arrays(plan), stream)
+    return Kept(plan.spec.samples, options.keep, kept_diagnostics(plan), RunMetrics(plan, options.band))
 
 
 def _measure(
@@ -300,7 +299,6 @@ __all__ = [
     "execute",
     "kept_diagnostics",
     "make_simulation",
-    "mission_metrics",
     "model_facts",
     "prepare",
     "simulate",

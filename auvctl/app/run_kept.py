@@ -17,33 +17,21 @@ from auvctl.vocab import Status
 
 
 def kept_diagnostics(plan: Plan) -> tuple[str, ...]:
-    """The diagnostics a run keeps for its metrics: the controller's, and a mission's guidance log
-    (``mission``: its path metrics read the leg)."""
-    extra = ("mission",) if plan.scenario.mission is not None else ()
-    return (*plan.controller.run_metric_diagnostics, *extra)
-
-
-def kept_arrays(plan: Plan) -> tuple[str, ...]:
-    """The arrays a run keeps for every sample beside ``t`` when it keeps only what its metrics need:
-    a mission's path figures read the positions, velocities and actuator forces; the tracking
-    metrics are fed block by block (:class:`~auvctl.metrics.stream.TrackingStream`) and keep none."""
-    return ("eta", "nu", "tau_act") if plan.scenario.mission is not None else ()
+    """The diagnostics a run keeps for every sample: those the controller's own figures read."""
+    return tuple(plan.controller.run_metric_diagnostics)
 
 
 class Kept:
-    """What a run holds on to once the sinks have a block: its tracking metrics, fed every block
-    (:class:`~auvctl.metrics.stream.TrackingStream`: one block's memory, whatever the duration),
-    and every block (``Keep.ALL``), or ``t``, the arrays of :func:`kept_arrays` and the diagnostics
-    ``info`` names (:func:`kept_diagnostics`), allocated for the whole run at the first block
-    (untouched pages cost nothing until written) and filled block by block: no join at the end.
-    A metric that fails is kept (``stream_error``) for the run's end to report."""
+    """What a run holds on to once the sinks have a block: its metrics, fed every block
+    (:class:`~auvctl.app.run_metrics.RunMetrics`: one block's memory, whatever the duration), and
+    every block (``Keep.ALL``), or ``t`` and the diagnostics ``info`` names
+    (:func:`kept_diagnostics`), allocated for the whole run at the first block (untouched pages
+    cost nothing until written) and filled block by block: no join at the end. A metric that
+    fails is kept (``stream_error``) for the run's end to report."""
 
-    def __init__(
-        self, samples: int, keep: Keep, info: tuple[str, ...] = (), arrays: tuple[str, ...] = (), stream: Any = None
-    ):
+    def __init__(self, samples: int, keep: Keep, info: tuple[str, ...] = (), stream: Any = None):
         self.samples, self.keep, self.info = samples, keep, info  # info: diagnostics the controller's metrics read
-        self.names = ("t", *arrays)  # arrays: those a mission's metrics read (kept_arrays)
-        self.stream = stream  # the run's TrackingStream (None: no metrics fed as it goes)
+        self.stream = stream  # the run's RunMetrics (None: no metrics fed as it goes)
         self.stream_error: Exception | None = None
         self.blocks: list[Block] = []
         self.arrays: dict[str, np.ndarray] = {}
@@ -63,8 +51,6 @@ class Kept:
         else:
             if not self.arrays:
                 self.arrays["t"] = np.empty(self.samples)
-                for name in self.names[1:]:  # (samples, width), each channel contiguous, as the loop records
-                    self.arrays[name] = np.empty((getattr(blk, name).shape[1], self.samples)).T
                 for name in self.info:
                     self.info_arrays[name] = np.empty((self.samples, blk.info[name].shape[1]))
             for name, a in self.arrays.items():
@@ -145,4 +131,4 @@ class Outcome:
             self.message += f"; run.mcap holds {held}"
 
 
-__all__ = ["Kept", "Outcome", "kept_arrays", "kept_diagnostics"]
+__all__ = ["Kept", "Outcome", "kept_diagnostics"]

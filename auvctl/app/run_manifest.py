@@ -13,7 +13,7 @@ import numpy as np
 from auvctl.app import budget
 from auvctl.app.manifest import RESERVE, Manifest, software, utc_iso
 from auvctl.app.plan import Plan
-from auvctl.app.run_kept import Outcome, kept_arrays, kept_diagnostics
+from auvctl.app.run_kept import Outcome, kept_diagnostics
 from auvctl.app.run_options import Keep, RunOptions
 from auvctl.app.vehicles import vehicle_facts
 from auvctl.scenario import Loaded
@@ -33,9 +33,8 @@ def run_estimate(plan: Plan, sim: Any, options: RunOptions) -> budget.Estimate:
     if options.keep is Keep.ALL:  # every array, every diagnostic, the parts' two
         kept = sum(len(cols) for cols in COLUMNS.values())
         kept += sum(len(v) for v in sim.info_labels.values()) + 2 * len(sim.spec.part_list)
-    else:  # a mission's arrays and the diagnostics the metrics read
-        kept = sum(len(COLUMNS[name]) for name in kept_arrays(plan))
-        kept += sum(len(sim.info_labels[name]) for name in kept_diagnostics(plan) if name in sim.info_labels)
+    else:  # the diagnostics the controller's own figures read
+        kept = sum(len(sim.info_labels[name]) for name in kept_diagnostics(plan) if name in sim.info_labels)
     return budget.estimate(plan.spec.samples, width, sim.block_size, options.sinks.files(), kept)
 
 

@@ -1,5 +1,6 @@
-"""The metrics of a finished run, as ``run.json`` records them: the tracking metrics of
-docs/metrics.md, a mission's path-following figures and the controller's own.
+"""The metrics of a run, as ``run.json`` records them: the tracking metrics of docs/metrics.md, a
+mission's path-following figures and the controller's own. :class:`RunMetrics` is fed each block
+as the run computes it and holds no sample (:mod:`auvctl.metrics.stream`).
 """
 
 from __future__ import annotations
@@ -10,43 +11,44 @@ from auvctl.app.plan import Plan
 from auvctl.sim.trajectory import Trajectory
 
 
-def metrics_stream(plan: Plan, band: float) -> Any:
-    """The run's tracking metrics, fed each block as computed (:class:`~auvctl.metrics.stream.TrackingStream`)."""
-    from auvctl.metrics.stream import TrackingStream
+class RunMetrics:
+    """A run's tracking metrics (:class:`~auvctl.metrics.stream.TrackingStream`) and, for a mission,
+    its path figures (:class:`~auvctl.metrics.paths.PathStream`, the leg read from the guidance's
+    ``mission`` diagnostic), fed block by block."""
 
-    return TrackingStream(band, actuated=plan.split.actuated, limits=plan.limits)
+    def __init__(self, plan: Plan, band: float):
+        from auvctl.metrics.paths import PathStream
+        from auvctl.metrics.stream import TrackingStream
+
+        self.tracking = TrackingStream(band, actuated=plan.split.actuated, limits=plan.limits)
+        m = plan.scenario.mission
+        self.path = None if m is None else PathStream(m.waypoints, m.switch_radius)
+
+    def add(self, blk: Any) -> None:
+        """Take the next block (a Block or a whole Trajectory)."""
+        self.tracking.add(blk)
+        if self.path is not None and "mission" in blk.info:
+            self.path.add(blk.t, blk.eta, blk.nu, blk.tau_act, blk.info["mission"][:, 0])
+
+    def result(self) -> dict[str, Any]:
+        """:func:`auvctl.metrics.tracking_metrics` of every sample taken, with ``mission`` for a mission."""
+        metrics = self.tracking.result()
+        if self.path is not None:
+            metrics["mission"] = self.path.result()
+        return metrics
 
 
-def compute_metrics(traj: Trajectory, plan: Plan, band: float, stream: Any = None) -> dict[str, Any] | None:
+def compute_metrics(traj: Trajectory, plan: Plan, band: float, fed: RunMetrics | None = None) -> dict[str, Any] | None:
     """run.json's ``metrics`` over the samples recorded (None for one sample: no figure is defined on
-    one instant): :func:`auvctl.metrics.tracking_metrics` from ``stream`` (the run's
-    :class:`~auvctl.metrics.stream.TrackingStream`, fed every sample as it went; then ``traj`` needs
-    only ``t``, a mission's arrays and the controller's diagnostics) or else from ``traj``, with a
-    mission's path figures and the controller's own (:meth:`~auvctl.controllers.base.Controller.run_metrics`)."""
-    from auvctl.metrics import tracking_metrics
-
+    one instant): from ``fed``, the run's :class:`RunMetrics` fed every sample as it went (``traj``
+    then needs only ``t`` and the controller's diagnostics), or else from ``traj``; with the
+    controller's own figures (:meth:`~auvctl.controllers.base.Controller.run_metrics`)."""
     if len(traj.t) < 2:
         return None
-    if stream is not None:
-        metrics = stream.result()
-    else:
-        metrics = tracking_metrics(traj, band=band, actuated=plan.split.actuated, limits=plan.limits)
-    mission = mission_metrics(traj, plan)
-    if mission is not None:
-        metrics["mission"] = mission
-    return {**metrics, **plan.controller.run_metrics(traj.info)}  # a controller's own figures (an NMPC's solves)
+    if fed is None:
+        fed = RunMetrics(plan, band)
+        fed.add(traj)
+    return {**fed.result(), **plan.controller.run_metrics(traj.info)}  # a controller's own figures (an NMPC's solves)
 
 
-def mission_metrics(traj: Trajectory, plan: Plan) -> dict[str, Any] | None:
-    """The path-following figures of a mission's run (docs/metrics.md, section 6,
-    :func:`auvctl.metrics.paths.path_metrics`; ``traj.info["mission"]`` carries the leg); None without one."""
-    m = plan.scenario.mission
-    if m is None or "mission" not in traj.info:
-        return None
-    from auvctl.metrics.paths import path_metrics
-
-    leg = traj.info["mission"][:, 0]
-    return path_metrics(traj.t, traj.eta, traj.nu, traj.tau_act, leg, m.waypoints, m.switch_radius)
-
-
-__all__ = ["compute_metrics", "metrics_stream", "mission_metrics"]
+__all__ = ["RunMetrics", "compute_metrics"]

@@ -50,3 +50,61 @@ def test_energy_is_the_integral_of_abs_tau_nu():
     nu[:] = (0.5, 0.1, 0.2, -0.3)
     tau[:] = (10.0, 0.0, -2.0, 1.0)
     assert path_metrics(t, eta, nu, tau, legs, WP, 1.0)["energy"] == pytest.approx(5.7 * 4)
+
+
+def _random_mission(seed: int, n: int = 900):
+    """A vehicle wandering around WP's legs: the leg switches when it comes near (or, seed % 3 == 0,
+    goes back once), random velocities and forces, a nan tail for seed % 4 == 1."""
+    rng = np.random.default_rng(seed)
+    t = np.cumsum(0.05 + 0.1 * rng.random(n))
+    pts = np.cumsum(rng.normal(0, 0.4, (n, 2)), axis=0) + np.linspace([0, 0], [10, 12], n)
+    legs = np.minimum(2, (3 * np.arange(n)) // n).astype(float)
+    if seed % 3 == 0:
+        legs[n // 2 : n // 2 + 20] = 0  # back to the first leg for a while
+    _, eta, nu, tau, _ = _traj(pts, legs)
+    nu[:] = rng.normal(size=(n, 4))
+    tau[:] = rng.normal(size=(n, 4)) * 20
+    if seed % 4 == 1:
+        eta[n - 50 :] = np.nan
+    return t, eta, nu, tau, legs
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_path_figures_do_not_depend_on_where_the_blocks_are_cut(seed):
+    """A run feeds PathStream block by block (auvctl.app.run_metrics.RunMetrics): any cut gives the
+    figures of the whole run at once (sums to round-off, times and reached waypoints exactly)."""
+    from auvctl.metrics.paths import PathStream
+
+    t, eta, nu, tau, legs = _random_mission(seed)
+    whole = path_metrics(t, eta, nu, tau, legs, WP, 1.5)
+    rng = np.random.default_rng(seed + 100)
+    stream, a = PathStream(WP, 1.5), 0
+    while a < len(t):
+        b = min(len(t), a + int(rng.choice([1, 2, int(rng.integers(1, 200))])))
+        stream.add(t[a:b], eta[a:b], nu[a:b], tau[a:b], legs[a:b])
+        a = b
+    cut = stream.result()
+
+    def same(x, y):
+        if isinstance(x, dict):
+            assert x.keys() == y.keys()
+            for k in x:
+                same(x[k], y[k])
+        elif isinstance(x, list):
+            assert len(x) == len(y)
+            for p, q in zip(x, y):
+                same(p, q)
+        elif isinstance(x, float) and not isinstance(x, bool):
+            assert (np.isnan(x) and np.isnan(y)) or y == pytest.approx(x, rel=1e-12, abs=1e-12)
+        else:
+            assert x == y
+
+    same(whole, cut)
+    # an oracle for the figures the run depends on: the legs' first and last times, the energy
+    for i, leg in enumerate(whole["legs"]):
+        own = np.flatnonzero(legs == i)
+        assert leg["t_start"] == (t[own[0]] if own.size else None) and leg["t_end"] == (
+            t[own[-1]] if own.size else None
+        )
+    held = np.abs(tau[:-1] * nu[:-1]).sum(axis=1)
+    assert whole["energy"] == pytest.approx(float(np.sum(held * np.diff(t))), rel=1e-12)
