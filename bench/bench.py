@@ -349,11 +349,16 @@ def cli(log, repeat: int) -> dict:
     return out
 
 
+# A process's own peak RSS [KiB]: its memory's high-water mark since exec (VmHWM). Not ru_maxrss:
+# Linux carries a parent's RSS at fork into the child's ru_maxrss across exec, so a child of this
+# (large) bench process would report at least the bench's own size.
+PEAK_KIB = "int(next(ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')))"
+
+
 def load_run_cost(log, repeat: int) -> dict:
     """``load_run`` of a 300,001-sample run (case 1, 3000 s) in each MCAP profile, in a fresh process."""
-    code = ("import resource, sys, time; t = time.perf_counter(); from pathlib import Path; from auvctl.app.recorded "
-            "import load_run; load_run(Path(sys.argv[1])); "
-            "print(time.perf_counter() - t, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")  # fmt: skip
+    code = ("import sys, time; t = time.perf_counter(); from pathlib import Path; from auvctl.app.recorded "
+            f"import load_run; load_run(Path(sys.argv[1])); print(time.perf_counter() - t, {PEAK_KIB})")  # fmt: skip
     out: dict = {}
     with tempfile.TemporaryDirectory() as d:
         for profile in ("json", "ros2"):
@@ -362,7 +367,7 @@ def load_run_cost(log, repeat: int) -> dict:
                              "--mcap-profile", profile, "-q", "--out", run])  # fmt: skip
             t, rc, _ = subprocess_time([sys.executable, "-c", code, run], repeat)
             peak = subprocess.run([sys.executable, "-c", code, run], capture_output=True, text=True).stdout.split()
-            mb = float(peak[1]) / 1024 if peak else float("nan")  # ru_maxrss: KiB on Linux
+            mb = float(peak[1]) / 1024 if peak else float("nan")  # VmHWM: KiB
             out[profile] = {"s": t, "rc": rc, "peak_mb": mb}
             log(f"load_run of 300,001 samples ({profile} profile): {t:.2f} s all in, peak {mb:.0f} MB")
     return out
@@ -370,10 +375,11 @@ def load_run_cost(log, repeat: int) -> dict:
 
 def long_run_memory(log) -> dict:
     """Peak memory of a 10,000,001-sample run (case 1, 100,000 s) writing both files every 10th
-    sample: the process's and its Rerun worker's peak RSS, in a fresh process."""
+    sample: the process's peak RSS (:data:`PEAK_KIB`) and its Rerun worker's (``ru_maxrss`` of its
+    children: an upper bound, it counts the run's RSS when the worker started), in a fresh process."""
     code = ("import resource, sys, time; from auvctl.cli import main\nt = time.perf_counter()\ntry:\n    main()\n"
-            "except SystemExit as e:\n    rc = e.code\nR = resource\nprint(time.perf_counter() - t, rc, "
-            "R.getrusage(R.RUSAGE_SELF).ru_maxrss, R.getrusage(R.RUSAGE_CHILDREN).ru_maxrss)")  # fmt: skip
+            f"except SystemExit as e:\n    rc = e.code\nprint(time.perf_counter() - t, rc, {PEAK_KIB}, "
+            "resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)")  # fmt: skip
     with tempfile.TemporaryDirectory() as d:
         args = ["run", "case1", "-c", "hsmc", "--set", "duration=100000", "--log-every", "10", "-q", "--out", f"{d}/r"]
         env = {**os.environ, "CI": "1"}

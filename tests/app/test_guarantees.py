@@ -327,8 +327,10 @@ def test_the_memory_estimate_bounds_what_a_run_really_takes(tmp_path, controller
     from auvctl.app.run_kept import kept_diagnostics
     from auvctl.scenario import load
 
-    code = ("import resource, sys; from auvctl.cli import main\ntry:\n    main()\nexcept SystemExit as e:\n"
-            "    assert not e.code, e.code\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)")  # fmt: skip
+    # the run's own high-water mark (VmHWM, KiB), not ru_maxrss: Linux carries the parent's RSS at fork
+    # into a child's ru_maxrss across exec, and this test process is larger than the runs measured
+    code = ("from auvctl.cli import main\ntry:\n    main()\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
+            "print(next(ln.split()[1] for ln in open('/proc/self/status') if ln.startswith('VmHWM')))")  # fmt: skip
 
     def peak_kb(duration: int) -> int:
         args = ["run", "case1", "-c", controller, "--set", f"duration={duration}", "--no-rerun", "--no-mcap", "-q",
@@ -346,7 +348,9 @@ def test_the_memory_estimate_bounds_what_a_run_really_takes(tmp_path, controller
         return budget.estimate(samples, sim.spec.controller.info_width(), sim.block_size, {}, kept_columns=0).memory
 
     peak_kb(1)  # compiles the law and the loop into the cache if they are not there yet
-    grown = (peak_kb(20_000) - peak_kb(10_000)) * 1024  # ru_maxrss is in KiB on Linux
+    small, large = peak_kb(10_000), peak_kb(20_000)
+    assert small > 100_000, small  # a real peak (the interpreter, numpy, numba: over 100 MB), not a floor
+    grown = (large - small) * 1024
     allowed = est(2_000_001) - est(1_000_001)
     assert grown <= allowed, (grown, allowed)
 
