@@ -34,7 +34,7 @@ class Kept:
         self.stream = stream  # the run's RunMetrics (None: no metrics fed as it goes)
         self.stream_error: Exception | None = None
         self.blocks: list[Block] = []
-        self.arrays: dict[str, np.ndarray] = {}
+        self.t: np.ndarray | None = None  # every sample's time (without Keep.ALL)
         self.info_arrays: dict[str, np.ndarray] = {}
         self.n = 0
 
@@ -49,12 +49,11 @@ class Kept:
         if self.keep is Keep.ALL:
             self.blocks.append(blk)
         else:
-            if not self.arrays:
-                self.arrays["t"] = np.empty(self.samples)
+            if self.t is None:
+                self.t = np.empty(self.samples)
                 for name in self.info:
                     self.info_arrays[name] = np.empty((self.samples, blk.info[name].shape[1]))
-            for name, a in self.arrays.items():
-                a[self.n : self.n + m] = getattr(blk, name)
+            self.t[self.n : self.n + m] = blk.t
             for name, a in self.info_arrays.items():
                 a[self.n : self.n + m] = blk.info[name]
         self.n += m
@@ -75,8 +74,8 @@ class Kept:
                     self.n += m
                 if m < len(blk):
                     break
-        elif self.n:
-            self.n = 0 if t_max is None else int(np.searchsorted(self.arrays["t"][: self.n], t_max, side="right"))
+        elif self.t is not None:
+            self.n = 0 if t_max is None else int(np.searchsorted(self.t[: self.n], t_max, side="right"))
         if self.n < n:
             self.stream = None
 
@@ -85,7 +84,10 @@ class Kept:
         """The time of the last sample kept (0 when none is)."""
         if not self.n:
             return 0.0
-        return float(self.blocks[-1].t[-1]) if self.keep is Keep.ALL else float(self.arrays["t"][self.n - 1])
+        if self.keep is Keep.ALL:
+            return float(self.blocks[-1].t[-1])
+        assert self.t is not None  # a sample was kept
+        return float(self.t[self.n - 1])
 
     def trajectory(
         self,
@@ -101,12 +103,11 @@ class Kept:
             return Trajectory.concat(
                 self.blocks, status=status, t_end=t_end, message=message, info_labels=info_labels, parts=parts
             )
-        arrays = {name: a[: self.n] for name, a in self.arrays.items()}
-        empty = np.zeros((self.n, 0))
-        rest = {name: empty for name in COLUMNS if name not in arrays}
+        assert self.t is not None  # a sample was kept
+        empty = np.zeros((self.n, 0))  # the channels: fed to the metrics block by block, none kept
         info = {name: a[: self.n] for name, a in self.info_arrays.items()}
-        return Trajectory(start=0, info=info, status=status, t_end=t_end, message=message, info_labels=info_labels,
-                          parts=parts, **arrays, **rest)  # fmt: skip
+        return Trajectory(start=0, t=self.t[: self.n], info=info, status=status, t_end=t_end, message=message,
+                          info_labels=info_labels, parts=parts, **dict.fromkeys(COLUMNS, empty))  # fmt: skip
 
 
 @dataclass
