@@ -138,7 +138,7 @@ class TrackingStream:
         m = t.size
         if not m:
             return
-        T = self._rows("t", t[None, :].T)[0]  # with the time of the sample before the block
+        T = self._rows("t", t[:, None])[0]  # with the time of the sample before the block
         dt = np.diff(T)
         if not (bool(np.all(dt > 0)) and math.isfinite(T[0]) and math.isfinite(T[-1])):
             raise ValueError("t must be finite and strictly increasing")
@@ -154,12 +154,12 @@ class TrackingStream:
         self.series += (e3.sum(), s3.sum(), e_avg.sum(), np.square(e_avg).sum())
         np.maximum(self.series_max, (e3.max(), e_avg.max()), out=self.series_max)
         self.series_final = (float(e3[-1]), float(e_avg[-1]))
-        cmd = self._rows("cmd", a["tau_cmd"], self.cols)
-        limited = [self._rows(name, a[name], self.cols) for name in LIMITED_ARRAYS if self.act is not None]
+        # the forces' rows, carried even when the block brings no interval yet (a first block of one sample)
+        rows = {name: self._rows(name, a[name], self.cols) for name in ("tau_cmd", *LIMITED_ARRAYS) if name in a}
         if dt.size:
-            self.cmd.add(dt, cmd)
+            self.cmd.add(dt, rows["tau_cmd"])
             if self.act is not None:
-                self.act.add(dt, self.cmd, *limited)
+                self.act.add(dt, self.cmd, *(rows[name] for name in LIMITED_ARRAYS))
         self.n += m
         self.t_end = float(t[-1])
 

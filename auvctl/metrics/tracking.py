@@ -22,14 +22,13 @@ plain per-DOF evaluation of the formulas of ``docs/metrics.md``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from auvctl.metrics.defaults import DEFAULT_ACTUATED, DEFAULT_BAND
 from auvctl.metrics.positions import DOF_METRIC_KEYS, dof_metrics
-from auvctl.metrics.rows import Held, finite
+from auvctl.metrics.rows import Held
 from auvctl.metrics.stepinfo import last_exit_time
 from auvctl.metrics.stream import TrackingStream
 
@@ -137,32 +136,6 @@ def average_abs_error(traj) -> np.ndarray:
     return np.mean(np.abs(e), axis=1)
 
 
-def series_summary(x: np.ndarray, sq: np.ndarray | None = None) -> dict[str, float | None]:
-    """Sample mean, RMS, max and final value of a nonnegative series.
-
-    Parameters
-    ----------
-    x : numpy.ndarray
-        The series, shape (n,).
-    sq : numpy.ndarray, optional
-        ``x^2`` if known (saves a pass).
-
-    Returns
-    -------
-    dict
-        ``mean = (1/n) sum x``, ``rms = sqrt((1/n) sum x^2)``, ``max``, ``final = x[n-1]``;
-        None where not finite.
-    """
-    n = x.size
-    ssq = float(np.square(x).sum() if sq is None else sq.sum())
-    return {
-        "mean": finite(float(x.sum()) / n),
-        "rms": finite(math.sqrt(ssq / n)),
-        "max": finite(float(x.max())),
-        "final": finite(float(x[-1])),
-    }
-
-
 def control_metrics(t, tau) -> dict[str, float | None]:
     """Control-effort figures of one commanded force, zero-order held.
 
@@ -252,7 +225,6 @@ __all__ = [
     "dof_metrics",
     "error_settling_time",
     "position_error_3d",
-    "series_summary",
     "tracking_metrics",
     "trapezoid",
     "zoh_integral",
