@@ -31,7 +31,7 @@ from auvctl.model.parts import NoParts
 from auvctl.model.vec import as_array, vec4
 from auvctl.scenario import Scenario, ScenarioError
 from auvctl.scenario.vehicle import VehicleParams
-from auvctl.sim.loop import Limits
+from auvctl.sim.divergence import Limits
 from auvctl.sim.spec import CurrentSpec, NoiseSpec, RunSpec
 
 

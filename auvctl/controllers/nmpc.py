@@ -20,7 +20,7 @@ with x = [eta, nu] (8 states), Q_k = diag(q_eta, q_nu) and Q_N = terminal Q. The
   (the scenario's ``[actuators]`` limits are not visible to a controller: repeat them there).
 
 **The prediction model is the plant's own code.** ``F`` is the classical RK4 step of
-:func:`auvctl.sim.loop.rk4_step` applied to eta_dot = J(psi) nu (Eq. 2, the
+:func:`auvctl.sim.rk4.rk4_step` applied to eta_dot = J(psi) nu (Eq. 2, the
 :class:`~auvctl.model.vec.Rot4` product :func:`~auvctl.model.plant.rotation` returns, built on
 CasADi's cos and sin) and nu_dot = :func:`~auvctl.model.plant.kinetics` (M^-1 (tau - C(nu) nu -
 D(nu) nu - g), Fossen 2021, Ch. 8), whose Python function (:func:`auvctl.jit.python_function`)

@@ -348,7 +348,7 @@ def _dof_force(B: np.ndarray) -> Any:
 
 
 def _rk4_function(ca: Any, plant: Plant, force: Any, nu: int) -> Any:
-    """F(x, u, h), the classical RK4 step of :func:`auvctl.sim.loop.rk4_step` on the plant's own functions."""
+    """F(x, u, h), the classical RK4 step of :func:`auvctl.sim.rk4.rk4_step` on the plant's own functions."""
     nu_dot = python_function(kinetics)
     x, u, h = ca.SX.sym("x", 8), ca.SX.sym("u", nu), ca.SX.sym("h")
 
@@ -358,7 +358,7 @@ def _rk4_function(ca: Any, plant: Plant, force: Any, nu: int) -> Any:
         acc = nu_dot(plant, nu_v, force(u, nu_v))  # M^-1 (tau - C nu - D nu - g) (Fossen 2021, Ch. 8)
         return ca.vertcat(*eta_dot, *acc)
 
-    k1 = x_dot(x)  # RK4 as in auvctl.sim.loop.rk4_step, input held over the step
+    k1 = x_dot(x)  # RK4 as in auvctl.sim.rk4.rk4_step, input held over the step
     k2 = x_dot(x + (h / 2) * k1)
     k3 = x_dot(x + (h / 2) * k2)
     k4 = x_dot(x + h * k3)

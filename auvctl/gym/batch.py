@@ -23,7 +23,7 @@ from numba import types
 
 from auvctl.gym import kernel
 from auvctl.gym.task import Task
-from auvctl.sim import loop
+from auvctl.sim import channels
 from auvctl.sim.batch import cpu_count
 from auvctl.sim.compiled import typeof
 from auvctl.sim.inputs import InputStream
@@ -110,8 +110,10 @@ class EnvBatch:
         stream = self.streams[i]
         assert stream is not None
         U = stream.block(k0, count)
-        self.R[i, at : at + count, kernel.RND_NOISE : kernel.RND_NOISE + 8] = U[loop.NOISE : loop.NOISE + 8].T
-        self.R[i, at : at + count, kernel.RND_CURRENT : kernel.RND_CURRENT + 2] = U[loop.CURRENT : loop.CURRENT + 2].T
+        self.R[i, at : at + count, kernel.RND_NOISE : kernel.RND_NOISE + 8] = U[channels.NOISE : channels.NOISE + 8].T
+        self.R[i, at : at + count, kernel.RND_CURRENT : kernel.RND_CURRENT + 2] = U[
+            channels.CURRENT : channels.CURRENT + 2
+        ].T
 
     def _advance_windows(self) -> None:
         """Move every window that its environment has used up (the next sample is its last column)."""

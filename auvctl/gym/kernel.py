@@ -8,12 +8,12 @@ Each plant sample is the simulation loop's (:mod:`auvctl.sim.loop`), called piec
 1. the action becomes a command: ``tau_cmd = a * gain`` on the actuated DOFs (``drive = FORCE``),
    or each part's command (``drive = PARTS``, below);
 2. the actuators carry it out as in a run: the per-DOF chain (saturation, rate limit, lag) or the
-   allocation over the parts (:func:`auvctl.sim.loop.actuate`); with ``drive = PARTS`` the parts'
+   allocation over the parts (:func:`auvctl.sim.actuation.actuate`); with ``drive = PARTS`` the parts'
    commands bypass the allocation and their outputs follow their lags exactly
    (:func:`auvctl.model.parts.stage_outputs`);
 3. RK4 integrates the plant over the sample with the disturbance and the current held
-   (:func:`auvctl.sim.loop.rk4_step`);
-4. the divergence checks of a run (:func:`auvctl.sim.loop.out_of_bounds`): a state beyond the
+   (:func:`auvctl.sim.rk4.rk4_step`);
+4. the divergence checks of a run (:func:`auvctl.sim.divergence.out_of_bounds`): a state beyond the
    scenario's limits, or a non-finite step (the state before the step is kept), ends the episode
    (``terminated``).
 
@@ -43,7 +43,9 @@ from auvctl.jit import entry, njit
 from auvctl.model.parts import HI, LO, NoParts, stage_outputs
 from auvctl.model.plant import Actuators, Plant, body_current, rotation, ssa
 from auvctl.model.vec import ZERO, Vec4, all_finite
-from auvctl.sim.loop import Limits, actuate, out_of_bounds, rk4_step, scratch
+from auvctl.sim.actuation import actuate, scratch
+from auvctl.sim.divergence import Limits, out_of_bounds
+from auvctl.sim.rk4 import rk4_step
 
 FORCE, PARTS = 0, 1  # the compiled codes of ActionMode
 

@@ -23,7 +23,7 @@ from auvctl.dofs import DOFS
 from auvctl.gym import kernel
 from auvctl.model.parts import NoParts
 from auvctl.scenario import load
-from auvctl.sim import loop
+from auvctl.sim import channels
 from auvctl.sim.inputs import InputStream
 from auvctl.sim.spec import RunSpec
 
@@ -208,9 +208,9 @@ def make_task(
     signals = np.ascontiguousarray(
         np.vstack(
             [
-                U[loop.ETA_D : loop.ETA_D + 4],
-                U[loop.ETA_D_DOT : loop.ETA_D_DOT + 4],
-                U[loop.TAU_DIST : loop.TAU_DIST + 4],
+                U[channels.ETA_D : channels.ETA_D + 4],
+                U[channels.ETA_D_DOT : channels.ETA_D_DOT + 4],
+                U[channels.TAU_DIST : channels.TAU_DIST + 4],
             ]
         ).T
     )

@@ -23,9 +23,10 @@ from auvctl import controllers
 from auvctl.guidance import initial_guidance, record_rows
 from auvctl.jit import python_function
 from auvctl.model.vec import ZERO
-from auvctl.sim import compiled, loop
+from auvctl.sim import channels, compiled, divergence
+from auvctl.sim.divergence import Stop
 from auvctl.sim.inputs import InputStream, times
-from auvctl.sim.loop import Carry, Stop
+from auvctl.sim.loop import Carry
 from auvctl.sim.spec import RunSpec
 from auvctl.sim.trajectory import Block, Trajectory
 from auvctl.vocab import Engine, Status
@@ -42,12 +43,12 @@ WHOLE_RUN_SAMPLES = 20 * BLOCK_SIZE
 
 
 def stop_message(stop: int, value: float, t: float, spec: RunSpec) -> str:
-    """Why a run stopped at time ``t`` (:class:`~auvctl.sim.loop.Stop`), in words.
+    """Why a run stopped at time ``t`` (:class:`~auvctl.sim.divergence.Stop`), in words.
 
     Parameters
     ----------
     stop : int
-        A :class:`~auvctl.sim.loop.Stop` code.
+        A :class:`~auvctl.sim.divergence.Stop` code.
     value : float
         The number the stop is about: the position [m] or velocity reached (NaN when not
         finite).
@@ -138,7 +139,7 @@ class Simulation:
         self.info_columns = ctrl.info_columns(ctrl.split)
         self.info_labels = {name: labels for name, (labels, _) in self.info_columns.items()}
         self._n_parts = len(spec.part_list)
-        info_at = loop.RECORD_CHANNELS + 2 * self._n_parts
+        info_at = channels.RECORD_CHANNELS + 2 * self._n_parts
         self._info_at = {name: _as_slice(idx, info_at) for name, (_, idx) in self.info_columns.items()}
         self._guide_at = info_at + ctrl.info_width()  # a mission's guidance (loop module): its log, then its reference
         self._mission = record_rows(spec.mission) > 0
@@ -167,7 +168,7 @@ class Simulation:
 
     def _initial_carry(self) -> Carry:
         sp = self.spec
-        pending, value = python_function(loop.out_of_bounds)(sp.eta0, sp.nu0, sp.limits)
+        pending, value = python_function(divergence.out_of_bounds)(sp.eta0, sp.nu0, sp.limits)
         s = np.zeros(self._n_parts)  # the parts start at rest (no thrust, fins amidships, shaft still)
         cstate = sp.controller.initial_state(sp.eta0, sp.nu0)
         gstate = initial_guidance(sp.mission, sp.eta0)
@@ -176,32 +177,32 @@ class Simulation:
     def _block(self, k0: int, U: np.ndarray, R: np.ndarray, rows: int) -> Block:
         U, R = U[:, :rows], R[:, :rows]
         t = times(k0, rows, self.spec.dt)
-        eta, ref, ref_dot = _cols(R, loop.ETA), _cols(U, loop.ETA_D), _cols(U, loop.ETA_D_DOT)
+        eta, ref, ref_dot = _cols(R, channels.ETA), _cols(U, channels.ETA_D), _cols(U, channels.ETA_D_DOT)
         if self._mission:  # the reference the guidance gave the law, not the scenario's signals
             from auvctl.guidance.los import LOG_LABELS
 
             at = self._guide_at + len(LOG_LABELS)
             ref, ref_dot = _cols(R, at), _cols(R, at + 4)
-        tau_act, tau_dist = _cols(R, loop.TAU_ACT), _cols(U, loop.TAU_DIST)
+        tau_act, tau_dist = _cols(R, channels.TAU_ACT), _cols(U, channels.TAU_DIST)
         info = {name: R[at].T for name, at in self._info_at.items()}
         n = self._n_parts
         return Block(
             start=k0,
             t=t,
             eta=eta,
-            nu=_cols(R, loop.NU),
+            nu=_cols(R, channels.NU),
             ref=ref,
             ref_dot=ref_dot,
-            ref_ddot=_cols(U, loop.ETA_D_DDOT),
+            ref_ddot=_cols(U, channels.ETA_D_DDOT),
             error=eta - ref,  # Eq. (12)/(21): e1, e3
-            tau_cmd=_cols(R, loop.TAU_CMD),
+            tau_cmd=_cols(R, channels.TAU_CMD),
             tau_act=tau_act,
             tau_dist=tau_dist,
             tau=tau_act + tau_dist,
-            current=_cols(U, loop.CURRENT, 2),
+            current=_cols(U, channels.CURRENT, 2),
             info=info,
-            actuator=_cols(R, loop.PARTS, n),
-            thrust=_cols(R, loop.PARTS + n, n),
+            actuator=_cols(R, channels.PARTS, n),
+            thrust=_cols(R, channels.PARTS + n, n),
         )
 
     def blocks(self, block_size: int | None = None, reuse: bool = False) -> Iterator[Block]:

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from auvctl.sim import loop
+from auvctl.sim import channels
 from auvctl.sim.spec import CurrentSpec, RunSpec
 
 CURRENT_STREAM = 0x63757272  # "curr": the current's generator is default_rng([seed, CURRENT_STREAM])
@@ -184,11 +184,11 @@ class InputStream:
         """The columns made of signals (references, feed-forward, disturbance); zeros elsewhere."""
         sp = self.spec
         t = times(k0, n, sp.dt)
-        U = np.zeros((loop.INPUT_CHANNELS, n))
-        for at, order in ((loop.ETA_D, 0), (loop.ETA_D_DOT, 1), (loop.ETA_D_DDOT, 2)):
+        U = np.zeros((channels.INPUT_CHANNELS, n))
+        for at, order in ((channels.ETA_D, 0), (channels.ETA_D_DOT, 1), (channels.ETA_D_DDOT, 2)):
             _fill(U, at, self.reference, t, order)
-        _fill(U, loop.TAU_FF, self.feedforward, t, 0)
-        _fill(U, loop.TAU_DIST, sp.disturbance, t, 0)
+        _fill(U, channels.TAU_FF, self.feedforward, t, 0)
+        _fill(U, channels.TAU_DIST, sp.disturbance, t, 0)
         return U
 
     def block(self, k0: int, n: int) -> np.ndarray:
@@ -207,7 +207,7 @@ class InputStream:
         Returns
         -------
         numpy.ndarray
-            float64, shape (:data:`~auvctl.sim.loop.INPUT_CHANNELS`, n): eta_d and its two
+            float64, shape (:data:`~auvctl.sim.channels.INPUT_CHANNELS`, n): eta_d and its two
             derivatives, feed-forward, disturbance, noise on [eta, nu] and current, in the rows
             :mod:`auvctl.sim.loop` names. Read-only when shared (no noise, no current).
         """
@@ -222,9 +222,9 @@ class InputStream:
         if self.noise is not None:
             rng, std = self.noise
             with np.errstate(over="ignore"):  # an overflow is a non-finite measurement: the loop stops on it
-                U[loop.NOISE : loop.NOISE + 8] = (rng.standard_normal((n, 8)) * std).T
+                U[channels.NOISE : channels.NOISE + 8] = (rng.standard_normal((n, 8)) * std).T
         if self.current is not None:
-            U[loop.CURRENT : loop.CURRENT + 2] = self.current.block(n).T
+            U[channels.CURRENT : channels.CURRENT + 2] = self.current.block(n).T
         return U
 
 

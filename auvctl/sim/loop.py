@@ -24,9 +24,9 @@ after recording the offending sample) when the state is not finite or leaves the
 the command is not finite, or when a step gives a non-finite state: the codes of
 :class:`Stop`, in that order of checking, the same for every engine.
 
-The loop's pieces have modules of their own, and their names are importable from here too: the
-layout of ``U`` and ``R`` (:mod:`auvctl.sim.channels`), the actuators (:mod:`auvctl.sim.actuation`),
-the RK4 step (:mod:`auvctl.sim.rk4`) and the divergence checks (:mod:`auvctl.sim.divergence`).
+The loop's pieces have modules of their own, imported from there: the layout of ``U`` and ``R``
+(:mod:`auvctl.sim.channels`), the actuators (:mod:`auvctl.sim.actuation`), the RK4 step
+(:mod:`auvctl.sim.rk4`) and the divergence checks (:mod:`auvctl.sim.divergence`).
 """
 
 from __future__ import annotations
@@ -48,10 +48,8 @@ from auvctl.sim.channels import (
     ETA_D,
     ETA_D_DDOT,
     ETA_D_DOT,
-    INPUT_CHANNELS,
     NOISE,
     NU,
-    PARTS,
     RECORD_CHANNELS,
     TAU_ACT,
     TAU_CMD,
@@ -61,7 +59,7 @@ from auvctl.sim.channels import (
     record_parts,
     write4,
 )
-from auvctl.sim.divergence import Limits, Stop, out_of_bounds
+from auvctl.sim.divergence import Limits, out_of_bounds
 from auvctl.sim.rk4 import rk4_step
 
 
@@ -229,26 +227,4 @@ def run_block(
     return 0, n, Carry(eta, nu, tau_act, tau_lim_prev, s, cstate, gstate, pending, pending_value)
 
 
-__all__ = [
-    "CURRENT",
-    "ETA",
-    "ETA_D",
-    "ETA_D_DDOT",
-    "ETA_D_DOT",
-    "INPUT_CHANNELS",
-    "NOISE",
-    "NU",
-    "PARTS",
-    "RECORD_CHANNELS",
-    "TAU_ACT",
-    "TAU_CMD",
-    "TAU_DIST",
-    "TAU_FF",
-    "Carry",
-    "Limits",
-    "Stop",
-    "actuate",
-    "out_of_bounds",
-    "rk4_step",
-    "run_block",
-]
+__all__ = ["Carry", "run_block"]

@@ -17,7 +17,7 @@ from auvctl.guidance import NoMission
 from auvctl.model.parts import NoParts, Part
 from auvctl.model.plant import Actuators, Plant
 from auvctl.model.vec import Vec4
-from auvctl.sim.loop import Limits
+from auvctl.sim.divergence import Limits
 
 
 class Signal(Protocol):

@@ -1,6 +1,6 @@
 """NMPC (auvctl.controllers.nmpc): its prediction is the plant, its limits hold, it says what it needs.
 
-The oracle of the prediction is the simulation's own RK4 step (:func:`auvctl.sim.loop.rk4_step`,
+The oracle of the prediction is the simulation's own RK4 step (:func:`auvctl.sim.rk4.rk4_step`,
 executed in the interpreter) on the same vehicle; the limits are each thruster's ``min`` and
 ``max`` from the vehicle file, checked on the thrusts the run recorded.
 """
@@ -25,9 +25,9 @@ from auvctl.model.parts import NoParts
 from auvctl.model.plant import Actuators
 from auvctl.model.vec import ZERO, vec4
 from auvctl.scenario import ScenarioError, load
-from auvctl.sim import loop
+from auvctl.sim import rk4
 
-rk4_step = python_function(loop.rk4_step)
+rk4_step = python_function(rk4.rk4_step)
 NO_LAG = Actuators(ZERO, ZERO, ZERO, ZERO, ZERO)
 
 

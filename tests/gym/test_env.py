@@ -202,7 +202,7 @@ def test_noise_and_current_over_many_windows_are_the_runs_with_the_episodes_seed
     Gauss-Markov current it is pushed by are a run's, drawn in one block, with the seed the reset drew."""
     from gymnasium.utils import seeding
 
-    from auvctl.sim import loop
+    from auvctl.sim import channels
     from auvctl.sim.inputs import InputStream
 
     seed = int(seeding.np_random(5)[0].integers(0, 2**63 - 1))  # what reset(seed=5) draws (auvctl.gym.task)
@@ -211,7 +211,7 @@ def test_noise_and_current_over_many_windows_are_the_runs_with_the_episodes_seed
     loaded = load("case1-current", [*base, *force, f"noise.seed={seed}"])
     spec = build(loaded.scenario, "openloop", loaded.file, loaded.text).spec
     traj = Simulation(spec).run()
-    noise = InputStream(spec).block(0, spec.samples)[loop.NOISE : loop.NOISE + 8].T
+    noise = InputStream(spec).block(0, spec.samples)[channels.NOISE : channels.NOISE + 8].T
     env = AuvEnv("case1-current", overrides=base)
     obs, _ = env.reset(seed=5)
     rows = [obs]

@@ -68,10 +68,10 @@ def test_energy_never_increases_without_force(symmetric_vehicle):
 
 
 def _unforced_energy(vehicle, nu0, steps, dt=0.01):
-    """Kinetic energy along the simulator's own RK4 step (auvctl.sim.loop.rk4_step), no force."""
+    """Kinetic energy along the simulator's own RK4 step (auvctl.sim.rk4.rk4_step), no force."""
     from auvctl.model.parts import NoParts
     from auvctl.model.vec import ZERO, vec4
-    from auvctl.sim.loop import rk4_step
+    from auvctl.sim.rk4 import rk4_step
     from auvctl.sim.spec import no_limits
 
     act = no_limits(vec4([1, 1, 0, 0]))
