@@ -32,9 +32,27 @@ def _env() -> dict[str, str]:
     return {**os.environ, "CI": "1", "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
 
 
+def _delivered(pid: int, sig: int, timeout: float = 5.0) -> None:
+    """Wait until the kernel has handed ``sig`` to process ``pid`` (it leaves the pending sets of
+    /proc/PID/status), so that a later signal cannot overtake it. Two signals pending at once are
+    run in the order of their numbers by CPython (SIGINT before SIGTERM), not in the order sent:
+    on a loaded machine a process not scheduled for 0.05 s would see them swapped."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+        except OSError:
+            return  # the process has ended
+        masks = [int(ln.split()[1], 16) for ln in lines if ln.startswith(("SigPnd:", "ShdPnd:"))]
+        if not any(m >> (sig - 1) & 1 for m in masks):
+            return
+        time.sleep(0.005)
+
+
 def _signal_when_started(args: list[str], manifest: Path, signals: list[int], after: float = 1.0):
     """Start the CLI, wait for ``manifest`` (the command has begun), then ``after`` seconds, send
-    ``signals`` 0.05 s apart; return (exit code, seconds from the first signal to exit, stderr)."""
+    ``signals`` 0.05 s apart, each once the one before was delivered (:func:`_delivered`); return
+    (exit code, seconds from the first signal to exit, stderr)."""
     proc = subprocess.Popen([*CLI, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env(), cwd=ROOT)
     try:
         deadline = time.monotonic() + 300  # numba's first compile of a loop on a busy machine
@@ -45,6 +63,7 @@ def _signal_when_started(args: list[str], manifest: Path, signals: list[int], af
         t0 = time.monotonic()
         for i, sig in enumerate(signals):
             if i:
+                _delivered(proc.pid, signals[i - 1])
                 time.sleep(0.05)
             proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
